@@ -1,0 +1,213 @@
+//! `pqs map info | observe | locate | render`.
+
+use std::io::Write;
+
+use anyhow::{Context, Result};
+use roc_core::render::{RenderOptions, map_svg};
+use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
+
+use crate::cli::{InfoArgs, MapCommand, PointsArgs, RenderArgs};
+use crate::map_json;
+use crate::map_load::{load_map, load_qualitative_map};
+
+/// Runs one map subcommand.
+pub fn run(cmd: MapCommand) -> Result<()> {
+    match cmd {
+        MapCommand::Info(args) => info(args),
+        MapCommand::Observe(args) => observe_points(args),
+        MapCommand::Locate(args) => locate(args),
+        MapCommand::Render(args) => render(args),
+    }
+}
+
+fn info(args: InfoArgs) -> Result<()> {
+    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    if args.json {
+        return print_json(&map_json::info(&qmap));
+    }
+    print!("{}", info_text(&qmap));
+    Ok(())
+}
+
+/// The text form of `pqs map info` (also printed by `pqs demo`).
+pub fn info_text(qmap: &QualitativeMap) -> String {
+    use std::fmt::Write as _;
+    let map = qmap.map();
+    let mut s = String::new();
+    let lm = map.landmarks();
+    let _ = writeln!(
+        s,
+        "map \"{}\": {} landmarks, {} pairs, {} lines of sight",
+        map.name,
+        lm.len(),
+        map.pairs().len(),
+        lines_of_sight(map).len()
+    );
+    for l in lm {
+        let c = l.footprint.centroid();
+        let _ = writeln!(
+            s,
+            "  {:<4} {:<12} at ({:.2}, {:.2}), footprint {:.2} m², height {:.2} m",
+            l.id,
+            l.name.as_deref().unwrap_or(""),
+            c.x,
+            c.y,
+            l.footprint.area(),
+            l.height
+        );
+    }
+    let mapped = qmap.mapped_regions();
+    let _ = writeln!(
+        s,
+        "{} mapped regions (hold a {:.2} m disc), {} negligible; sampled at {} m",
+        mapped.len(),
+        map.robot_radius,
+        qmap.regions().len() - mapped.len(),
+        qmap.options().resolution
+    );
+    let regions = qmap.regions();
+    for r in mapped {
+        let neighbours: Vec<&str> = r
+            .neighbours
+            .iter()
+            .map(|n| regions[n.region].id.as_str())
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:>4}  {:7.2} m²  centroid ({:6.2}, {:6.2})  neighbours {}",
+            r.id,
+            r.area,
+            r.centroid.x,
+            r.centroid.y,
+            neighbours.join(" ")
+        );
+        let _ = writeln!(
+            s,
+            "      located({}) \u{2190} {}",
+            r.id,
+            map_json::rule_line(map, &r.signature)
+        );
+    }
+    s
+}
+
+fn observe_points(args: PointsArgs) -> Result<()> {
+    let map = load_map(&args.map.map)?;
+    if args.json {
+        let all: Vec<_> = args
+            .at
+            .iter()
+            .map(|&at| map_json::observation(&map, at))
+            .collect();
+        return print_json(&serde_json::Value::Array(all));
+    }
+    let mut out = String::new();
+    for at in &args.at {
+        let p = nalgebra::Point2::new(at[0], at[1]);
+        match observe(&map, p) {
+            View::Inside(k) => out.push_str(&format!(
+                "({}, {}): inside {}\n",
+                at[0],
+                at[1],
+                map.landmarks()[k].id
+            )),
+            View::Relations(rels) => out.push_str(&format!(
+                "({}, {}): {}\n",
+                at[0],
+                at[1],
+                map_json::rule_line(&map, &rels)
+            )),
+        }
+    }
+    print!("{out}");
+    Ok(())
+}
+
+fn locate(args: PointsArgs) -> Result<()> {
+    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    if args.json {
+        let all: Vec<_> = args
+            .at
+            .iter()
+            .map(|&at| map_json::location(&qmap, at))
+            .collect();
+        return print_json(&serde_json::Value::Array(all));
+    }
+    let mut out = String::new();
+    for at in &args.at {
+        let answer = match qmap.locate(nalgebra::Point2::new(at[0], at[1])) {
+            Location::Mapped(r) => qmap.regions()[r].id.clone(),
+            Location::Negligible(Some(r)) => {
+                format!("none (negligible region {})", qmap.regions()[r].id)
+            }
+            Location::Negligible(None) => "none (negligible sliver)".to_owned(),
+            Location::Inside(k) => format!("none (inside {})", qmap.map().landmarks()[k].id),
+            Location::Outside => "none (outside the bounds)".to_owned(),
+        };
+        out.push_str(&format!("({}, {}): {answer}\n", at[0], at[1]));
+    }
+    print!("{out}");
+    Ok(())
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    if !(args.scale.is_finite() && args.scale > 0.0) {
+        anyhow::bail!(
+            "--scale must be a positive number of pixels per metre, got {}",
+            args.scale
+        );
+    }
+    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    let svg = map_svg(
+        &qmap,
+        RenderOptions {
+            scale: args.scale,
+            ..RenderOptions::default()
+        },
+    );
+    write_atomically(&args.output, svg.as_bytes())?;
+    if args.json {
+        return print_json(
+            &serde_json::json!({"output": args.output, "bytes": svg.len(), "mapped_regions": qmap.mapped_regions().len()}),
+        );
+    }
+    eprintln!(
+        "wrote {} ({} mapped regions)",
+        args.output.display(),
+        qmap.mapped_regions().len()
+    );
+    Ok(())
+}
+
+/// Writes to a temporary file beside `path`, then renames: no half-written output.
+pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn print_json(v: &serde_json::Value) -> Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    serde_json::to_writer_pretty(&mut stdout, v).context("cannot write to stdout")?;
+    writeln!(stdout).context("cannot write to stdout")?;
+    Ok(())
+}

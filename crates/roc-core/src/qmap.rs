@@ -1,0 +1,204 @@
+//! The qualitative map: regions of equal signature, their rules, geometry and adjacency.
+
+use nalgebra::Point2;
+
+use crate::map::Map;
+use crate::raster::Grid;
+use crate::relation::PairRelation;
+use crate::viewpoint::{View, observe};
+
+/// Options of region derivation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeriveOptions {
+    /// Side of a sampling cell, m. Areas, centroids and boundaries are exact to about this
+    /// length (see the crate docs for the error bounds).
+    pub resolution: f64,
+}
+
+impl Default for DeriveOptions {
+    fn default() -> Self {
+        DeriveOptions { resolution: 0.05 }
+    }
+}
+
+/// A mapped region's neighbour and the boundary they share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour {
+    /// Index into [`QualitativeMap::regions`].
+    pub region: usize,
+    /// Length of the shared boundary, m. For neighbours met through negligible regions, the
+    /// length of the boundary after those regions are shared out to their nearest mapped one.
+    pub shared_length: f64,
+    /// True when the two regions touch directly, false when only through negligible regions.
+    pub direct: bool,
+}
+
+/// One region: a maximal connected set of viewpoints with one signature.
+#[derive(Debug, Clone)]
+pub struct Region {
+    /// `R1..RN` for mapped regions, `N1..NM` for negligible ones.
+    pub id: String,
+    /// True when the region can hold the robot's disc.
+    pub mapped: bool,
+    /// One relation per pair of [`Map::pairs`].
+    pub signature: Vec<PairRelation>,
+    /// Area, m².
+    pub area: f64,
+    /// Area centroid (may lie outside a non-convex region), m.
+    pub centroid: Point2<f64>,
+    /// The point farthest from the region's boundary: a safe place for its label, m.
+    pub label_point: Point2<f64>,
+    /// Radius of the largest disc inside the region (to within a cell), m.
+    pub inscribed_radius: f64,
+    /// Boundary loops (outer counter-clockwise, holes clockwise), simplified to the resolution.
+    pub loops: Vec<Vec<Point2<f64>>>,
+    /// Neighbours, by index. For mapped regions: mapped neighbours, direct or through
+    /// negligible regions. For negligible ones: every region they touch.
+    pub neighbours: Vec<Neighbour>,
+    /// Other mapped regions with the same signature (perceptual aliasing).
+    pub aliases: Vec<usize>,
+}
+
+impl Region {
+    /// The outer boundary (the loop of largest area), counter-clockwise.
+    pub fn outline(&self) -> &[Point2<f64>] {
+        self.loops
+            .iter()
+            .max_by(|a, b| crate::raster::signed_area(a).total_cmp(&crate::raster::signed_area(b)))
+            .map_or(&[], |v| v.as_slice())
+    }
+
+    /// The rule's predicates as text, pairs in map order (see [`PairRelation::predicates`]).
+    pub fn rule(&self, map: &Map) -> Vec<String> {
+        signature_text(map, &self.signature)
+    }
+
+    /// The rule as the paper writes it: `located(R1) ← A ∧ B ∧ …`.
+    pub fn rule_text(&self, map: &Map) -> String {
+        format!(
+            "located({}) \u{2190} {}",
+            self.id,
+            self.rule(map).join(" \u{2227} ")
+        )
+    }
+}
+
+/// A signature as relation text, pairs in map order.
+pub fn signature_text(map: &Map, signature: &[PairRelation]) -> Vec<String> {
+    map.pairs()
+        .iter()
+        .zip(signature)
+        .flat_map(|(&(i, j), rel)| rel.predicates(&map.landmarks()[i].id, &map.landmarks()[j].id))
+        .collect()
+}
+
+/// Where a point is on the map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Location {
+    /// In this mapped region (index into [`QualitativeMap::regions`]).
+    Mapped(usize),
+    /// In a negligible region: the index when the sampling resolved it, `None` for a sliver
+    /// thinner than a cell.
+    Negligible(Option<usize>),
+    /// Inside this landmark's footprint.
+    Inside(usize),
+    /// Outside the map's bounds.
+    Outside,
+}
+
+/// A map with its derived regions. Mapped regions come first, `R1..RN` at indices `0..N`,
+/// then negligible ones.
+#[derive(Debug, Clone)]
+pub struct QualitativeMap {
+    pub(crate) map: Map,
+    pub(crate) options: DeriveOptions,
+    pub(crate) grid: Grid,
+    /// Region index of each cell; `INSIDE - k` for cells in landmark `k`.
+    pub(crate) cells: Vec<u32>,
+    pub(crate) regions: Vec<Region>,
+    pub(crate) mapped: usize,
+}
+
+/// Cell label of cells inside landmark 0; landmark `k` is `INSIDE - k`.
+pub(crate) const INSIDE: u32 = u32::MAX;
+
+impl QualitativeMap {
+    /// The map the regions were derived from.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+    /// The options used.
+    pub fn options(&self) -> DeriveOptions {
+        self.options
+    }
+    /// The sampling grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    /// All regions: mapped (`R1..RN`) then negligible (`N1..`).
+    pub fn regions(&self) -> &[Region] {
+        &self.regions
+    }
+    /// The mapped regions, `R1..RN`: the states of the filter.
+    pub fn mapped_regions(&self) -> &[Region] {
+        &self.regions[..self.mapped]
+    }
+    /// The index of the region with this id.
+    pub fn region_index(&self, id: &str) -> Option<usize> {
+        self.regions.iter().position(|r| r.id == id)
+    }
+
+    /// Locates `p`: the region whose signature `p` has, among the cells around `p`.
+    ///
+    /// The answer always agrees with [`observe`]: a mapped or resolved negligible region is
+    /// returned only if its signature equals the relations seen from `p`.
+    pub fn locate(&self, p: Point2<f64>) -> Location {
+        if !self.map.bounds.contains(p) {
+            return Location::Outside;
+        }
+        let relations = match observe(&self.map, p) {
+            View::Inside(k) => return Location::Inside(k),
+            View::Relations(r) => r,
+        };
+        let Some((ci, cj)) = self.grid.cell_of(p) else {
+            return Location::Outside;
+        };
+        // A point near a boundary may sit in a cell sampled on the other side: look around.
+        let mut best: Option<(f64, usize)> = None;
+        let reach = 2isize;
+        for dj in -reach..=reach {
+            for di in -reach..=reach {
+                let (i, j) = (ci as isize + di, cj as isize + dj);
+                if i < 0 || j < 0 || i as usize >= self.grid.nx || j as usize >= self.grid.ny {
+                    continue;
+                }
+                let (i, j) = (i as usize, j as usize);
+                let label = self.cells[self.grid.index(i, j)];
+                if label > INSIDE - self.map.landmarks().len() as u32 {
+                    continue;
+                }
+                let region = &self.regions[label as usize];
+                if region.signature != relations {
+                    continue;
+                }
+                let d = (self.grid.center(i, j) - p).norm_squared();
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, label as usize));
+                }
+            }
+        }
+        match best {
+            Some((_, r)) if r < self.mapped => Location::Mapped(r),
+            Some((_, r)) => Location::Negligible(Some(r)),
+            None => Location::Negligible(None),
+        }
+    }
+
+    /// The region id of each cell, or `None` inside footprints (row-major, for rendering).
+    pub fn cell_regions(&self) -> impl Iterator<Item = Option<usize>> + '_ {
+        let inside_min = INSIDE - self.map.landmarks().len() as u32;
+        self.cells
+            .iter()
+            .map(move |&c| (c <= inside_min).then_some(c as usize))
+    }
+}

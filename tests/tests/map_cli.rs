@@ -1,0 +1,186 @@
+//! `pqs map …` and `pqs demo` through the built binary.
+
+use pqs_tests::{json, pqs, stderr, stdout, temp_dir};
+use serde_json::Value;
+
+const THREE: &str = "maps/three_boxes.toml";
+
+#[test]
+fn info_json_lists_landmarks_lines_of_sight_and_regions() {
+    let v = json(&pqs(&["map", "info", THREE, "--json"]));
+    assert_eq!(v["landmarks"].as_array().map(Vec::len), Some(3));
+    let lines = v["lines_of_sight"].as_array().expect("lines");
+    assert_eq!(lines.len(), 12, "4 per pair");
+    assert_eq!(lines.iter().filter(|l| l["kind"] == "inner").count(), 6);
+    assert_eq!(lines[0]["pair"], serde_json::json!(["r", "g"]));
+    assert_eq!(lines[0]["tangent_points"].as_array().map(Vec::len), Some(2));
+    let regions = v["regions"].as_array().expect("regions");
+    let mapped: Vec<&Value> = regions.iter().filter(|r| r["mapped"] == true).collect();
+    assert!(mapped.len() >= 20);
+    assert!(
+        regions.iter().any(|r| r["mapped"] == false),
+        "negligible regions are listed too"
+    );
+    for (k, r) in mapped.iter().enumerate() {
+        assert_eq!(r["id"], format!("R{}", k + 1));
+        assert_eq!(
+            r["rule"].as_array().map(Vec::len),
+            Some(9),
+            "3 pairs x 3 relations"
+        );
+        assert!(r["area"].as_f64().is_some_and(|a| a > 0.0));
+        assert!(
+            r["neighbours"].as_array().is_some_and(|n| !n.is_empty()),
+            "{} has neighbours",
+            r["id"]
+        );
+    }
+    assert!(
+        regions
+            .iter()
+            .filter(|r| r["mapped"] == false)
+            .all(|r| r["id"].as_str().is_some_and(|s| s.starts_with('N')))
+    );
+}
+
+#[test]
+fn observe_accepts_negative_coordinates_and_reports_inside() {
+    let v = json(&pqs(&[
+        "map", "observe", THREE, "--at", "-2.5,3", "--at", "0,0", "--json",
+    ]));
+    let points = v.as_array().expect("array");
+    assert_eq!(points.len(), 2);
+    assert_eq!(points[0]["at"], serde_json::json!([-2.5, 3.0]));
+    let pairs = points[0]["pairs"].as_array().expect("pairs");
+    assert_eq!(pairs.len(), 3);
+    assert_eq!(pairs[0]["pair"], serde_json::json!(["r", "g"]));
+    let rels = pairs[0]["relations"].as_array().expect("relations");
+    assert_eq!(rels.len(), 3);
+    assert!(rels[1].as_str().is_some_and(|s| s.ends_with("(r,g)")));
+    assert_eq!(points[1]["inside"], "r");
+}
+
+#[test]
+fn locate_agrees_with_observe_and_explains_nulls() {
+    let info = json(&pqs(&["map", "info", THREE, "--json"]));
+    let rules: std::collections::HashMap<String, Vec<Value>> = info["regions"]
+        .as_array()
+        .expect("regions")
+        .iter()
+        .map(|r| {
+            (
+                r["id"].as_str().unwrap_or_default().to_owned(),
+                r["rule"].as_array().cloned().unwrap_or_default(),
+            )
+        })
+        .collect();
+    let mut args = vec!["map", "locate", THREE, "--json"];
+    let points: Vec<String> = (0..15)
+        .flat_map(|i| {
+            (0..15).map(move |j| format!("{},{}", -3.9 + 0.8 * i as f64, -3.9 + 0.8 * j as f64))
+        })
+        .collect();
+    for p in &points {
+        args.push("--at");
+        args.push(p);
+    }
+    let located = json(&pqs(&args));
+    let mut obs_args = vec!["map", "observe", THREE, "--json"];
+    for p in &points {
+        obs_args.push("--at");
+        obs_args.push(p);
+    }
+    let observed = json(&pqs(&obs_args));
+    let mut mapped = 0;
+    for (l, o) in located
+        .as_array()
+        .expect("array")
+        .iter()
+        .zip(observed.as_array().expect("array"))
+    {
+        if let Some(id) = l["region"].as_str() {
+            mapped += 1;
+            let seen: Vec<Value> = o["pairs"]
+                .as_array()
+                .expect("pairs")
+                .iter()
+                .flat_map(|p| p["relations"].as_array().cloned().unwrap_or_default())
+                .collect();
+            assert_eq!(&seen, &rules[id], "at {}", l["at"]);
+        } else {
+            assert!(
+                ["negligible", "inside", "outside"].contains(&l["reason"].as_str().unwrap_or("")),
+                "{l}"
+            );
+        }
+    }
+    assert!(mapped > 150, "{mapped} of 225 points in mapped regions");
+
+    let edge = json(&pqs(&[
+        "map", "locate", THREE, "--at", "100,0", "--at", "0.1,0.1", "--json",
+    ]));
+    assert_eq!(edge[0]["region"], Value::Null);
+    assert_eq!(edge[0]["reason"], "outside");
+    assert_eq!(edge[1]["reason"], "inside");
+}
+
+#[test]
+fn render_writes_an_svg_picture() {
+    let dir = temp_dir("render");
+    let out = dir.join("map.svg");
+    let o = pqs(&[
+        "map",
+        "render",
+        THREE,
+        "-o",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(&out).expect("svg written");
+    assert!(svg.starts_with("<svg"));
+    for needle in [
+        "#d62728",
+        "#2ca02c",
+        "#1f77b4",
+        ">R1<",
+        "url(#negligible)",
+        "id=\"scale-bar\"",
+        "id=\"lines-of-sight\"",
+    ] {
+        assert!(svg.contains(needle), "svg lacks {needle}");
+    }
+    assert!(svg.trim_end().ends_with("</svg>"));
+}
+
+#[test]
+fn demo_prints_the_embedded_maps_regions_and_rules() {
+    let o = pqs(&["demo"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("three-boxes"));
+    assert!(text.contains("located(R1) \u{2190} "));
+}
+
+#[test]
+fn two_box_map_has_figure_3_regions() {
+    let v = json(&pqs(&["map", "info", "maps/two_boxes.toml", "--json"]));
+    let rules: Vec<String> = v["regions"]
+        .as_array()
+        .expect("regions")
+        .iter()
+        .filter(|r| r["mapped"] == true)
+        .flat_map(|r| r["rule"].as_array().cloned().unwrap_or_default())
+        .filter_map(|s| s.as_str().map(str::to_owned))
+        .collect();
+    // Figure 3's regions 1, 3, 4 and 5: DC, partial occlusion, total occlusion (TPPI, NTPPI).
+    for want in [
+        "NonOccludesDC(o1,o2)",
+        "PartiallyOccludesPO(",
+        "TotallyOccludesNTPPI(o1,o2)",
+    ] {
+        assert!(
+            rules.iter().any(|s| s.starts_with(want)),
+            "no region with {want}"
+        );
+    }
+}
