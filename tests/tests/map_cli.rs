@@ -23,11 +23,10 @@ fn info_json_lists_landmarks_lines_of_sight_and_regions() {
     );
     for (k, r) in mapped.iter().enumerate() {
         assert_eq!(r["id"], format!("R{}", k + 1));
-        assert_eq!(
-            r["rule"].as_array().map(Vec::len),
-            Some(9),
-            "3 pairs x 3 relations"
-        );
+        let signature = r["signature"].as_array().expect("signature");
+        assert_eq!(signature.len(), 9, "3 pairs x 3 relations");
+        let rule = r["rule"].as_array().expect("rule");
+        assert!(rule.len() >= 3 && rule.iter().all(|p| signature.contains(p)));
         assert!(r["area"].as_f64().is_some_and(|a| a > 0.0));
         assert!(
             r["neighbours"].as_array().is_some_and(|n| !n.is_empty()),
@@ -70,7 +69,7 @@ fn locate_agrees_with_observe_and_explains_nulls() {
         .map(|r| {
             (
                 r["id"].as_str().unwrap_or_default().to_owned(),
-                r["rule"].as_array().cloned().unwrap_or_default(),
+                r["signature"].as_array().cloned().unwrap_or_default(),
             )
         })
         .collect();

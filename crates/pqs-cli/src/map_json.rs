@@ -54,6 +54,7 @@ pub fn info(qmap: &QualitativeMap) -> Value {
                 "label_point": xy(r.label_point),
                 "inscribed_radius": round6(r.inscribed_radius),
                 "rule": r.rule(map),
+                "signature": signature_text(map, &r.signature),
                 "neighbours": r.neighbours.iter().map(|n| regions[n.region].id.clone()).collect::<Vec<_>>(),
                 "shared_boundary": r.neighbours.iter().map(|n| json!({
                     "region": regions[n.region].id, "length": round6(n.shared_length), "direct": n.direct,

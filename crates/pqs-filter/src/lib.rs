@@ -1,7 +1,21 @@
 //! # pqs-filter: perception, PP and the PQS filter
 //!
-//! The probabilistic half of Santos et al. (JETAI 2016), §6, over a [`roc_core::QualitativeMap`].
-//! No I/O. This crate is being built (issue: the filter); for now it exposes the map type it
-//! will consume.
+//! The probabilistic half of Santos et al. (JETAI 2016), §6, over a [`roc_core::QualitativeMap`]:
+//! [`pp`] scores every region's rule (Algorithm 2), [`Filter`] is the Bayes filter of
+//! Algorithm 1 with the paper's models and better ones ([`Mode`]), and [`evaluation`] computes
+//! the paper's tables. No I/O: it takes detections and a map and returns beliefs and tables.
 
+pub mod detection;
+pub mod evaluation;
+pub mod filter;
+pub mod graph;
+pub mod models;
+pub mod observation;
+pub mod perception;
+pub mod pp;
+
+pub use detection::{Detection, PixelBox};
+pub use filter::{EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepResult};
+pub use graph::RegionGraph;
+pub use observation::{Observation, PairObservation};
 pub use roc_core::QualitativeMap;

@@ -42,7 +42,7 @@ impl QualitativeMap {
     /// Derives the regions of `map` at the given resolution.
     pub fn derive_with(map: Map, options: DeriveOptions) -> Result<QualitativeMap, DeriveError> {
         let grid = make_grid(&map, options)?;
-        let signatures = sample_signatures(&map, &grid);
+        let signatures = sample_signatures(&map, &grid, block_size(&map, &grid));
         Ok(build(map, options, grid, signatures))
     }
 }
@@ -76,17 +76,18 @@ struct Sampled {
     table: Vec<Vec<u8>>,
 }
 
-fn sample_signatures(map: &Map, grid: &Grid) -> Sampled {
+fn sample_signatures(map: &Map, grid: &Grid, block: usize) -> Sampled {
+    let block_rows = grid.ny.div_ceil(block);
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
-        .min(grid.ny)
+        .min(block_rows)
         .max(1);
-    let rows_per = grid.ny.div_ceil(threads);
+    let per = block_rows.div_ceil(threads);
     let parts: Vec<(Vec<u32>, Vec<Vec<u8>>)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
-                let rows = (t * rows_per).min(grid.ny)..((t + 1) * rows_per).min(grid.ny);
-                s.spawn(move || sample_rows(map, grid, rows))
+                let rows = (t * per * block).min(grid.ny)..((t + 1) * per * block).min(grid.ny);
+                s.spawn(move || sample_rows(map, grid, rows, block))
             })
             .collect();
         handles
@@ -118,43 +119,118 @@ fn sample_signatures(map: &Map, grid: &Grid) -> Sampled {
     Sampled { cells, table }
 }
 
-fn sample_rows(map: &Map, grid: &Grid, rows: std::ops::Range<usize>) -> (Vec<u32>, Vec<Vec<u8>>) {
+/// The side of the blocks whose interior may be filled from their perimeter, in cells.
+///
+/// A feature missed that way lies strictly inside a block, so it is narrower than
+/// `(block - 2)` cells; keeping that below the robot's diameter means only negligible
+/// features can be missed.
+fn block_size(map: &Map, grid: &Grid) -> usize {
+    let h = grid.hx.max(grid.hy);
+    ((2.0 * map.robot_radius / h).floor() as usize + 1).clamp(1, 8)
+}
+
+/// Signature ids of the cells of `rows` (which start at a block boundary), block by block:
+/// a block whose perimeter cells share one signature and which is clear of every footprint
+/// takes that signature inside without sampling it.
+fn sample_rows(
+    map: &Map,
+    grid: &Grid,
+    rows: std::ops::Range<usize>,
+    block: usize,
+) -> (Vec<u32>, Vec<Vec<u8>>) {
+    const UNSET: u32 = u32::MAX - 1 - u16::MAX as u32;
     let lm = map.landmarks();
+    let boxes: Vec<(Point2<f64>, Point2<f64>)> = lm
+        .iter()
+        .map(|l| {
+            let v = l.footprint.vertices();
+            let lo = v
+                .iter()
+                .fold(Point2::new(f64::INFINITY, f64::INFINITY), |a, p| a.inf(p));
+            let hi = v
+                .iter()
+                .fold(Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |a, p| {
+                    a.sup(p)
+                });
+            (lo, hi)
+        })
+        .collect();
     let mut index: HashMap<Vec<u8>, u32> = HashMap::new();
     let mut table: Vec<Vec<u8>> = Vec::new();
-    let mut cells = Vec::with_capacity(rows.len() * grid.nx);
     let mut images = Vec::with_capacity(lm.len());
     let mut sig = vec![0u8; map.pairs().len()];
     let mut last: Option<(Vec<u8>, u32)> = None;
-    for j in rows {
-        for i in 0..grid.nx {
-            let p = grid.center(i, j);
-            if let Err(k) = images_from(map, p, &mut images) {
-                cells.push(INSIDE - k as u32);
-                continue;
+    let mut sample = |i: usize, j: usize| -> u32 {
+        let p = grid.center(i, j);
+        if let Err(k) = images_from(map, p, &mut images) {
+            return INSIDE - k as u32;
+        }
+        for (s, &(a, b)) in sig.iter_mut().zip(map.pairs()) {
+            *s = relate(
+                p,
+                (&lm[a].footprint, &images[a]),
+                (&lm[b].footprint, &images[b]),
+                map.tolerances,
+            )
+            .code();
+        }
+        // Neighbouring cells mostly share a signature: try the last one before hashing.
+        match &last {
+            Some((prev, id)) if *prev == sig => *id,
+            _ => {
+                let id = *index.entry(sig.clone()).or_insert_with(|| {
+                    table.push(sig.clone());
+                    (table.len() - 1) as u32
+                });
+                last = Some((sig.clone(), id));
+                id
             }
-            for (s, &(a, b)) in sig.iter_mut().zip(map.pairs()) {
-                *s = relate(
-                    p,
-                    (&lm[a].footprint, &images[a]),
-                    (&lm[b].footprint, &images[b]),
-                    map.tolerances,
-                )
-                .code();
-            }
-            // Neighbouring cells mostly share a signature: try the last one before hashing.
-            let id = match &last {
-                Some((prev, id)) if *prev == sig => *id,
-                _ => {
-                    let id = *index.entry(sig.clone()).or_insert_with(|| {
-                        table.push(sig.clone());
-                        (table.len() - 1) as u32
-                    });
-                    last = Some((sig.clone(), id));
-                    id
+        }
+    };
+    let nx = grid.nx;
+    let mut cells = vec![UNSET; rows.len() * nx];
+    let j_base = rows.start;
+    for bj in (rows.start..rows.end).step_by(block) {
+        let j_end = (bj + block).min(rows.end);
+        for bi in (0..nx).step_by(block) {
+            let i_end = (bi + block).min(nx);
+            let mut at = |i: usize, j: usize, cells: &mut Vec<u32>| -> u32 {
+                let c = (j - j_base) * nx + i;
+                if cells[c] == UNSET {
+                    cells[c] = sample(i, j);
                 }
+                cells[c]
             };
-            cells.push(id);
+            // Perimeter first.
+            let mut uniform: Option<u32> = None;
+            let mut same = true;
+            let perimeter = (bi..i_end)
+                .flat_map(|i| [(i, bj), (i, j_end - 1)])
+                .chain((bj..j_end).flat_map(|j| [(bi, j), (i_end - 1, j)]));
+            for (i, j) in perimeter {
+                let v = at(i, j, &mut cells);
+                same &= uniform.is_none_or(|u| u == v);
+                uniform = Some(v);
+            }
+            let lo = grid.corner(bi, bj);
+            let hi = grid.corner(i_end, j_end);
+            let clear = boxes
+                .iter()
+                .all(|(a, b)| a.x > hi.x || b.x < lo.x || a.y > hi.y || b.y < lo.y);
+            let fill = match uniform {
+                Some(u) if same && clear && u <= INSIDE - lm.len() as u32 => Some(u),
+                _ => None,
+            };
+            for j in bj + 1..j_end.saturating_sub(1) {
+                for i in bi + 1..i_end.saturating_sub(1) {
+                    match fill {
+                        Some(u) => cells[(j - j_base) * nx + i] = u,
+                        None => {
+                            at(i, j, &mut cells);
+                        }
+                    }
+                }
+            }
         }
     }
     (cells, table)

@@ -32,6 +32,11 @@
 //!   sampled into fragments or missed; they are all negligible, and [`QualitativeMap::locate`]
 //!   answers [`Location::Negligible`] for points in them, never a wrong region: it checks the
 //!   exact signature of the point against the regions of the cells around it.
+//! - **Blocks**: the grid is sampled in blocks of up to 8×8 cells; a block clear of every
+//!   footprint whose perimeter cells all share one signature takes it inside without sampling.
+//!   A feature missed that way lies strictly inside the block, narrower than
+//!   `(block − 2)·h`, which the block size keeps below the robot's diameter: only negligible
+//!   features can be missed, never a mapped region.
 //! - **Neighbours**: two mapped regions are neighbours when their cells touch once every
 //!   negligible cell is given to its nearest mapped region (so regions that meet only through
 //!   slivers are neighbours too); the shared length is counted in cell edges.
@@ -42,6 +47,7 @@
 //! World frame x east, y north; metres and radians in the API, degrees only in map files.
 
 pub mod angle;
+pub mod camera;
 pub mod derive;
 pub mod error;
 pub mod footprint;
@@ -62,7 +68,9 @@ pub use footprint::{AngularImage, Footprint};
 pub use lines_of_sight::{LineKind, LineOfSight, lines_of_sight};
 pub use map::{Bounds, Camera, Landmark, Map, Tolerances};
 pub use qmap::{DeriveOptions, Location, Neighbour, QualitativeMap, Region};
-pub use relation::{Depth, Member, Occlusion, PairRelation, Rcc8, RocName, Side};
+pub use relation::{
+    Depth, Member, Occlusion, PairRelation, Predicate, Rcc8, RocName, Side, rule_of,
+};
 pub use viewpoint::{View, observe};
 
 /// The paper's experiment map (three boxes), compiled into the crate.

@@ -4,7 +4,7 @@ use nalgebra::Point2;
 
 use crate::map::Map;
 use crate::raster::Grid;
-use crate::relation::PairRelation;
+use crate::relation::{PairRelation, Predicate, rule_of};
 use crate::viewpoint::{View, observe};
 
 /// Options of region derivation.
@@ -68,9 +68,20 @@ impl Region {
             .map_or(&[], |v| v.as_slice())
     }
 
-    /// The rule's predicates as text, pairs in map order (see [`PairRelation::predicates`]).
+    /// The rule's predicates (see [`rule_of`]): what PP checks.
+    pub fn predicates(&self) -> Vec<Predicate> {
+        rule_of(&self.signature)
+    }
+
+    /// The rule's predicates as text, pairs in map order.
     pub fn rule(&self, map: &Map) -> Vec<String> {
-        signature_text(map, &self.signature)
+        self.predicates()
+            .iter()
+            .map(|p| {
+                let (i, j) = map.pairs()[p.pair()];
+                p.text(&map.landmarks()[i].id, &map.landmarks()[j].id)
+            })
+            .collect()
     }
 
     /// The rule as the paper writes it: `located(R1) ← A ∧ B ∧ …`.

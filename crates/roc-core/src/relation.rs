@@ -336,6 +336,73 @@ impl PairRelation {
     }
 }
 
+/// One predicate of a region's rule, about pair `pair` of [`crate::Map::pairs`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Predicate {
+    /// The pair's occlusion relation.
+    Occlusion {
+        /// Pair index.
+        pair: usize,
+        /// The relation.
+        relation: Occlusion,
+    },
+    /// The pair's Left/Right relation.
+    Side {
+        /// Pair index.
+        pair: usize,
+        /// The relation.
+        side: Side,
+    },
+    /// The pair's Closer/Further relation.
+    Depth {
+        /// Pair index.
+        pair: usize,
+        /// The relation.
+        depth: Depth,
+    },
+}
+
+impl Predicate {
+    /// The pair the predicate is about.
+    pub fn pair(&self) -> usize {
+        match *self {
+            Predicate::Occlusion { pair, .. }
+            | Predicate::Side { pair, .. }
+            | Predicate::Depth { pair, .. } => pair,
+        }
+    }
+
+    /// The predicate as text, `x` and `y` being the pair's ids in map order.
+    pub fn text(&self, x: &str, y: &str) -> String {
+        match *self {
+            Predicate::Occlusion { relation, .. } => occlusion_text(relation, x, y),
+            Predicate::Side { side, .. } => format!("{}({x},{y})", side.as_str()),
+            Predicate::Depth { depth, .. } => format!("{}({x},{y})", depth.as_str()),
+        }
+    }
+}
+
+/// The rule of a signature, as the paper writes rules: every pair's occlusion relation, and
+/// its Left/Right and Closer/Further unless the pair is totally occluded (the hidden body's
+/// position cannot be seen; the paper's rule (2) states only `TotallyOccludesNTPPI(b,g)`).
+pub fn rule_of(signature: &[PairRelation]) -> Vec<Predicate> {
+    let mut out = Vec::with_capacity(3 * signature.len());
+    for (pair, r) in signature.iter().enumerate() {
+        out.push(Predicate::Occlusion {
+            pair,
+            relation: r.occlusion,
+        });
+        if !r.occlusion.name().is_total() {
+            out.push(Predicate::Side { pair, side: r.side });
+            out.push(Predicate::Depth {
+                pair,
+                depth: r.depth,
+            });
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -85,7 +85,7 @@ pub fn info_text(qmap: &QualitativeMap) -> String {
             s,
             "      located({}) \u{2190} {}",
             r.id,
-            map_json::rule_line(map, &r.signature)
+            r.rule(map).join(" \u{2227} ")
         );
     }
     s

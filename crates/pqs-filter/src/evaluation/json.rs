@@ -1,0 +1,130 @@
+//! The report as JSON, with a stable contract.
+
+use serde_json::{Value, json};
+
+use super::{Confusion, MethodReport, Report, Score};
+
+impl Report {
+    /// The report as JSON.
+    ///
+    /// Stable contract (further keys may be added alongside):
+    /// `{"frames": N, "frames_evaluated": M, "objects_per_frame": [f0, f1, f2, f3],
+    /// "modes": {"<method>": {"overall": {"accuracy", "accuracy_n", "frames"},
+    /// "by_objects": [{"objects": 0, "frames", "accuracy", "accuracy_n"}, …],
+    /// "by_region": [{"region": "R1", "frames", "objects": [c0, c1, c2, c3], "accuracy",
+    /// "accuracy_n"}, …], "confusion": {"labels": [ids…, "none"], "rows": [[…]],
+    /// "counts": [[…]]}}}}`. Accuracies are fractions, `null` for empty buckets. If method
+    /// names repeat, the last one wins in `"modes"`.
+    pub fn to_json(&self) -> Value {
+        let modes: serde_json::Map<String, Value> = self
+            .methods
+            .iter()
+            .map(|m| (m.name.clone(), method_json(m)))
+            .collect();
+        json!({
+            "frames": self.frames,
+            "frames_evaluated": self.frames_evaluated,
+            "objects_per_frame": self.objects_per_frame,
+            "regions": self.regions,
+            "modes": modes,
+        })
+    }
+}
+
+fn method_json(m: &MethodReport) -> Value {
+    let by_objects: Vec<Value> = m
+        .by_objects
+        .iter()
+        .map(|o| {
+            let mut v = score_json(&o.score);
+            v["objects"] = json!(o.objects);
+            v
+        })
+        .collect();
+    let by_region: Vec<Value> = m
+        .by_region
+        .iter()
+        .map(|g| {
+            let mut v = score_json(&g.score);
+            v["region"] = json!(g.region);
+            v["objects"] = json!(g.objects);
+            v
+        })
+        .collect();
+    json!({
+        "overall": score_json(&m.overall),
+        "by_objects": by_objects,
+        "by_region": by_region,
+        "confusion": confusion_json(&m.confusion),
+    })
+}
+
+fn score_json(s: &Score) -> Value {
+    json!({
+        "frames": s.frames,
+        "accuracy": s.accuracy(),
+        "accuracy_n": s.accuracy_n(),
+    })
+}
+
+fn confusion_json(c: &Confusion) -> Value {
+    json!({
+        "row_labels": c.row_labels,
+        "labels": c.labels,
+        "rows": c.rows,
+        "counts": c.counts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::sample_report;
+    use super::super::{Evaluation, RegionSet};
+
+    #[test]
+    fn contract_keys() {
+        let v = sample_report().to_json();
+        assert_eq!(v["frames"], 10);
+        assert_eq!(v["frames_evaluated"], 9);
+        let opf = v["objects_per_frame"].as_array().expect("array");
+        assert_eq!(opf.len(), 4);
+        let modes = v["modes"].as_object().expect("object");
+        assert_eq!(modes.len(), 2);
+        let pp = &modes["pp"];
+        let overall = &pp["overall"];
+        assert!((overall["accuracy"].as_f64().expect("f64") - 3.0 / 9.0).abs() < 1e-12);
+        assert!((overall["accuracy_n"].as_f64().expect("f64") - 6.0 / 9.0).abs() < 1e-12);
+        let by_objects = pp["by_objects"].as_array().expect("array");
+        assert_eq!(by_objects.len(), 4);
+        for (k, o) in by_objects.iter().enumerate() {
+            assert_eq!(o["objects"], k);
+            for key in ["frames", "accuracy", "accuracy_n"] {
+                assert!(o.get(key).is_some(), "by_objects missing {key}");
+            }
+        }
+        let by_region = pp["by_region"].as_array().expect("array");
+        assert_eq!(by_region.len(), 3);
+        assert_eq!(by_region[0]["region"], "R1");
+        assert_eq!(by_region[1]["frames"], 4);
+        assert_eq!(by_region[1]["accuracy_n"], 0.75);
+        assert_eq!(pp["confusion"]["labels"][3], "none");
+        assert_eq!(pp["confusion"]["rows"][1][0], 0.25);
+        assert!(modes["pqs"]["overall"]["accuracy"].is_f64());
+    }
+
+    #[test]
+    fn empty_buckets_are_null() {
+        let regions = RegionSet {
+            ids: vec!["A".into()],
+            neighbours: vec![],
+        };
+        let v = Evaluation::new(regions, &["m"]).report().to_json();
+        assert!(v["modes"]["m"]["overall"]["accuracy"].is_null());
+        assert!(v["modes"]["m"]["by_objects"][2]["accuracy_n"].is_null());
+        assert!(v["modes"]["m"]["by_region"][0]["accuracy"].is_null());
+        assert_eq!(v["objects_per_frame"][0], 0.0);
+        // Serialises without NaN.
+        let text = serde_json::to_string(&v).expect("serialises");
+        assert!(!text.contains("NaN"));
+    }
+}

@@ -1,0 +1,265 @@
+//! The report as aligned text tables, laid out like the paper's Tables 1–3.
+//!
+//! Accuracies are percentages with one decimal ("53.7"); an empty bucket prints as "-".
+
+use super::{MethodReport, OBJECT_BUCKETS, Report, Score};
+
+impl Report {
+    /// Table 1: the row-normalised confusion matrix of `method` in percent (zero cells "-"),
+    /// with each row's frame count; `None` if there is no such method.
+    pub fn table1_text(&self, method: &str) -> Option<String> {
+        let m = self.method(method)?;
+        let c = &m.confusion;
+        let mut header = vec!["true\\output".to_owned()];
+        header.extend(c.labels.iter().cloned());
+        header.push("#im".to_owned());
+        let mut rows = vec![header];
+        for ((id, row), counts) in c.row_labels.iter().zip(&c.rows).zip(&c.counts) {
+            let mut line = vec![id.clone()];
+            line.extend(row.iter().map(|&v| {
+                if v > 0.0 {
+                    pct(Some(v))
+                } else {
+                    "-".to_owned()
+                }
+            }));
+            line.push(counts.iter().sum::<u64>().to_string());
+            rows.push(line);
+        }
+        Some(format!(
+            "Table 1. Confusion matrix of {} (%): rows = true region, columns = output.\n{}",
+            m.name,
+            align(&rows)
+        ))
+    }
+
+    /// Table 2: per region, #images, landmarks per image (counts of 0, 1, 2, ≥3), then each
+    /// method's accuracy and each method's accuracy-n; a last row "All".
+    pub fn table2_text(&self) -> String {
+        let mut header: Vec<String> = ["Region", "#im", "0", "1", "2", "3+"]
+            .map(str::to_owned)
+            .to_vec();
+        header.extend(self.score_headers());
+        let mut rows = vec![header];
+        for (k, (id, objects)) in self.regions.iter().zip(&self.objects_by_region).enumerate() {
+            let mut line = vec![id.clone(), objects.iter().sum::<u64>().to_string()];
+            line.extend(objects.iter().map(u64::to_string));
+            line.extend(self.score_cells(|m| m.by_region.get(k).map(|g| g.score)));
+            rows.push(line);
+        }
+        let mut all = vec!["All".to_owned(), self.frames_evaluated.to_string()];
+        all.extend(self.objects_total().iter().map(u64::to_string));
+        all.extend(self.score_cells(|m| Some(m.overall)));
+        rows.push(all);
+        format!(
+            "Table 2. Accuracy per region (%), with the number of landmarks per image.\n{}",
+            align(&rows)
+        )
+    }
+
+    /// Table 3: per number of landmarks (0, 1, 2, 3+), #images, their share, then each
+    /// method's accuracy and accuracy-n; a last row "All".
+    pub fn table3_text(&self) -> String {
+        let mut header: Vec<String> = ["#Objects", "#Images", "Share(%)"]
+            .map(str::to_owned)
+            .to_vec();
+        header.extend(self.score_headers());
+        let mut rows = vec![header];
+        let totals = self.objects_total();
+        for (b, frames) in totals.iter().enumerate() {
+            let label = if b + 1 == OBJECT_BUCKETS {
+                format!("{b}+")
+            } else {
+                b.to_string()
+            };
+            let share = (self.frames_evaluated > 0).then_some(self.objects_per_frame[b]);
+            let mut line = vec![label, frames.to_string(), pct(share)];
+            line.extend(self.score_cells(|m| Some(m.by_objects[b].score)));
+            rows.push(line);
+        }
+        let share = (self.frames_evaluated > 0).then_some(1.0);
+        let mut all = vec![
+            "All".to_owned(),
+            self.frames_evaluated.to_string(),
+            pct(share),
+        ];
+        all.extend(self.score_cells(|m| Some(m.overall)));
+        rows.push(all);
+        format!(
+            "Table 3. Accuracy per number of landmarks in the image (%).\n{}",
+            align(&rows)
+        )
+    }
+
+    /// Frame counts, landmarks per frame and each method's overall accuracy and accuracy-n.
+    pub fn overall_text(&self) -> String {
+        let shares: Vec<String> = (0..OBJECT_BUCKETS)
+            .map(|b| {
+                let plus = if b + 1 == OBJECT_BUCKETS { "+" } else { "" };
+                let share = (self.frames_evaluated > 0).then_some(self.objects_per_frame[b]);
+                format!("{b}{plus}: {}", pct(share))
+            })
+            .collect();
+        let mut rows = vec![
+            ["Method", "Accuracy(%)", "Accuracy-n(%)"]
+                .map(str::to_owned)
+                .to_vec(),
+        ];
+        for m in &self.methods {
+            rows.push(vec![
+                m.name.clone(),
+                pct(m.overall.accuracy()),
+                pct(m.overall.accuracy_n()),
+            ]);
+        }
+        format!(
+            "Frames: {}, evaluated: {}\nLandmarks per frame (%): {}\n{}",
+            self.frames,
+            self.frames_evaluated,
+            shares.join("  "),
+            align(&rows)
+        )
+    }
+
+    /// Column headers "<m>(%)" for every method, then "<m>-n(%)" for every method.
+    fn score_headers(&self) -> Vec<String> {
+        let plain = self.methods.iter().map(|m| format!("{}(%)", m.name));
+        let n = self.methods.iter().map(|m| format!("{}-n(%)", m.name));
+        plain.chain(n).collect()
+    }
+
+    /// Cells matching [`Report::score_headers`] for the score `pick` selects from each method.
+    fn score_cells(&self, pick: impl Fn(&MethodReport) -> Option<Score>) -> Vec<String> {
+        let scores: Vec<Option<Score>> = self.methods.iter().map(pick).collect();
+        let plain = scores.iter().map(|s| pct(s.and_then(|s| s.accuracy())));
+        let n = scores.iter().map(|s| pct(s.and_then(|s| s.accuracy_n())));
+        plain.chain(n).collect()
+    }
+}
+
+/// A fraction as a percentage with one decimal, or "-".
+fn pct(value: Option<f64>) -> String {
+    value.map_or_else(|| "-".to_owned(), |v| format!("{:.1}", v * 100.0))
+}
+
+/// Lays out `rows` (the first is the header) in columns two spaces apart: the first column
+/// left-aligned, the others right-aligned; one line per row, each ending in a newline.
+fn align(rows: &[Vec<String>]) -> String {
+    let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let mut widths = vec![0; columns];
+    for row in rows {
+        for (w, cell) in widths.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for row in rows {
+        let mut line = String::new();
+        for (k, (cell, &w)) in row.iter().zip(&widths).enumerate() {
+            if k == 0 {
+                line.push_str(&format!("{cell:<w$}"));
+            } else {
+                line.push_str(&format!("  {cell:>w$}"));
+            }
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::sample_report;
+    use super::super::{Evaluation, RegionSet};
+
+    #[test]
+    fn table1_aligned() {
+        let r = sample_report();
+        let t = r.table1_text("pp").expect("pp");
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 5); // title, header, 3 regions
+        assert!(lines[0].contains("pp"));
+        assert!(lines[1].starts_with("true\\output"));
+        assert!(lines[1].contains("none"));
+        // R2 row: 25 % everywhere, 4 frames.
+        assert_eq!(
+            lines[3].split_whitespace().collect::<Vec<_>>(),
+            ["R2", "25.0", "25.0", "25.0", "25.0", "4"]
+        );
+        // Every data line is as long as the header (right-aligned last column).
+        for line in &lines[2..] {
+            assert_eq!(line.len(), lines[1].len());
+        }
+        assert!(r.table1_text("nope").is_none());
+    }
+
+    #[test]
+    fn table2_rows() {
+        let t = sample_report().table2_text();
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 6); // title, header, 3 regions, All
+        assert_eq!(
+            lines[1].split_whitespace().collect::<Vec<_>>(),
+            [
+                "Region", "#im", "0", "1", "2", "3+", "pp(%)", "pqs(%)", "pp-n(%)", "pqs-n(%)"
+            ]
+        );
+        assert_eq!(
+            lines[3].split_whitespace().collect::<Vec<_>>(),
+            [
+                "R2", "4", "0", "1", "1", "2", "25.0", "50.0", "75.0", "75.0"
+            ]
+        );
+        assert_eq!(
+            lines[5].split_whitespace().collect::<Vec<_>>(),
+            [
+                "All", "9", "1", "3", "3", "2", "33.3", "55.6", "66.7", "88.9"
+            ]
+        );
+    }
+
+    #[test]
+    fn table3_rows() {
+        let t = sample_report().table3_text();
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 7);
+        assert_eq!(
+            lines[3].split_whitespace().collect::<Vec<_>>(),
+            ["1", "3", "33.3", "0.0", "33.3", "0.0", "66.7"]
+        );
+        assert!(lines[5].starts_with("3+"));
+    }
+
+    #[test]
+    fn overall_and_empty_buckets() {
+        let t = sample_report().overall_text();
+        assert!(t.starts_with("Frames: 10, evaluated: 9\n"));
+        let pqs = t.lines().find(|l| l.starts_with("pqs")).expect("pqs line");
+        assert_eq!(
+            pqs.split_whitespace().collect::<Vec<_>>(),
+            ["pqs", "55.6", "88.9"]
+        );
+
+        let regions = RegionSet {
+            ids: vec!["A".into()],
+            neighbours: vec![],
+        };
+        let r = Evaluation::new(regions, &["m"]).report();
+        let t3 = r.table3_text();
+        assert_eq!(
+            t3.lines()
+                .nth(2)
+                .map(|l| l.split_whitespace().collect::<Vec<_>>()),
+            Some(vec!["0", "0", "-", "-", "-"])
+        );
+        assert_eq!(
+            r.table2_text()
+                .lines()
+                .nth(2)
+                .map(|l| l.split_whitespace().collect::<Vec<_>>()),
+            Some(vec!["A", "0", "0", "0", "0", "0", "-", "-"])
+        );
+        assert!(r.overall_text().contains("0: -"));
+    }
+}

@@ -1,0 +1,471 @@
+//! The PQS Bayes filter (Algorithm 1) and its better modes.
+
+use roc_core::{PairRelation, Predicate, QualitativeMap, rule_of};
+
+use crate::graph::RegionGraph;
+use crate::models::{ConfusionModel, ImageModel, TransitionModel};
+use crate::observation::Observation;
+use crate::pp::{Evidence, perceptual_procedure};
+
+/// How a frame's observation becomes a likelihood over regions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EvidenceModel {
+    /// The paper: PP's argmax (tie set) through the Gaussian image model P(E|S).
+    Argmax,
+    /// The likelihood of every region from all observed relations (relation confusion).
+    Soft,
+}
+
+/// How far the robot moved between frames, for the transition model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MotionModel {
+    /// A steady nominal speed (the paper's assumption).
+    Nominal,
+    /// The odometry distance since the last frame when given, else nominal.
+    Odometry,
+}
+
+/// Parameters of the filter; `Default` is paper mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterOptions {
+    /// Evidence model.
+    pub evidence: EvidenceModel,
+    /// Motion model.
+    pub motion: MotionModel,
+    /// σ of the image model, in hops between regions.
+    pub sigma: f64,
+    /// Share of leaving mass passed on to second neighbours.
+    pub second_ring: f64,
+    /// Nominal distance travelled per frame, m (0.3 m/s at 30 Hz = 0.01 m).
+    pub nominal_step: f64,
+    /// Mass mixed back uniformly after every update (kidnapped-robot recovery); 0 = off.
+    pub recovery: f64,
+    /// Probability that soft evidence sees a relation as it is.
+    pub p_correct: f64,
+    /// Per ROC-neighbourhood step, how much likelier a confusion is than one step further.
+    pub confusion_decay: f64,
+}
+
+impl Default for FilterOptions {
+    fn default() -> Self {
+        FilterOptions {
+            evidence: EvidenceModel::Argmax,
+            motion: MotionModel::Nominal,
+            sigma: 1.0,
+            second_ring: 0.1,
+            nominal_step: 0.01,
+            recovery: 0.0,
+            p_correct: 0.85,
+            confusion_decay: 0.25,
+        }
+    }
+}
+
+/// The named modes compared in reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Algorithm 1 as published.
+    Paper,
+    /// Soft evidence.
+    Soft,
+    /// Paper mode with odometry-aware transitions.
+    Odometry,
+    /// Paper mode with kidnapped-robot recovery.
+    Recovery,
+    /// Soft evidence, odometry and recovery together.
+    Best,
+}
+
+impl Mode {
+    /// All modes, paper first.
+    pub const ALL: [Mode; 5] = [
+        Mode::Paper,
+        Mode::Soft,
+        Mode::Odometry,
+        Mode::Recovery,
+        Mode::Best,
+    ];
+
+    /// The mode's name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Paper => "pqs",
+            Mode::Soft => "soft",
+            Mode::Odometry => "odometry",
+            Mode::Recovery => "recovery",
+            Mode::Best => "best",
+        }
+    }
+
+    /// Parses a name of [`Mode::name`] (`paper` is accepted for `pqs`).
+    pub fn from_name(s: &str) -> Option<Mode> {
+        match s {
+            "paper" | "pqs" => Some(Mode::Paper),
+            "soft" => Some(Mode::Soft),
+            "odometry" => Some(Mode::Odometry),
+            "recovery" => Some(Mode::Recovery),
+            "best" => Some(Mode::Best),
+            _ => None,
+        }
+    }
+
+    /// The options of the mode.
+    pub fn options(self) -> FilterOptions {
+        let paper = FilterOptions::default();
+        match self {
+            Mode::Paper => paper,
+            Mode::Soft => FilterOptions {
+                evidence: EvidenceModel::Soft,
+                ..paper
+            },
+            Mode::Odometry => FilterOptions {
+                motion: MotionModel::Odometry,
+                ..paper
+            },
+            Mode::Recovery => FilterOptions {
+                recovery: 1e-3,
+                ..paper
+            },
+            Mode::Best => FilterOptions {
+                evidence: EvidenceModel::Soft,
+                motion: MotionModel::Odometry,
+                recovery: 1e-3,
+                ..paper
+            },
+        }
+    }
+}
+
+/// A Bayes filter over the mapped regions of a qualitative map.
+#[derive(Debug, Clone)]
+pub struct Filter {
+    options: FilterOptions,
+    signatures: Vec<Vec<PairRelation>>,
+    rules: Vec<Vec<Predicate>>,
+    image: ImageModel,
+    transitions: TransitionModel,
+    confusion: ConfusionModel,
+    belief: Vec<f64>,
+    scratch: Vec<f64>,
+    likelihood: Vec<f64>,
+    /// Leave probabilities for the step length `leave_for` (recomputed when it changes).
+    leave: Vec<f64>,
+    leave_for: f64,
+    /// Small maps: the transition matrix for `leave_for`, dense, row i = from region i.
+    dense_transitions: Vec<f64>,
+}
+
+/// Maps up to this many regions predict with a dense matrix (contiguous, vectorised rows).
+const DENSE_PREDICT_MAX: usize = 256;
+
+/// What one update did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResult {
+    /// PP's evidence (argmax tie set), if any.
+    pub evidence: Option<Evidence>,
+    /// The most probable region after the update.
+    pub best: usize,
+    /// True when the likelihood was unusable (all zero or not finite) and the prediction kept.
+    pub likelihood_ignored: bool,
+}
+
+impl Filter {
+    /// A filter over the mapped regions of `qmap`.
+    pub fn new(qmap: &QualitativeMap, options: FilterOptions) -> Filter {
+        let signatures: Vec<Vec<PairRelation>> = qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| r.signature.clone())
+            .collect();
+        Filter::with_graph(&RegionGraph::from_map(qmap), signatures, options)
+    }
+
+    /// A filter over any region graph; `signatures[i]` is region i's signature (may be empty
+    /// for synthetic graphs, which then take likelihoods through [`Filter::update_likelihood`]).
+    pub fn with_graph(
+        graph: &RegionGraph,
+        signatures: Vec<Vec<PairRelation>>,
+        options: FilterOptions,
+    ) -> Filter {
+        let n = graph.len().max(1);
+        let rules = signatures.iter().map(|s| rule_of(s)).collect();
+        Filter {
+            image: ImageModel::new(graph, options.sigma),
+            transitions: TransitionModel::new(graph, options.second_ring),
+            confusion: ConfusionModel::from_neighbourhood(
+                options.p_correct,
+                options.confusion_decay,
+            ),
+            options,
+            signatures,
+            rules,
+            belief: vec![1.0 / n as f64; graph.len()],
+            scratch: vec![0.0; graph.len()],
+            likelihood: vec![0.0; graph.len()],
+            leave: Vec::new(),
+            leave_for: f64::NAN,
+            dense_transitions: Vec::new(),
+        }
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> FilterOptions {
+        self.options
+    }
+
+    /// The belief over regions (sums to 1).
+    pub fn belief(&self) -> &[f64] {
+        &self.belief
+    }
+
+    /// The most probable region (lowest index on ties).
+    pub fn best(&self) -> usize {
+        let mut best = 0;
+        for (i, &b) in self.belief.iter().enumerate() {
+            if b > self.belief[best] {
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// Back to the uniform belief.
+    pub fn reset(&mut self) {
+        let n = self.belief.len().max(1) as f64;
+        self.belief.fill(1.0 / n);
+    }
+
+    /// The rules PP scores (`rules()[i]` for region i).
+    pub fn rules(&self) -> &[Vec<Predicate>] {
+        &self.rules
+    }
+
+    /// Prediction (Algorithm 1, line 6): `distance` is the odometry distance since the last
+    /// step (m) if known; used only in [`MotionModel::Odometry`].
+    pub fn predict(&mut self, distance: Option<f64>) {
+        let step = match (self.options.motion, distance) {
+            (MotionModel::Odometry, Some(d)) if d.is_finite() && d >= 0.0 => d,
+            _ => self.options.nominal_step,
+        };
+        let n = self.belief.len();
+        if step != self.leave_for {
+            self.transitions.leave_probabilities(step, &mut self.leave);
+            self.leave_for = step;
+            self.dense_transitions.clear();
+            if n <= DENSE_PREDICT_MAX {
+                self.dense_transitions.resize(n * n, 0.0);
+                for (i, row) in self.dense_transitions.chunks_exact_mut(n).enumerate() {
+                    let mut e = vec![0.0; n];
+                    e[i] = 1.0;
+                    self.transitions.predict_with(&e, &self.leave, row);
+                }
+            }
+        }
+        if self.dense_transitions.is_empty() {
+            self.transitions
+                .predict_with(&self.belief, &self.leave, &mut self.scratch);
+        } else {
+            self.scratch.fill(0.0);
+            for (row, &b) in self.dense_transitions.chunks_exact(n).zip(&self.belief) {
+                for (o, t) in self.scratch.iter_mut().zip(row) {
+                    *o += b * t;
+                }
+            }
+        }
+        std::mem::swap(&mut self.belief, &mut self.scratch);
+        self.normalise_or_reset();
+    }
+
+    /// Measurement update (Algorithm 1, lines 3–5) with one frame's observation. No observed
+    /// pair: no evidence, the belief stays the prediction.
+    pub fn update(&mut self, observation: &Observation) -> StepResult {
+        let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), observation);
+        let mut ignored = false;
+        match self.options.evidence {
+            EvidenceModel::Argmax => {
+                if let Some(e) = &evidence {
+                    ignored = !self.apply_evidence(&e.regions);
+                }
+            }
+            EvidenceModel::Soft => {
+                if observation.has_pairs() && self.signatures.len() == self.belief.len() {
+                    let mut l = std::mem::take(&mut self.likelihood);
+                    let lls: Vec<f64> = self
+                        .signatures
+                        .iter()
+                        .map(|s| self.confusion.log_likelihood(s, observation))
+                        .collect();
+                    let max = lls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    for (o, ll) in l.iter_mut().zip(&lls) {
+                        *o = (ll - max).exp();
+                    }
+                    ignored = !self.apply(&l);
+                    self.likelihood = l;
+                }
+            }
+        }
+        self.mix_recovery();
+        StepResult {
+            evidence,
+            best: self.best(),
+            likelihood_ignored: ignored,
+        }
+    }
+
+    /// Measurement update with PP's evidence (a tie set of regions) through the image model:
+    /// Algorithm 1, line 4. Returns false when the evidence was unusable.
+    pub fn update_evidence(&mut self, evidence: &[usize]) -> bool {
+        let applied = self.apply_evidence(evidence);
+        self.mix_recovery();
+        applied
+    }
+
+    fn apply_evidence(&mut self, evidence: &[usize]) -> bool {
+        if let [e] = evidence
+            && let Some(l) = self.image.dense_likelihood(*e)
+        {
+            return apply_positive(&mut self.belief, &mut self.scratch, l);
+        }
+        self.image.likelihood(evidence, &mut self.likelihood);
+        apply_positive(&mut self.belief, &mut self.scratch, &self.likelihood)
+    }
+
+    /// The transition model (benchmarks, exports).
+    pub fn transitions(&self) -> &TransitionModel {
+        &self.transitions
+    }
+
+    /// The likelihood the image model gives evidence `evidence` (benchmarks, exports).
+    pub fn evidence_likelihood(&self, evidence: &[usize]) -> Vec<f64> {
+        let mut l = vec![0.0; self.belief.len()];
+        self.image.likelihood(evidence, &mut l);
+        l
+    }
+
+    /// Measurement update with a likelihood given directly (one value per region). Values
+    /// that are negative or not finite count as 0; an all-zero likelihood is ignored.
+    pub fn update_likelihood(&mut self, likelihood: &[f64]) -> bool {
+        let applied = self.apply(likelihood);
+        self.mix_recovery();
+        applied
+    }
+
+    fn apply(&mut self, likelihood: &[f64]) -> bool {
+        let clean = |l: f64| if l.is_finite() && l > 0.0 { l } else { 0.0 };
+        // Scale by the largest value first so neither products nor sums overflow.
+        let max = likelihood.iter().copied().map(clean).fold(0.0, f64::max);
+        if max <= 0.0 || likelihood.len() != self.belief.len() {
+            return false;
+        }
+        let scale = 1.0 / max;
+        let mut total = 0.0;
+        for (s, (&b, &l)) in self
+            .scratch
+            .iter_mut()
+            .zip(self.belief.iter().zip(likelihood))
+        {
+            *s = b * (clean(l) * scale);
+            total += *s;
+        }
+        // A posterior that underflows says the evidence contradicts everything we believe:
+        // keep the prediction rather than divide by (almost) nothing.
+        if !(total.is_finite() && total > 1e-250) {
+            return false;
+        }
+        let inv = 1.0 / total;
+        for (b, s) in self.belief.iter_mut().zip(&self.scratch) {
+            *b = s * inv;
+        }
+        true
+    }
+
+    fn mix_recovery(&mut self) {
+        let eps = self.options.recovery;
+        if eps > 0.0 {
+            let floor = eps / self.belief.len().max(1) as f64;
+            for b in &mut self.belief {
+                *b = (1.0 - eps) * *b + floor;
+            }
+        }
+    }
+
+    fn normalise_or_reset(&mut self) {
+        let total: f64 = self.belief.iter().sum();
+        if total.is_finite() && total > 0.0 {
+            let inv = 1.0 / total;
+            self.belief.iter_mut().for_each(|b| *b *= inv);
+        } else {
+            self.reset();
+        }
+    }
+}
+
+/// Bayes update with a likelihood known to be finite and positive (the image model's):
+/// `belief ← belief · likelihood / Σ`. False, and the belief unchanged, if it underflows.
+fn apply_positive(belief: &mut [f64], scratch: &mut [f64], likelihood: &[f64]) -> bool {
+    if likelihood.len() != belief.len() {
+        return false;
+    }
+    let mut total = 0.0;
+    for (s, (&b, &l)) in scratch.iter_mut().zip(belief.iter().zip(likelihood)) {
+        *s = b * l;
+        total += *s;
+    }
+    if !(total.is_finite() && total > 1e-250) {
+        return false;
+    }
+    let inv = 1.0 / total;
+    for (b, s) in belief.iter_mut().zip(scratch.iter()) {
+        *b = s * inv;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain() -> RegionGraph {
+        RegionGraph {
+            areas: vec![1.0, 4.0, 1.0],
+            neighbours: vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]],
+        }
+    }
+
+    #[test]
+    fn hand_computed_step_on_three_regions() {
+        let opts = FilterOptions {
+            second_ring: 0.0,
+            nominal_step: 0.5,
+            ..FilterOptions::default()
+        };
+        let mut f = Filter::with_graph(&chain(), vec![Vec::new(); 3], opts);
+        assert_eq!(f.belief(), &[1.0 / 3.0; 3]);
+        // Update with likelihood (0.5, 0.25, 0.25): posterior ∝ (0.5, 0.25, 0.25).
+        assert!(f.update_likelihood(&[0.5, 0.25, 0.25]));
+        assert!((f.belief()[0] - 0.5).abs() < 1e-12 && (f.belief()[1] - 0.25).abs() < 1e-12);
+        // Predict 0.5 m: A keeps e^(−0.5/π) of its mass, passes the rest to B; B passes
+        // (1 − e^(−0.25/π))/2 to each side; C passes to B.
+        f.predict(None);
+        let (la, lb) = (
+            1.0 - (-0.5 / std::f64::consts::PI).exp(),
+            1.0 - (-0.25 / std::f64::consts::PI).exp(),
+        );
+        let want = [
+            0.5 * (1.0 - la) + 0.25 * lb / 2.0,
+            0.25 * (1.0 - lb) + 0.5 * la + 0.25 * la,
+            0.25 * (1.0 - la) + 0.25 * lb / 2.0,
+        ];
+        for (b, w) in f.belief().iter().zip(want) {
+            assert!((b - w).abs() < 1e-12, "{:?} vs {want:?}", f.belief());
+        }
+        assert_eq!(f.best(), 0);
+    }
+
+    #[test]
+    fn all_zero_likelihood_is_ignored() {
+        let mut f = Filter::with_graph(&chain(), vec![Vec::new(); 3], FilterOptions::default());
+        assert!(!f.update_likelihood(&[0.0, f64::NAN, -1.0]));
+        assert_eq!(f.belief(), &[1.0 / 3.0; 3]);
+    }
+}

@@ -1,0 +1,424 @@
+//! The filter's models: the image model P(E|S) of the paper (a discretised Gaussian over
+//! graph distance), the sparse transition model P(S'|S), and the relation-confusion model
+//! of soft evidence.
+
+use roc_core::neighbourhood::occlusion_distance;
+use roc_core::{Depth, PairRelation, Side};
+
+use crate::graph::RegionGraph;
+use crate::observation::Observation;
+
+/// P(E = e | S = i) ∝ exp(−d(i, e)² / 2σ²), d in hops, truncated at `3σ` hops (beyond it the
+/// value of the first hop past the cut), rows normalised over e.
+#[derive(Debug, Clone)]
+pub struct ImageModel {
+    /// Per evidence region e: `(state i, unnormalised g(d(i, e)) − floor)` for i within the cut.
+    balls: Vec<Vec<(u32, f64)>>,
+    /// g beyond the cut.
+    floor: f64,
+    /// Per state i: 1 / Σ_e g(d(i, e)).
+    inv_row_sum: Vec<f64>,
+    /// For small maps, every evidence's likelihood vector precomputed: `dense[e·N + i]`.
+    dense: Option<Vec<f64>>,
+}
+
+/// Maps up to this many regions keep the image model as a dense N × N table.
+const DENSE_IMAGE_MODEL_MAX: usize = 1024;
+
+impl ImageModel {
+    /// Builds the model for σ (hops, > 0).
+    pub fn new(graph: &RegionGraph, sigma: f64) -> ImageModel {
+        let sigma = if sigma.is_finite() && sigma > 0.0 {
+            sigma
+        } else {
+            1.0
+        };
+        let cut = (3.0 * sigma).ceil() as u32;
+        let g = |d: u32| (-((d * d) as f64) / (2.0 * sigma * sigma)).exp();
+        let floor = g(cut + 1);
+        let n = graph.len();
+        let balls: Vec<Vec<(u32, f64)>> = (0..n)
+            .map(|e| {
+                graph
+                    .ball(e, cut)
+                    .into_iter()
+                    .map(|(i, d)| (i as u32, g(d) - floor))
+                    .collect()
+            })
+            .collect();
+        // The graph is undirected, so d(i, e) = d(e, i): row sums from the same balls.
+        let mut row = vec![floor * n as f64; n];
+        for ball in &balls {
+            for &(i, w) in ball {
+                row[i as usize] += w;
+            }
+        }
+        let mut model = ImageModel {
+            balls,
+            floor,
+            inv_row_sum: row.into_iter().map(|s| 1.0 / s).collect(),
+            dense: None,
+        };
+        if n <= DENSE_IMAGE_MODEL_MAX {
+            let mut dense = vec![0.0; n * n];
+            for e in 0..n {
+                model.likelihood(&[e], &mut dense[e * n..(e + 1) * n]);
+            }
+            model.dense = Some(dense);
+        }
+        model
+    }
+
+    /// The likelihood vector of a single evidence region, when the model is dense.
+    pub fn dense_likelihood(&self, evidence: usize) -> Option<&[f64]> {
+        let n = self.inv_row_sum.len();
+        self.dense
+            .as_ref()
+            .and_then(|d| d.get(evidence * n..(evidence + 1) * n))
+    }
+
+    /// Writes P(E | S = i) for every state i into `out`, for evidence = the tie set `evidence`
+    /// (the mean of the likelihoods of its members).
+    pub fn likelihood(&self, evidence: &[usize], out: &mut [f64]) {
+        let m = evidence.len().max(1) as f64;
+        for (o, inv) in out.iter_mut().zip(&self.inv_row_sum) {
+            *o = self.floor * inv;
+        }
+        for &e in evidence {
+            if let Some(ball) = self.balls.get(e) {
+                for &(i, w) in ball {
+                    out[i as usize] += w / m * self.inv_row_sum[i as usize];
+                }
+            }
+        }
+    }
+}
+
+/// P(S' | S) from the map: a region is left at a rate proportional to its perimeter over its
+/// area per metre travelled (the larger the region, the likelier to stay); leaving mass goes
+/// to neighbours in proportion to the shared boundary, and a share `second_ring` of it on to
+/// their neighbours (graceful decay to farther regions). Rows sum to 1 by construction. A step
+/// costs O(N · degree²) at most, O(N · degree) for the first ring.
+#[derive(Debug, Clone)]
+pub struct TransitionModel {
+    /// Per region: leaving rate per metre travelled, 1/m.
+    rate: Vec<f64>,
+    /// CSR rows: where the leaving mass of region i goes (shares sum to 1 per row).
+    row_start: Vec<u32>,
+    cols: Vec<u32>,
+    shares: Vec<f64>,
+}
+
+impl TransitionModel {
+    /// Builds the model; `second_ring` in `[0, 1)` is the share of leaving mass passed one
+    /// region further.
+    pub fn new(graph: &RegionGraph, second_ring: f64) -> TransitionModel {
+        let n = graph.len();
+        let second_ring = second_ring.clamp(0.0, 0.99);
+        let rate = (0..n)
+            .map(|i| {
+                let a = graph.areas[i].max(1e-6);
+                graph.perimeter(i) / (std::f64::consts::PI * a)
+            })
+            .collect();
+        let (mut row_start, mut cols, mut shares) = (vec![0u32], Vec::new(), Vec::new());
+        let mut acc: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+        for i in 0..n {
+            acc.clear();
+            let first = &graph.neighbours[i];
+            let total: f64 = first.iter().map(|(_, l)| l).sum();
+            if total > 0.0 {
+                for &(j, l) in first {
+                    let p = l / total;
+                    *acc.entry(j).or_default() += (1.0 - second_ring) * p;
+                    let second = &graph.neighbours[j];
+                    let t2: f64 = second.iter().filter(|(k, _)| *k != i).map(|(_, l)| l).sum();
+                    if t2 > 0.0 {
+                        for &(k, l2) in second.iter().filter(|(k, _)| *k != i) {
+                            *acc.entry(k).or_default() += second_ring * p * l2 / t2;
+                        }
+                    } else {
+                        *acc.entry(j).or_default() += second_ring * p;
+                    }
+                }
+            }
+            for (&j, &p) in &acc {
+                cols.push(j as u32);
+                shares.push(p);
+            }
+            row_start.push(cols.len() as u32);
+        }
+        TransitionModel {
+            rate,
+            row_start,
+            cols,
+            shares,
+        }
+    }
+
+    /// Number of states.
+    pub fn len(&self) -> usize {
+        self.rate.len()
+    }
+
+    /// True when there are no states.
+    pub fn is_empty(&self) -> bool {
+        self.rate.is_empty()
+    }
+
+    /// The probability of leaving region i while travelling `distance` m.
+    pub fn leave_probability(&self, i: usize, distance: f64) -> f64 {
+        1.0 - (-self.rate[i] * distance.max(0.0)).exp()
+    }
+
+    /// Per region, the probability of leaving it over `distance` m (0 for isolated regions).
+    pub fn leave_probabilities(&self, distance: f64, out: &mut Vec<f64>) {
+        let d = distance.max(0.0);
+        out.clear();
+        out.extend((0..self.rate.len()).map(|i| {
+            if self.row_start[i] == self.row_start[i + 1] {
+                0.0
+            } else {
+                1.0 - (-self.rate[i] * d).exp()
+            }
+        }));
+    }
+
+    /// Prediction: `out = Tᵀ · belief` for a step of `distance` metres.
+    pub fn predict(&self, belief: &[f64], distance: f64, out: &mut [f64]) {
+        let mut leave = Vec::new();
+        self.leave_probabilities(distance, &mut leave);
+        self.predict_with(belief, &leave, out);
+    }
+
+    /// Prediction with leave probabilities from [`TransitionModel::leave_probabilities`]
+    /// (cached by the filter while the step length does not change).
+    pub fn predict_with(&self, belief: &[f64], leave: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for i in 0..self.rate.len() {
+            let b = belief[i];
+            if b == 0.0 {
+                continue;
+            }
+            let (s, e) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
+            let leave = leave[i];
+            out[i] += (1.0 - leave) * b;
+            let moving = leave * b;
+            for k in s..e {
+                out[self.cols[k] as usize] += moving * self.shares[k];
+            }
+        }
+    }
+
+    /// The non-zero entries `(from, to, probability)` for a step of `distance` m (benchmarks).
+    pub fn triplets(&self, distance: f64) -> Vec<(usize, usize, f64)> {
+        let mut out = Vec::with_capacity(self.rate.len() + self.cols.len());
+        for i in 0..self.rate.len() {
+            let (s, e) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
+            let leave = if s == e {
+                0.0
+            } else {
+                self.leave_probability(i, distance)
+            };
+            out.push((i, i, 1.0 - leave));
+            out.extend((s..e).map(|k| (i, self.cols[k] as usize, leave * self.shares[k])));
+        }
+        out
+    }
+
+    /// The transition matrix as dense rows (tests and the NumPy benchmark).
+    pub fn dense(&self, distance: f64) -> Vec<Vec<f64>> {
+        let n = self.len();
+        (0..n)
+            .map(|i| {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                let mut out = vec![0.0; n];
+                self.predict(&e, distance, &mut out);
+                out
+            })
+            .collect()
+    }
+}
+
+/// P(observed relation | true relation) for soft evidence: each part of a pair's relation is
+/// seen as its true value with probability `p_correct`, and otherwise spread over the other
+/// values in proportion to `decay^(steps in the ROC neighbourhood)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfusionModel {
+    /// log P(observed occlusion code | true occlusion code), 14 × 14.
+    pub occlusion: Vec<[f64; 14]>,
+    /// log P(observed side | true side), 3 × 3 (Left, Right, NonLeftRight).
+    pub side: [[f64; 3]; 3],
+    /// log P(observed depth | true depth), 3 × 3 (Closer, Further, NonCloserFurther).
+    pub depth: [[f64; 3]; 3],
+}
+
+impl ConfusionModel {
+    /// The model from the neighbourhood: `p_correct` in (0, 1), `decay` in (0, 1).
+    pub fn from_neighbourhood(p_correct: f64, decay: f64) -> ConfusionModel {
+        let occ: Vec<roc_core::Occlusion> = roc_core::Occlusion::all().collect();
+        let occlusion = occ
+            .iter()
+            .map(|&t| {
+                let w: Vec<f64> = occ
+                    .iter()
+                    .map(|&o| {
+                        if o == t {
+                            0.0
+                        } else {
+                            decay.powi(occlusion_distance(t, o) as i32)
+                        }
+                    })
+                    .collect();
+                let total: f64 = w.iter().sum();
+                let mut row = [0.0; 14];
+                for (k, &o) in occ.iter().enumerate() {
+                    let p = if o == t {
+                        p_correct
+                    } else {
+                        (1.0 - p_correct) * w[k] / total
+                    };
+                    row[k] = p.max(1e-300).ln();
+                }
+                row
+            })
+            .collect();
+        let three = |mid: usize| {
+            let mut m = [[0.0; 3]; 3];
+            for (t, row) in m.iter_mut().enumerate() {
+                for (o, v) in row.iter_mut().enumerate() {
+                    let steps = if t == o {
+                        0
+                    } else if t == mid || o == mid {
+                        1
+                    } else {
+                        2
+                    };
+                    let others: f64 = (0..3)
+                        .filter(|&k| k != t)
+                        .map(|k| decay.powi(if t == mid || k == mid { 1 } else { 2 }))
+                        .sum();
+                    let p = if steps == 0 {
+                        p_correct
+                    } else {
+                        (1.0 - p_correct) * decay.powi(steps) / others
+                    };
+                    *v = p.ln();
+                }
+            }
+            m
+        };
+        ConfusionModel {
+            occlusion,
+            side: three(2),
+            depth: three(2),
+        }
+    }
+
+    /// log P(observation | region with this signature): a sum over what was observed.
+    pub fn log_likelihood(&self, signature: &[PairRelation], observation: &Observation) -> f64 {
+        let mut ll = 0.0;
+        for (t, o) in signature.iter().zip(&observation.pairs) {
+            let Some(o) = o else { continue };
+            if let Some(occ) = o.occlusion {
+                ll += self.occlusion[t.occlusion.code() as usize][occ.code() as usize];
+            }
+            if t.occlusion.name().is_total() {
+                // The hidden body's bearing and depth are not observed in these regions.
+                continue;
+            }
+            if let Some(s) = o.side {
+                ll += self.side[side_index(t.side)][side_index(s)];
+            }
+            if let Some(d) = o.depth {
+                ll += self.depth[depth_index(t.depth)][depth_index(d)];
+            }
+        }
+        ll
+    }
+}
+
+fn side_index(s: Side) -> usize {
+    match s {
+        Side::Left => 0,
+        Side::Right => 1,
+        Side::NonLeftRight => 2,
+    }
+}
+
+fn depth_index(d: Depth) -> usize {
+    match d {
+        Depth::Closer => 0,
+        Depth::Further => 1,
+        Depth::NonCloserFurther => 2,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regions A (1 m²) – B (4 m²) – C (1 m²) in a chain; boundaries of 1 m.
+    fn chain() -> RegionGraph {
+        RegionGraph {
+            areas: vec![1.0, 4.0, 1.0],
+            neighbours: vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]],
+        }
+    }
+
+    #[test]
+    fn transition_step_by_hand() {
+        let t = TransitionModel::new(&chain(), 0.0);
+        // Rates: A 1/π, B 2/(4π), C 1/π per metre. Over 0.5 m: leave A = 1 − e^(−0.5/π).
+        let la = 1.0 - (-0.5 / std::f64::consts::PI).exp();
+        let lb = 1.0 - (-0.5 * 2.0 / (4.0 * std::f64::consts::PI)).exp();
+        let mut out = [0.0; 3];
+        t.predict(&[1.0, 0.0, 0.0], 0.5, &mut out);
+        assert!(
+            (out[0] - (1.0 - la)).abs() < 1e-12 && (out[1] - la).abs() < 1e-12 && out[2] == 0.0
+        );
+        t.predict(&[0.0, 1.0, 0.0], 0.5, &mut out);
+        assert!((out[1] - (1.0 - lb)).abs() < 1e-12);
+        assert!((out[0] - lb / 2.0).abs() < 1e-12 && (out[2] - lb / 2.0).abs() < 1e-12);
+        // Larger regions are left less often.
+        assert!(lb < la);
+        for row in t.dense(0.5) {
+            assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn second_ring_reaches_two_hops() {
+        let t = TransitionModel::new(&chain(), 0.2);
+        let mut out = [0.0; 3];
+        t.predict(&[1.0, 0.0, 0.0], 0.5, &mut out);
+        assert!(out[2] > 0.0);
+        assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn image_model_by_hand() {
+        let m = ImageModel::new(&chain(), 1.0);
+        let mut l = [0.0; 3];
+        m.likelihood(&[0], &mut l);
+        // Cut at 3 hops covers the chain: P(e=A|S=i) = g(d(i,A)) / Σ_e g(d(i,e)).
+        let g = |d: f64| (-(d * d) / 2.0).exp();
+        let row_a = g(0.0) + g(1.0) + g(2.0);
+        let row_b = g(1.0) + g(0.0) + g(1.0);
+        assert!((l[0] - 1.0 / row_a).abs() < 1e-12);
+        assert!((l[1] - g(1.0) / row_b).abs() < 1e-12);
+        assert!((l[2] - g(2.0) / row_a).abs() < 1e-12);
+    }
+
+    #[test]
+    fn confusion_rows_are_distributions() {
+        let c = ConfusionModel::from_neighbourhood(0.8, 0.3);
+        for row in &c.occlusion {
+            assert!((row.iter().map(|v| v.exp()).sum::<f64>() - 1.0).abs() < 1e-9);
+        }
+        for row in c.side.iter().chain(&c.depth) {
+            assert!((row.iter().map(|v| v.exp()).sum::<f64>() - 1.0).abs() < 1e-9);
+        }
+    }
+}

@@ -1,0 +1,57 @@
+//! What one frame says about the pairs of landmarks: the observed relations.
+
+use roc_core::{Depth, Occlusion, PairRelation, Side};
+
+/// The relations observed for one ordered pair `(x, y)` of map order; each part is `None`
+/// when the frame cannot tell it (no depth, an occluded bearing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PairObservation {
+    /// The occlusion relation.
+    pub occlusion: Option<Occlusion>,
+    /// Left/Right.
+    pub side: Option<Side>,
+    /// Closer/Further.
+    pub depth: Option<Depth>,
+}
+
+impl PairObservation {
+    /// How many of a rule's three predicates for this pair the observation satisfies.
+    pub fn satisfied(&self, rule: &PairRelation) -> u32 {
+        u32::from(self.occlusion == Some(rule.occlusion))
+            + u32::from(self.side == Some(rule.side))
+            + u32::from(self.depth == Some(rule.depth))
+    }
+}
+
+/// One frame's observation: per pair of [`roc_core::Map::pairs`], what was seen.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Observation {
+    /// Per map pair; `None` when the pair was not observed (a landmark missing).
+    pub pairs: Vec<Option<PairObservation>>,
+    /// Landmarks detected in the frame (valid, distinct).
+    pub landmarks_seen: usize,
+}
+
+impl Observation {
+    /// True when at least one pair was observed.
+    pub fn has_pairs(&self) -> bool {
+        self.pairs.iter().any(Option::is_some)
+    }
+
+    /// An observation of every pair exactly as `signature` says (tests, simulation).
+    pub fn from_signature(signature: &[PairRelation], landmarks_seen: usize) -> Observation {
+        Observation {
+            pairs: signature
+                .iter()
+                .map(|r| {
+                    Some(PairObservation {
+                        occlusion: Some(r.occlusion),
+                        side: Some(r.side),
+                        depth: Some(r.depth),
+                    })
+                })
+                .collect(),
+            landmarks_seen,
+        }
+    }
+}
