@@ -424,13 +424,7 @@ fn apply_positive(belief: &mut [f64], scratch: &mut [f64], likelihood: &[f64]) -
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn chain() -> RegionGraph {
-        RegionGraph {
-            areas: vec![1.0, 4.0, 1.0],
-            neighbours: vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]],
-        }
-    }
+    use crate::graph::chain;
 
     #[test]
     fn hand_computed_step_on_three_regions() {

@@ -100,3 +100,13 @@ impl RegionGraph {
         out
     }
 }
+
+/// Regions A (1 m²) – B (4 m²) – C (1 m²) in a chain, boundaries of 1 m: the hand-computed
+/// test fixture.
+#[cfg(test)]
+pub(crate) fn chain() -> RegionGraph {
+    RegionGraph {
+        areas: vec![1.0, 4.0, 1.0],
+        neighbours: vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]],
+    }
+}

@@ -358,14 +358,7 @@ fn depth_index(d: Depth) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Regions A (1 m²) – B (4 m²) – C (1 m²) in a chain; boundaries of 1 m.
-    fn chain() -> RegionGraph {
-        RegionGraph {
-            areas: vec![1.0, 4.0, 1.0],
-            neighbours: vec![vec![(1, 1.0)], vec![(0, 1.0), (2, 1.0)], vec![(1, 1.0)]],
-        }
-    }
+    use crate::graph::chain;
 
     #[test]
     fn transition_step_by_hand() {
