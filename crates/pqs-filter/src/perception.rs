@@ -345,16 +345,8 @@ impl Perceiver {
         let Some((narrow, _)) = self.expected_width(i, s) else {
             return false;
         };
-        if s.centred {
-            let half = if towards_left {
-                s.hi - s.bearing
-            } else {
-                s.bearing - s.lo
-            };
-            half < 0.5 * narrow - self.tau
-        } else {
-            s.hi - s.lo < narrow - self.tau
-        }
+        let (seen, expected) = facing_extent(s, towards_left, narrow);
+        seen < expected - self.tau
     }
 
     /// True when the visible part reaches as far as the landmark can extend on that side.
@@ -362,16 +354,8 @@ impl Perceiver {
         let Some((_, wide)) = self.expected_width(i, s) else {
             return true;
         };
-        if s.centred {
-            let half = if towards_left {
-                s.hi - s.bearing
-            } else {
-                s.bearing - s.lo
-            };
-            half >= 0.5 * wide - self.tau
-        } else {
-            s.hi - s.lo >= wide - self.tau
-        }
+        let (seen, expected) = facing_extent(s, towards_left, wide);
+        seen >= expected - self.tau
     }
 
     /// The narrowest and widest angular width of landmark i at its measured distance.
@@ -380,6 +364,24 @@ impl Perceiver {
         let (wn, ww) = self.widths[i];
         let ang = |w: f64| 2.0 * (0.5 * w / d.max(0.5 * w + 1e-3)).atan();
         Some((ang(wn), ang(ww)))
+    }
+}
+
+/// The visible extent to compare on the side facing the other landmark, and what a landmark
+/// of angular width `width` would show there: the half-extent from the centre bearing when a
+/// centre estimate exists, else the whole visible width.
+fn facing_extent(s: &Seen, towards_left: bool, width: f64) -> (f64, f64) {
+    if s.centred {
+        (
+            if towards_left {
+                s.hi - s.bearing
+            } else {
+                s.bearing - s.lo
+            },
+            0.5 * width,
+        )
+    } else {
+        (s.hi - s.lo, width)
     }
 }
 
