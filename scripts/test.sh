@@ -18,6 +18,19 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 step "cargo test"
 cargo test --workspace
 
+step "python: mcap-ros2-support decodes a simulated and an annotated log"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q mcap-ros2-support
+cargo build -q -p pqs-cli --bin pqs
+pylogs=$(mktemp -d)
+trap 'rm -rf "$pylogs"' EXIT
+target/debug/pqs simulate maps/three_boxes.toml -o "$pylogs/sim.mcap" --duration 20 --seed 11
+target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/null
+.venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
+.venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600
+
 step "benchmarks compile"
 cargo bench --workspace --no-run --quiet
 

@@ -1,6 +1,6 @@
 //! `pqs map …` and `pqs demo` through the built binary.
 
-use pqs_tests::{json, pqs, stderr, stdout, temp_dir};
+use pqs_tests::{json, pqs, stderr, temp_dir};
 use serde_json::Value;
 
 const THREE: &str = "maps/three_boxes.toml";
@@ -149,15 +149,6 @@ fn render_writes_an_svg_picture() {
         assert!(svg.contains(needle), "svg lacks {needle}");
     }
     assert!(svg.trim_end().ends_with("</svg>"));
-}
-
-#[test]
-fn demo_prints_the_embedded_maps_regions_and_rules() {
-    let o = pqs(&["demo"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
-    assert!(text.contains("three-boxes"));
-    assert!(text.contains("located(R1) \u{2190} "));
 }
 
 #[test]

@@ -19,8 +19,126 @@ pub enum Command {
     /// Inspect a map: its regions, relations seen from points, point location, a picture.
     #[command(subcommand)]
     Map(MapCommand),
-    /// Run the built-in demo on the embedded three-box map.
+    /// Simulate the paper's robot on a map and record a ROS 2 MCAP log.
+    Simulate(SimulateArgs),
+    /// Run PQS over a recorded ROS 2 MCAP log and report how well the robot was localised.
+    Replay(ReplayArgs),
+    /// The paper's experiment: simulate 3 runs on a map, replay them, print Tables 1–3.
+    Experiment(ExperimentArgs),
+    /// Run the built-in demo: simulate a short log on the embedded three-box map, replay it,
+    /// print the tables.
     Demo(DemoArgs),
+}
+
+/// `pqs simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The map file (TOML).
+    pub map: PathBuf,
+    /// Output MCAP log.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Random seed: the same seed writes the same bytes.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of runs, each starting somewhere new on the loop.
+    #[arg(long, default_value_t = 1)]
+    pub runs: u32,
+    /// Driving time per run, seconds (at 30 Hz, 334 s is about 10,000 frames).
+    #[arg(long, default_value_t = 60.0)]
+    pub duration: f64,
+    /// Follow this trajectory (CSV lines `t,x,y,yaw_deg`) instead of driving loops.
+    #[arg(long, conflicts_with_all = ["runs", "duration"])]
+    pub trajectory: Option<PathBuf>,
+    /// People entering the scene per minute (they occlude landmarks).
+    #[arg(long, default_value_t = 2.0)]
+    pub people_per_minute: f64,
+    /// Range of loop radii about the landmarks' centre, m (one drawn per loop).
+    #[arg(long, value_name = "MIN,MAX", value_parser = parse_point)]
+    pub loop_radius: Option<[f64; 2]>,
+    /// Standard deviation of the random veering off course, degrees.
+    #[arg(long)]
+    pub veer_deg: Option<f64>,
+    /// Sampling resolution of region derivation, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
+}
+
+/// Topic choices shared by replay-like commands.
+#[derive(Debug, Args, Default)]
+pub struct TopicArgs {
+    /// Detection topic (default: the first vision_msgs/msg/Detection2DArray topic).
+    #[arg(long)]
+    pub detections_topic: Option<String>,
+    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic).
+    #[arg(long)]
+    pub odometry_topic: Option<String>,
+    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    #[arg(long)]
+    pub camera_info_topic: Option<String>,
+    /// Ground-truth region topic (std_msgs/msg/String).
+    #[arg(long, default_value = "/pqs/ground_truth/region")]
+    pub ground_truth_topic: String,
+}
+
+/// `pqs replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The MCAP log.
+    pub log: PathBuf,
+    /// The map (default: the map `pqs simulate` stored in the log).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    #[command(flatten)]
+    /// Topics.
+    pub topics: TopicArgs,
+    /// Filter mode compared with PP and paper-mode PQS, and published in `-o`:
+    /// pqs (= paper), soft, odometry, recovery, best, or all.
+    #[arg(long, default_value = "best")]
+    pub filter: String,
+    /// Write one CSV row per frame.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write the report JSON.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write the confusion matrix of the chosen mode as an SVG heat map.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+    /// Write an annotated MCAP: every input message, plus /pqs/region, /pqs/belief, /pqs/pose.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Sampling resolution of region derivation, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
+    /// Also print Table 1 (the confusion matrix) of the chosen mode.
+    #[arg(long)]
+    pub confusion: bool,
+}
+
+/// `pqs experiment`.
+#[derive(Debug, Args)]
+pub struct ExperimentArgs {
+    /// The map file (default: the embedded three-box map).
+    pub map: Option<PathBuf>,
+    /// Random seed.
+    #[arg(long, default_value_t = 2016)]
+    pub seed: u64,
+    /// Number of runs.
+    #[arg(long, default_value_t = 3)]
+    pub runs: u32,
+    /// Driving time per run, seconds (3 × 105.4 s ≈ 9,500 frames at 30 Hz).
+    #[arg(long, default_value_t = 105.4)]
+    pub duration: f64,
+    /// Keep the simulated log here.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Write the report JSON.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write the results as Markdown, next to the paper's figures.
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
 }
 
 /// `pqs map …`.
@@ -92,9 +210,12 @@ pub struct RenderArgs {
 /// `pqs demo`.
 #[derive(Debug, Args)]
 pub struct DemoArgs {
-    /// Print JSON instead of text.
+    /// Print the report JSON instead of the tables.
     #[arg(long)]
     pub json: bool,
+    /// Driving time of the simulated run, seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub duration: f64,
 }
 
 fn parse_point(s: &str) -> Result<[f64; 2], String> {

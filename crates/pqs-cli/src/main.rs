@@ -1,7 +1,9 @@
 //! `pqs`: localise a robot on a qualitative map of occlusions.
 //!
 //! Exit codes: 0 success; 1 a failure with a message on stderr (unreadable or malformed input,
-//! an output that cannot be written); 2 a usage error (clap).
+//! an output that cannot be written, a log without detections); 2 a usage error (clap); 3 a
+//! damaged log (truncated or corrupt): the frames before the fault were reported, then the
+//! error with its byte offset.
 
 mod cli;
 mod commands;
@@ -20,7 +22,11 @@ fn main() -> ExitCode {
             // One line: the chain of causes, outermost first.
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("error: {}", msg.join(": "));
-            ExitCode::from(1)
+            if e.downcast_ref::<commands::replay::DamagedLog>().is_some() {
+                ExitCode::from(3)
+            } else {
+                ExitCode::from(1)
+            }
         }
     }
 }

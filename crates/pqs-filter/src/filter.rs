@@ -252,7 +252,9 @@ impl Filter {
             self.transitions.leave_probabilities(step, &mut self.leave);
             self.leave_for = step;
             self.dense_transitions.clear();
-            if n <= DENSE_PREDICT_MAX {
+            // A matrix pays off only when the step length repeats (nominal motion); with
+            // odometry it changes every frame, and the sparse step is O(N·degree) anyway.
+            if n <= DENSE_PREDICT_MAX && self.options.motion == MotionModel::Nominal {
                 self.dense_transitions.resize(n * n, 0.0);
                 for (i, row) in self.dense_transitions.chunks_exact_mut(n).enumerate() {
                     let mut e = vec![0.0; n];
@@ -280,6 +282,17 @@ impl Filter {
     /// pair: no evidence, the belief stays the prediction.
     pub fn update(&mut self, observation: &Observation) -> StepResult {
         let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), observation);
+        self.update_with_evidence(observation, evidence)
+    }
+
+    /// [`Filter::update`] with PP's evidence already computed for `observation` (by
+    /// [`perceptual_procedure`] over [`Filter::rules`]), so several filters over one map share
+    /// one PP run.
+    pub fn update_with_evidence(
+        &mut self,
+        observation: &Observation,
+        evidence: Option<Evidence>,
+    ) -> StepResult {
         let mut ignored = false;
         match self.options.evidence {
             EvidenceModel::Argmax => {

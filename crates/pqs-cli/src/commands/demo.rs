@@ -1,28 +1,47 @@
-//! `pqs demo`: the built-in default. For now: derive the embedded three-box map and print its
-//! regions and rules. (The log issue grows it into simulate → replay → tables.)
+//! `pqs demo`: the built-in default. Simulates a short log on the embedded three-box map (in
+//! memory), replays it with every filter mode and prints the paper's tables.
+
+use std::io::Cursor;
 
 use anyhow::{Context, Result};
+use pqs_cli::sim::SimOptions;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
+use super::replay::{print_tables, replay_all_modes};
+use super::simulate::{simulate_to, summary_text};
 use crate::cli::DemoArgs;
-use crate::commands::map::info_text;
-use crate::map_json;
 
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {
     let map = Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?;
-    let started = std::time::Instant::now();
     let qmap = QualitativeMap::derive(map).context("embedded three-box map")?;
-    let elapsed = started.elapsed();
+    let options = SimOptions {
+        seed: 7,
+        runs: 1,
+        duration: args.duration,
+        ..SimOptions::default()
+    };
+    let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
+    let bytes = log.into_inner();
+    let replay = replay_all_modes(&bytes)?;
+    let report = replay.report().context("the demo log stores its map")?;
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&map_json::info(&qmap)).context("JSON")?
+            serde_json::to_string_pretty(&report.to_json()).context("JSON")?
         );
         return Ok(());
     }
-    println!("PQS demo: the qualitative map of the embedded three-box map (maps/three_boxes.toml)");
-    print!("{}", info_text(&qmap));
-    eprintln!("derived in {:.1} ms", elapsed.as_secs_f64() * 1e3);
+    println!(
+        "PQS demo: {} mapped regions on the embedded three-box map; simulated {:.0} s of driving \
+         ({:.1} MB log, seed {}): {}",
+        qmap.mapped_regions().len(),
+        args.duration,
+        bytes.len() as f64 / 1e6,
+        options.seed,
+        summary_text(&summary)
+    );
+    println!();
+    print_tables(&report, None);
     Ok(())
 }

@@ -165,7 +165,7 @@ fn render(args: RenderArgs) -> Result<()> {
             ..RenderOptions::default()
         },
     );
-    write_atomically(&args.output, svg.as_bytes())?;
+    super::output::write_atomically(&args.output, svg.as_bytes())?;
     if args.json {
         return print_json(
             &serde_json::json!({"output": args.output, "bytes": svg.len(), "mapped_regions": qmap.mapped_regions().len()}),
@@ -177,32 +177,6 @@ fn render(args: RenderArgs) -> Result<()> {
         qmap.mapped_regions().len()
     );
     Ok(())
-}
-
-/// Writes to a temporary file beside `path`, then renames: no half-written output.
-pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn print_json(v: &serde_json::Value) -> Result<()> {

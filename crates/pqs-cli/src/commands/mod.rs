@@ -1,7 +1,11 @@
 //! One module per subcommand, each with `run(args)`.
 
 pub mod demo;
+pub mod experiment;
 pub mod map;
+pub mod output;
+pub mod replay;
+pub mod simulate;
 
 use anyhow::Result;
 
@@ -11,6 +15,9 @@ use crate::cli::{Cli, Command};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Map(cmd) => map::run(cmd),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::Experiment(args) => experiment::run(args),
         Command::Demo(args) => demo::run(args),
     }
 }

@@ -1,0 +1,90 @@
+//! Replay throughput: a 10,000-frame simulated detection log replayed in memory, one thread.
+//!
+//! `replay/three-boxes/10000`: decode every record, perceive, PP and two filters (paper mode
+//! and best mode), i.e. everything `pqs replay` does per frame; the map's derivation is done
+//! once outside the timed loop. `decode/three-boxes/10000`: MCAP + CDR decoding alone.
+//! The log is also written to `target/bench-replay-10000.mcap` for `scripts/bench_replay.sh`,
+//! which times Python's mcap-ros2-support on the same file.
+
+use std::hint::black_box;
+use std::io::Cursor;
+
+use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
+use pqs_cli::log::{LogReader, LogRecord, LogWriter};
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_cli::ros::decode;
+use pqs_cli::ros::msgs::Detection2DArray;
+use pqs_cli::sim::{SimOptions, simulate};
+use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+
+const FRAMES: u64 = 10_000;
+
+fn log_bytes() -> Vec<u8> {
+    let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
+    let qmap = QualitativeMap::derive(map).expect("regions");
+    let options = SimOptions {
+        seed: 42,
+        duration: FRAMES as f64 / 30.0,
+        ..SimOptions::default()
+    };
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "bench").expect("writer");
+    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    assert_eq!(summary.frames, FRAMES);
+    out.into_inner()
+}
+
+fn bench_replay(c: &mut Criterion) {
+    let bytes = log_bytes();
+    let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target");
+    let _ = std::fs::write(target.join("bench-replay-10000.mcap"), &bytes);
+    let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
+
+    let mut group = c.benchmark_group("replay");
+    group.throughput(Throughput::Elements(FRAMES));
+    group.sample_size(20);
+    group.bench_function("three-boxes/10000", |b| {
+        b.iter_batched(
+            || {
+                Replay::new(ReplayOptions {
+                    map: Some(map.clone()),
+                    ..ReplayOptions::default()
+                })
+                .expect("replay")
+            },
+            |mut replay| {
+                let mut reader = LogReader::new(bytes.as_slice());
+                while let Some(record) = reader.next_record() {
+                    let record = record.expect("record");
+                    black_box(replay.feed(&record).expect("feed"));
+                }
+                assert_eq!(replay.frames(), FRAMES);
+                replay
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+
+    let mut group = c.benchmark_group("decode");
+    group.throughput(Throughput::Elements(FRAMES));
+    group.sample_size(20);
+    group.bench_function("three-boxes/10000", |b| {
+        b.iter(|| {
+            let mut reader = LogReader::new(bytes.as_slice());
+            let mut n = 0u64;
+            while let Some(record) = reader.next_record() {
+                if let LogRecord::Message { channel, data, .. } = record.expect("record")
+                    && channel.topic == "/camera/detections"
+                {
+                    let m: Detection2DArray = decode(data).expect("decode");
+                    n += black_box(m.detections.len()) as u64 + 1;
+                }
+            }
+            n
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_replay);
+criterion_main!(benches);

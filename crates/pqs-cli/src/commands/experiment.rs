@@ -1,0 +1,190 @@
+//! `pqs experiment`: the paper's experiment (§7) in one command — simulate 3 runs on the map,
+//! replay them with every mode, print Tables 1–3 next to the paper's figures and check the goals.
+
+use std::fmt::Write as _;
+use std::io::Cursor;
+
+use anyhow::{Context, Result};
+use pqs_cli::sim::SimOptions;
+use pqs_filter::evaluation::Report;
+use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+
+use super::output::write_atomically;
+use super::replay::{replay_all_modes, report_problems};
+use super::simulate::{simulate_to, summary_text};
+use crate::cli::ExperimentArgs;
+use crate::map_load::load_map;
+
+/// The paper's figures (JETAI 2016, Tables 2–3): overall accuracy and accuracy-n of PP and
+/// PQS, and per number of objects (0/1/2/3) their accuracy, in percent.
+const PAPER_OVERALL: [(&str, f64, f64); 2] = [("pp", 53.7, 55.8), ("pqs", 59.0, 73.2)];
+const PAPER_BY_OBJECTS: [(&str, [f64; 4]); 2] = [
+    ("pp", [0.0, 11.4, 86.8, 89.7]),
+    ("pqs", [70.9, 44.1, 90.2, 99.3]),
+];
+const PAPER_OBJECTS_SHARE: [f64; 4] = [3.0, 41.0, 45.0, 11.0];
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or("-".to_owned(), |v| format!("{:.1}", 100.0 * v))
+}
+
+/// The side-by-side comparison and the goal checks, as Markdown-friendly text.
+fn comparison(report: &Report) -> String {
+    let mut s = String::new();
+    let share = report.objects_per_frame;
+    let _ = writeln!(s, "| landmarks per frame | 0 | 1 | 2 | 3+ |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| paper (%) | {} |",
+        PAPER_OBJECTS_SHARE.map(|v| format!("{v:.0}")).join(" | ")
+    );
+    let _ = writeln!(
+        s,
+        "| this run (%) | {} |",
+        share.map(|v| format!("{:.1}", 100.0 * v)).join(" | ")
+    );
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "| method | overall | overall-n | 0 objects | 1 | 2 | 3+ |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for ((name, a, an), (_, by)) in PAPER_OVERALL.iter().zip(PAPER_BY_OBJECTS) {
+        let _ = writeln!(
+            s,
+            "| paper {name} | {a:.1} | {an:.1} | {} |",
+            by.map(|v| format!("{v:.1}")).join(" | ")
+        );
+    }
+    for m in &report.methods {
+        let by: Vec<String> = m
+            .by_objects
+            .iter()
+            .map(|o| pct(o.score.accuracy()))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            m.name,
+            pct(m.overall.accuracy()),
+            pct(m.overall.accuracy_n()),
+            by.join(" | ")
+        );
+    }
+    s
+}
+
+/// The goals of the experiment, each with whether it holds.
+fn goals(report: &Report) -> Vec<(String, bool)> {
+    let mut out = Vec::new();
+    let share = report.objects_per_frame;
+    let close = share
+        .iter()
+        .zip(PAPER_OBJECTS_SHARE)
+        .all(|(s, p)| (100.0 * s - p).abs() <= 5.0);
+    out.push((
+        "landmarks per frame within 5 points of the paper's 3/41/45/11 %".to_owned(),
+        close,
+    ));
+    if let Some(best) = report.method("best") {
+        let a = best.overall.accuracy().unwrap_or(0.0);
+        let an = best.overall.accuracy_n().unwrap_or(0.0);
+        let one = best.by_objects[1].score.accuracy().unwrap_or(0.0);
+        out.push((format!("best: overall accuracy {a:.3} >= 0.90"), a >= 0.90));
+        out.push((format!("best: accuracy-n {an:.3} >= 0.98"), an >= 0.98));
+        out.push((
+            format!("best: one-landmark accuracy {one:.3} >= 0.80"),
+            one >= 0.80,
+        ));
+    }
+    if let Some(pp) = report.method("pp") {
+        for m in report.methods.iter().filter(|m| m.name != "pp") {
+            for b in [0usize, 1] {
+                let (x, y) = (
+                    m.by_objects[b].score.accuracy().unwrap_or(0.0),
+                    pp.by_objects[b].score.accuracy().unwrap_or(0.0),
+                );
+                out.push((
+                    format!("{} beats pp with {b} landmark(s): {x:.3} > {y:.3}", m.name),
+                    x > y,
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Runs the experiment.
+pub fn run(args: ExperimentArgs) -> Result<()> {
+    let (map, map_name) = match &args.map {
+        Some(path) => (load_map(path)?, path.display().to_string()),
+        None => (
+            Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?,
+            "maps/three_boxes.toml (embedded)".to_owned(),
+        ),
+    };
+    let qmap = QualitativeMap::derive(map).context("deriving the map's regions")?;
+    let options = SimOptions {
+        seed: args.seed,
+        runs: args.runs,
+        duration: args.duration,
+        ..SimOptions::default()
+    };
+    let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
+    let bytes = log.into_inner();
+    if let Some(path) = &args.log {
+        write_atomically(path, &bytes)?;
+    }
+    let replay = replay_all_modes(&bytes)?;
+    report_problems(&replay);
+    let report = replay
+        .report()
+        .context("the simulated log stores its map")?;
+
+    let command = format!(
+        "pqs experiment --seed {} --runs {} --duration {}",
+        args.seed, args.runs, args.duration
+    );
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "Experiment on {map_name}: {} runs × {} s, seed {}: {}",
+        args.runs,
+        args.duration,
+        args.seed,
+        summary_text(&summary)
+    );
+    let _ = writeln!(text);
+    let _ = writeln!(text, "{}", report.table1_text("best").unwrap_or_default());
+    let _ = writeln!(text, "{}", report.table1_text("pqs").unwrap_or_default());
+    let _ = writeln!(text, "{}", report.table2_text());
+    let _ = writeln!(text, "{}", report.table3_text());
+    let _ = writeln!(text, "{}", report.overall_text());
+    let cmp = comparison(&report);
+    let goal_lines: Vec<String> = goals(&report)
+        .into_iter()
+        .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
+        .collect();
+    print!("{text}");
+    println!("Against the paper (accuracy %):\n{cmp}");
+    println!("Goals:\n{}", goal_lines.join("\n"));
+
+    if let Some(path) = &args.report {
+        let json = serde_json::to_string_pretty(&report.to_json()).context("JSON")?;
+        write_atomically(path, json.as_bytes())?;
+    }
+    if let Some(path) = &args.markdown {
+        let md = format!(
+            "# Results: the paper's experiment, simulated\n\n\
+             Reproduce with (release build, deterministic for a seed):\n\n\
+             ```\ncargo run --release -p pqs-cli -- {command} --markdown docs/results.md\n```\n\n\
+             ## Against the paper\n\nAccuracy in percent; the paper's figures are from its \
+             Tables 2 and 3 (9483 images, 3 runs).\n\n{cmp}\n## Goals\n\n{}\n\n\
+             ## Tables\n\n```\n{text}```\n",
+            goal_lines.join("\n")
+        );
+        write_atomically(path, md.as_bytes())?;
+    }
+    Ok(())
+}

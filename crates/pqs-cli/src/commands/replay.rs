@@ -1,0 +1,414 @@
+//! `pqs replay LOG`: PQS over a recorded log; tables on stdout, files on request.
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Write};
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use pqs_cli::LogError;
+use pqs_cli::log::topics::*;
+use pqs_cli::log::{LogReader, LogRecord, LogWriter};
+use pqs_cli::replay::{Frame, Replay, ReplayOptions, TopicChoice};
+use pqs_cli::ros::msgs::{
+    Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
+    PoseWithCovariance, PoseWithCovarianceStamped, StringMsg, Time,
+};
+use pqs_filter::Mode;
+use pqs_filter::evaluation::Report;
+use roc_core::{DeriveOptions, QualitativeMap};
+
+use super::output::{AtomicFile, write_atomically};
+use crate::cli::{ReplayArgs, TopicArgs};
+use crate::map_load::load_map;
+
+/// A log that broke part-way: the frames before the fault were reported. `main` maps this to
+/// exit code 3.
+#[derive(Debug)]
+pub struct DamagedLog(pub LogError);
+
+impl std::fmt::Display for DamagedLog {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+impl std::error::Error for DamagedLog {}
+
+/// The modes of a `--filter` value: paper mode first, then the chosen one (or all).
+pub fn modes_of(filter: &str) -> Result<Vec<Mode>> {
+    if filter == "all" {
+        return Ok(Mode::ALL.to_vec());
+    }
+    let Some(mode) = Mode::from_name(filter) else {
+        bail!(
+            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, best, all"
+        );
+    };
+    let mut modes = vec![Mode::Paper];
+    if mode != Mode::Paper {
+        modes.push(mode);
+    }
+    Ok(modes)
+}
+
+/// Topic flags as the library's choice.
+pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
+    TopicChoice {
+        detections: t.detections_topic.clone(),
+        odometry: t.odometry_topic.clone(),
+        camera_info: t.camera_info_topic.clone(),
+        ground_truth: Some(t.ground_truth_topic.clone()),
+    }
+}
+
+/// A progress bar over `total` bytes on stderr; drawn only on a terminal.
+pub fn byte_progress(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:30}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Streams `source` through `replay`, calling `sink` with every record and the frame it gave.
+/// A fault in the log ends the stream and is returned as `Ok(Some(error))`; a fault of the sink
+/// is an `Err`.
+pub fn drive<R: Read>(
+    source: R,
+    replay: &mut Replay,
+    progress: &ProgressBar,
+    mut sink: impl FnMut(&Replay, &LogRecord<'_>, Option<&Frame>) -> Result<()>,
+) -> Result<Option<LogError>> {
+    let mut reader = LogReader::new(source);
+    let mut last_tick = 0u64;
+    loop {
+        let record = match reader.next_record() {
+            None => break,
+            Some(Err(e)) => return Ok(Some(e)),
+            Some(Ok(r)) => r,
+        };
+        let frame = match replay.feed(&record) {
+            Ok(f) => f,
+            Err(e) => return Ok(Some(e)),
+        };
+        sink(replay, &record, frame.as_ref())?;
+        if replay.frames() >= last_tick + 1024 {
+            last_tick = replay.frames();
+            progress.set_position(reader.bytes_read());
+        }
+    }
+    progress.set_position(reader.bytes_read());
+    Ok(replay.finish().err())
+}
+
+/// Replays a log held in memory with every filter mode (demo, experiment).
+pub fn replay_all_modes(bytes: &[u8]) -> Result<Replay> {
+    let mut replay = Replay::new(ReplayOptions {
+        modes: Mode::ALL.to_vec(),
+        ..ReplayOptions::default()
+    })?;
+    let progress = byte_progress(bytes.len() as u64);
+    if let Some(e) = drive(bytes, &mut replay, &progress, |_, _, _| Ok(()))? {
+        return Err(anyhow::Error::new(e).context("replaying the simulated log"));
+    }
+    progress.finish_and_clear();
+    Ok(replay)
+}
+
+/// Prints Tables 2 and 3 and the overall figures (and Table 1 of `confusion_of` if given).
+pub fn print_tables(report: &Report, confusion_of: Option<&str>) {
+    if let Some(name) = confusion_of
+        && let Some(t1) = report.table1_text(name)
+    {
+        println!("{t1}");
+    }
+    println!("{}", report.table2_text());
+    println!("{}", report.table3_text());
+    println!("{}", report.overall_text());
+}
+
+/// The CSV header for `modes`.
+fn csv_header(modes: &[Mode]) -> String {
+    let mut h = "frame,time_s,run,truth_published,truth,objects,landmarks,pp".to_owned();
+    for m in modes {
+        h.push(',');
+        h.push_str(m.name());
+    }
+    h
+}
+
+fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
+    let id = |r: Option<usize>| {
+        r.and_then(|i| qmap.regions().get(i))
+            .map_or(String::new(), |r| r.id.clone())
+    };
+    let mut row = format!(
+        "{},{:.6},{},{},{},{},{},{}",
+        frame.index,
+        frame.time_ns as f64 * 1e-9,
+        frame.run,
+        frame.truth_id,
+        id(frame.truth),
+        frame.objects,
+        frame.landmarks.join(" "),
+        id(frame.pp)
+    );
+    for &o in &frame.outputs {
+        row.push(',');
+        row.push_str(&id(Some(o)));
+    }
+    row
+}
+
+/// The belief as a pose: the mixture of region centroids, with its spread (regions as discs of
+/// their area), so a metric localiser such as AMCL can be seeded from it.
+fn belief_pose(qmap: &QualitativeMap, belief: &[f64], time_ns: u64) -> PoseWithCovarianceStamped {
+    let regions = qmap.mapped_regions();
+    let (mut mx, mut my) = (0.0, 0.0);
+    for (b, r) in belief.iter().zip(regions) {
+        mx += b * r.centroid.x;
+        my += b * r.centroid.y;
+    }
+    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
+    for (b, r) in belief.iter().zip(regions) {
+        // A disc of area A has variance A / (4π) along each axis.
+        let own = r.area / (4.0 * std::f64::consts::PI);
+        let (dx, dy) = (r.centroid.x - mx, r.centroid.y - my);
+        sxx += b * (own + dx * dx);
+        syy += b * (own + dy * dy);
+        sxy += b * dx * dy;
+    }
+    let mut covariance = Covariance::default();
+    covariance.0[0] = sxx;
+    covariance.0[1] = sxy;
+    covariance.0[6] = sxy;
+    covariance.0[7] = syy;
+    // Heading unknown: a qualitative region says nothing about it.
+    covariance.0[35] = std::f64::consts::PI * std::f64::consts::PI;
+    PoseWithCovarianceStamped {
+        header: Header {
+            stamp: Time::from_nanos(time_ns),
+            frame_id: MAP_FRAME.into(),
+        },
+        pose: PoseWithCovariance {
+            pose: Pose {
+                position: Point {
+                    x: mx,
+                    y: my,
+                    z: 0.0,
+                },
+                ..Pose::default()
+            },
+            covariance,
+        },
+    }
+}
+
+/// Writes `/pqs/region`, `/pqs/belief` and `/pqs/pose` for one frame.
+fn annotate(
+    out: &mut LogWriter<&mut File>,
+    replay: &Replay,
+    frame: &Frame,
+) -> std::result::Result<(), LogError> {
+    let (Some(qmap), Some(belief)) = (replay.qmap(), replay.belief(replay.modes().len() - 1))
+    else {
+        return Ok(());
+    };
+    let best = frame.outputs.last().copied().unwrap_or(0);
+    let ch_region = out.channel(REGION, STRING_TYPE)?;
+    let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE)?;
+    let ch_pose = out.channel(POSE, POSE_COV_TYPE)?;
+    let id = qmap
+        .regions()
+        .get(best)
+        .map_or(String::new(), |r| r.id.clone());
+    out.write(ch_region, frame.time_ns, &StringMsg { data: id })?;
+    out.write(
+        ch_belief,
+        frame.time_ns,
+        &Float64MultiArray {
+            layout: MultiArrayLayout {
+                dim: vec![MultiArrayDimension {
+                    label: "region R1..RN".into(),
+                    size: belief.len() as u32,
+                    stride: belief.len() as u32,
+                }],
+                data_offset: 0,
+            },
+            data: belief.to_vec(),
+        },
+    )?;
+    out.write(
+        ch_pose,
+        frame.time_ns,
+        &belief_pose(qmap, belief, frame.time_ns),
+    )?;
+    Ok(())
+}
+
+/// Runs `pqs replay`.
+pub fn run(args: ReplayArgs) -> Result<()> {
+    let modes = modes_of(&args.filter)?;
+    let map = args.map.as_deref().map(load_map).transpose()?;
+    let file =
+        File::open(&args.log).with_context(|| format!("cannot open {}", args.log.display()))?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut replay = Replay::new(ReplayOptions {
+        map,
+        topics: topic_choice(&args.topics),
+        modes: modes.clone(),
+        derive: DeriveOptions {
+            resolution: args.resolution,
+        },
+    })
+    .with_context(|| args.log.display().to_string())?;
+
+    let mut csv_file = args.csv.as_deref().map(AtomicFile::create).transpose()?;
+    let mut csv = csv_file.as_mut().map(|f| BufWriter::new(f.file()));
+    if let Some(w) = csv.as_mut() {
+        writeln!(w, "{}", csv_header(&modes)).context("writing CSV")?;
+    }
+    let mut mcap_file = args.output.as_deref().map(AtomicFile::create).transpose()?;
+    let mut annotated = match mcap_file.as_mut() {
+        Some(f) => Some(LogWriter::new(
+            f.file(),
+            concat!("pqs ", env!("CARGO_PKG_VERSION")),
+        )?),
+        None => None,
+    };
+
+    let progress = byte_progress(size);
+    progress.set_message("replay");
+    let fault = drive(file, &mut replay, &progress, |replay, record, frame| {
+        if let Some(out) = annotated.as_mut() {
+            match record {
+                LogRecord::Message {
+                    channel,
+                    sequence,
+                    log_time,
+                    publish_time,
+                    data,
+                } => out.copy(channel, *sequence, *log_time, *publish_time, data)?,
+                LogRecord::Attachment {
+                    name,
+                    media_type,
+                    log_time,
+                    data,
+                    ..
+                } => out.attach(name, media_type, *log_time, data)?,
+                LogRecord::Metadata(m) => out.metadata(&m.name, m.metadata.clone())?,
+                LogRecord::Channel(_) => {}
+            }
+            if let Some(frame) = frame {
+                annotate(out, replay, frame)?;
+            }
+        }
+        if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
+            writeln!(w, "{}", csv_row(qmap, frame)).context("writing CSV")?;
+        }
+        Ok(())
+    })?;
+    progress.finish_and_clear();
+
+    report_problems(&replay);
+    let chosen = modes.last().map_or("pqs", |m| m.name());
+    let nothing_read = replay.frames() == 0 && fault.is_some();
+    if let Some(report) = replay.report().filter(|_| !nothing_read) {
+        print_tables(&report, args.confusion.then_some(chosen));
+        if let Some(path) = &args.report {
+            let mut json = report.to_json();
+            json["log"] = serde_json::json!(args.log.display().to_string());
+            json["problems"] = problems_json(&replay);
+            let text = serde_json::to_string_pretty(&json).context("JSON")?;
+            write_atomically(path, text.as_bytes())?;
+        }
+        if let Some(path) = &args.svg {
+            let svg = report
+                .confusion_svg(chosen)
+                .context("no confusion matrix for the chosen mode")?;
+            write_atomically(path, svg.as_bytes())?;
+        }
+    }
+    if let Some(w) = csv.as_mut() {
+        w.flush().context("writing CSV")?;
+    }
+    drop(csv);
+    if let Some(f) = csv_file {
+        f.commit()?;
+    }
+    if let Some(out) = annotated.take() {
+        out.finish()?;
+    }
+    drop(annotated);
+    if let Some(f) = mcap_file {
+        f.commit()?;
+    }
+    match fault {
+        None => Ok(()),
+        Some(e @ (LogError::MissingTopic { .. } | LogError::NoMap(_) | LogError::Map(_))) => {
+            Err(anyhow::Error::new(e).context(args.log.display().to_string()))
+        }
+        Some(e) => {
+            eprintln!(
+                "{}: read {} frames before the fault (tables above cover them)",
+                args.log.display(),
+                replay.frames()
+            );
+            Err(anyhow::Error::new(DamagedLog(e)).context(args.log.display().to_string()))
+        }
+    }
+}
+
+/// Counts of skipped messages on stderr, one line each.
+pub fn report_problems(replay: &Replay) {
+    let p = replay.problems();
+    if p.messages() > 0 {
+        eprintln!(
+            "warning: skipped {} messages ({} wrong encoding, {} bad schema, {} undecodable)",
+            p.messages(),
+            p.wrong_encoding,
+            p.bad_schema,
+            p.undecodable
+        );
+    }
+    let w = p.perception;
+    if w.total() > 0 {
+        eprintln!(
+            "warning: skipped {} detections ({} unknown landmark, {} invalid box, {} outside image, {} duplicate)",
+            w.total(),
+            w.unknown_landmark,
+            w.invalid_box,
+            w.outside_image,
+            w.duplicate
+        );
+    }
+    for e in &p.examples {
+        eprintln!("  {e}");
+    }
+    for t in &p.ignored_channels {
+        eprintln!(
+            "warning: ignored {t}: another topic of its type was chosen first (see --help for topic flags)"
+        );
+    }
+}
+
+/// The problems as JSON for the report.
+pub fn problems_json(replay: &Replay) -> serde_json::Value {
+    let p = replay.problems();
+    serde_json::json!({
+        "wrong_encoding": p.wrong_encoding,
+        "bad_schema": p.bad_schema,
+        "undecodable": p.undecodable,
+        "perception": {
+            "unknown_landmark": p.perception.unknown_landmark,
+            "invalid_box": p.perception.invalid_box,
+            "outside_image": p.perception.outside_image,
+            "duplicate": p.perception.duplicate,
+        },
+        "examples": p.examples,
+    })
+}

@@ -1,0 +1,48 @@
+//! The error type of the log library.
+
+use thiserror::Error;
+
+/// What can go wrong reading, writing or replaying a log.
+#[derive(Debug, Error)]
+pub enum LogError {
+    /// The source could not be read.
+    #[error("read failed at byte {offset}: {source}")]
+    Read {
+        /// Bytes read before the failure.
+        offset: u64,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file ends in the middle of a record.
+    #[error("the MCAP file is truncated: it ends at byte {offset} in the middle of a record")]
+    Truncated {
+        /// Bytes read.
+        offset: u64,
+    },
+    /// A record that does not parse, a bad CRC, a bad magic.
+    #[error("the MCAP file is corrupt near byte {offset}: {message}")]
+    Corrupt {
+        /// Bytes read when the fault was found.
+        offset: u64,
+        /// What was wrong.
+        message: String,
+    },
+    /// Writing failed.
+    #[error("writing the MCAP file failed: {0}")]
+    Write(String),
+    /// No channel of the wanted type.
+    #[error("{what}")]
+    MissingTopic {
+        /// The whole message, listing the topics present.
+        what: String,
+    },
+    /// The log names no map and none was given.
+    #[error("{0}")]
+    NoMap(String),
+    /// A map stored in the log or given does not load.
+    #[error("the map does not load: {0}")]
+    Map(#[from] roc_core::MapError),
+    /// A channel's schema layout is not one PQS can decode.
+    #[error("{0}")]
+    Schema(String),
+}

@@ -1,0 +1,13 @@
+//! # pqs-cli: the I/O half of PQS
+//!
+//! ROS 2 messages and CDR ([`ros`]), MCAP logs ([`log`]), the simulator that records logs like
+//! the paper's robot did ([`sim`]) and replay of a log through perception, PP and the filters
+//! ([`replay`]). The `pqs` binary is a thin layer over this library.
+
+pub mod error;
+pub mod log;
+pub mod replay;
+pub mod ros;
+pub mod sim;
+
+pub use error::LogError;

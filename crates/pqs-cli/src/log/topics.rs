@@ -1,0 +1,42 @@
+//! The topics and ROS types PQS writes, and which types it looks for when reading.
+
+/// `vision_msgs/msg/Detection2DArray`.
+pub const DETECTIONS_TYPE: &str = "vision_msgs/msg/Detection2DArray";
+/// `sensor_msgs/msg/CameraInfo`.
+pub const CAMERA_INFO_TYPE: &str = "sensor_msgs/msg/CameraInfo";
+/// `nav_msgs/msg/Odometry`.
+pub const ODOMETRY_TYPE: &str = "nav_msgs/msg/Odometry";
+/// `std_msgs/msg/String`.
+pub const STRING_TYPE: &str = "std_msgs/msg/String";
+/// `geometry_msgs/msg/PoseStamped`.
+pub const POSE_STAMPED_TYPE: &str = "geometry_msgs/msg/PoseStamped";
+/// `geometry_msgs/msg/PoseWithCovarianceStamped`.
+pub const POSE_COV_TYPE: &str = "geometry_msgs/msg/PoseWithCovarianceStamped";
+/// `std_msgs/msg/Float64MultiArray`.
+pub const FLOAT_ARRAY_TYPE: &str = "std_msgs/msg/Float64MultiArray";
+
+/// Simulated detections.
+pub const DETECTIONS: &str = "/camera/detections";
+/// Camera intrinsics.
+pub const CAMERA_INFO: &str = "/camera/camera_info";
+/// Wheel odometry.
+pub const ODOMETRY: &str = "/odom";
+/// The true region id (simulated logs).
+pub const GROUND_TRUTH_REGION: &str = "/pqs/ground_truth/region";
+/// The true pose, `map_from_base_link` (simulated logs).
+pub const GROUND_TRUTH_POSE: &str = "/pqs/ground_truth/pose";
+/// PQS's region (annotated logs).
+pub const REGION: &str = "/pqs/region";
+/// PQS's belief over R1..RN (annotated logs).
+pub const BELIEF: &str = "/pqs/belief";
+/// PQS's region as a pose with covariance (annotated logs).
+pub const POSE: &str = "/pqs/pose";
+
+/// Frame of the map.
+pub const MAP_FRAME: &str = "map";
+/// Frame of odometry.
+pub const ODOM_FRAME: &str = "odom";
+/// The robot body.
+pub const BASE_FRAME: &str = "base_link";
+/// The camera's optical frame (z forward, x right, y down).
+pub const OPTICAL_FRAME: &str = "camera_optical_frame";

@@ -1,0 +1,195 @@
+//! MCAP writing with ROS 2 conventions: profile `ros2`, `ros2msg` schemas, CDR messages, zstd
+//! chunks and a full summary (index) so Foxglove, `ros2 bag` and `mcap-ros2-support` read it.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::{Seek, Write};
+
+use mcap::records::MessageHeader;
+use serde::Serialize;
+
+use crate::error::LogError;
+use crate::log::reader::ChannelInfo;
+use crate::ros::{encode, schema};
+
+/// Chunk size before compression, bytes (rosbag2's MCAP default is 768 KiB too).
+pub const CHUNK_SIZE: u64 = 768 * 1024;
+
+/// Writes a ROS 2 MCAP log.
+pub struct LogWriter<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    /// (topic, type) → channel id.
+    channels: HashMap<(String, String), u16>,
+    /// Per channel, the next sequence number.
+    sequences: HashMap<u16, u32>,
+    /// Input channel id → output channel id, for copied logs.
+    copied: HashMap<u16, u16>,
+}
+
+fn write_error(e: mcap::McapError) -> LogError {
+    LogError::Write(e.to_string())
+}
+
+impl<W: Write + Seek> LogWriter<W> {
+    /// A log on `w`, zstd-compressed chunks, written by `library` (e.g. `pqs 0.1.0`).
+    pub fn new(w: W, library: &str) -> Result<Self, LogError> {
+        let writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library(library)
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_SIZE))
+            .create(w)
+            .map_err(write_error)?;
+        Ok(LogWriter {
+            writer,
+            channels: HashMap::new(),
+            sequences: HashMap::new(),
+            copied: HashMap::new(),
+        })
+    }
+
+    /// The channel for `topic` of ROS type `type_name` (`pkg/msg/Type`), added on first use.
+    pub fn channel(&mut self, topic: &str, type_name: &str) -> Result<u16, LogError> {
+        let text = schema::full_text(type_name);
+        self.channel_with_schema(topic, type_name, &text)
+    }
+
+    /// The channel for `topic` with an explicit schema text (another layout of the type).
+    pub fn channel_with_schema(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        text: &str,
+    ) -> Result<u16, LogError> {
+        let key = (topic.to_owned(), type_name.to_owned());
+        if let Some(&id) = self.channels.get(&key) {
+            return Ok(id);
+        }
+        let schema_id = self
+            .writer
+            .add_schema(type_name, "ros2msg", text.as_bytes())
+            .map_err(write_error)?;
+        let id = self
+            .writer
+            .add_channel(schema_id, topic, "cdr", &BTreeMap::new())
+            .map_err(write_error)?;
+        self.channels.insert(key, id);
+        Ok(id)
+    }
+
+    /// Writes `message` on `channel` at `time_ns` (log and publish time).
+    pub fn write<T: Serialize>(
+        &mut self,
+        channel: u16,
+        time_ns: u64,
+        message: &T,
+    ) -> Result<(), LogError> {
+        let data = encode(message);
+        let sequence = self.next_sequence(channel);
+        self.raw(channel, sequence, time_ns, time_ns, &data)
+    }
+
+    fn next_sequence(&mut self, channel: u16) -> u32 {
+        let s = self.sequences.entry(channel).or_insert(0);
+        *s = s.wrapping_add(1);
+        *s
+    }
+
+    fn raw(
+        &mut self,
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        self.writer
+            .write_to_known_channel(
+                &MessageHeader {
+                    channel_id,
+                    sequence,
+                    log_time,
+                    publish_time,
+                },
+                data,
+            )
+            .map_err(write_error)
+    }
+
+    /// Copies a message of an input log unchanged (its channel and schema copied on first use).
+    pub fn copy(
+        &mut self,
+        channel: &ChannelInfo,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        let id = match self.copied.get(&channel.id) {
+            Some(&id) => id,
+            None => {
+                let schema_id = if channel.schema_id == 0 {
+                    0
+                } else {
+                    self.writer
+                        .add_schema(
+                            &channel.schema_name,
+                            &channel.schema_encoding,
+                            &channel.schema_data,
+                        )
+                        .map_err(write_error)?
+                };
+                let id = self
+                    .writer
+                    .add_channel(
+                        schema_id,
+                        &channel.topic,
+                        &channel.message_encoding,
+                        &channel.metadata,
+                    )
+                    .map_err(write_error)?;
+                self.copied.insert(channel.id, id);
+                id
+            }
+        };
+        self.raw(id, sequence, log_time, publish_time, data)
+    }
+
+    /// Adds an attachment (e.g. the map the log was simulated on).
+    pub fn attach(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        time_ns: u64,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        self.writer
+            .attach(&mcap::Attachment {
+                log_time: time_ns,
+                create_time: time_ns,
+                name: name.to_owned(),
+                media_type: media_type.to_owned(),
+                data: std::borrow::Cow::Borrowed(data),
+            })
+            .map_err(write_error)
+    }
+
+    /// Adds a metadata record.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), LogError> {
+        self.writer
+            .write_metadata(&mcap::records::Metadata {
+                name: name.to_owned(),
+                metadata: entries,
+            })
+            .map_err(write_error)
+    }
+
+    /// Writes the summary and the end of the file; returns the underlying writer.
+    pub fn finish(mut self) -> Result<W, LogError> {
+        self.writer.finish().map_err(write_error)?;
+        Ok(self.writer.into_inner())
+    }
+}

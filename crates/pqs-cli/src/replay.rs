@@ -1,0 +1,639 @@
+//! Replay: a log's records → detections → perception → PP and the filters → per-frame results.
+//!
+//! [`Replay`] is fed records in file order ([`Replay::feed`]) and answers a [`Frame`] for each
+//! detection message; the caller decides what to write (tables, CSV, an annotated log). It
+//! never panics on bad data: messages it cannot use are counted in [`Problems`].
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use pqs_filter::evaluation::{Evaluation, RegionSet, Report};
+use pqs_filter::perception::{Perceiver, PerceptionWarnings};
+use pqs_filter::{Detection, Filter, Mode, Observation, PixelBox};
+use roc_core::camera::Intrinsics;
+use roc_core::{DeriveOptions, Map, QualitativeMap};
+
+use crate::error::LogError;
+use crate::log::topics::*;
+use crate::log::{ChannelInfo, LogRecord, MAP_ATTACHMENT};
+use crate::ros::msgs::{self, CameraInfo, Detection2DArray, Odometry, StringMsg};
+use crate::ros::schema::{self, DetectionLayout};
+use crate::ros::{CdrError, decode};
+
+/// A gap in the detections longer than this starts a new run: the filters restart from the
+/// uniform prior (logs of several runs, or a recording paused and resumed), s.
+pub const RUN_GAP_S: f64 = 5.0;
+
+/// Which topics to use; `None` chooses by type (ground truth by its topic name).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct TopicChoice {
+    /// Detection topic.
+    pub detections: Option<String>,
+    /// Odometry topic.
+    pub odometry: Option<String>,
+    /// Camera info topic.
+    pub camera_info: Option<String>,
+    /// Ground-truth region topic.
+    pub ground_truth: Option<String>,
+}
+
+/// Counts of messages that could not be used, by reason.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Problems {
+    /// Messages on a chosen topic whose encoding is not `cdr`.
+    pub wrong_encoding: u64,
+    /// Messages on a chosen topic whose schema does not parse or has an unknown layout.
+    pub bad_schema: u64,
+    /// Messages that do not decode.
+    pub undecodable: u64,
+    /// Detections skipped by perception (unknown id, bad box, …).
+    pub perception: PerceptionWarnings,
+    /// Channels of a wanted type ignored because another was chosen first.
+    pub ignored_channels: Vec<String>,
+    /// The first few problems in words.
+    pub examples: Vec<String>,
+}
+
+impl Problems {
+    /// Messages skipped for any reason (perception warnings not included).
+    pub fn messages(&self) -> u64 {
+        self.wrong_encoding + self.bad_schema + self.undecodable
+    }
+
+    fn note(&mut self, text: String) {
+        if self.examples.len() < 5 {
+            self.examples.push(text);
+        }
+    }
+}
+
+/// What one detection frame gave.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// 0-based frame index.
+    pub index: u64,
+    /// Log time, ns.
+    pub time_ns: u64,
+    /// Run number (0-based; a new run after a gap of [`RUN_GAP_S`]).
+    pub run: u32,
+    /// The ground truth as published (`R3`, `N17`, …), empty when unknown.
+    pub truth_id: String,
+    /// The true mapped region scored against: the published one, or in a negligible region the
+    /// last mapped region of the run.
+    pub truth: Option<usize>,
+    /// Distinct landmarks detected.
+    pub objects: u8,
+    /// Ids of the landmarks detected.
+    pub landmarks: Vec<String>,
+    /// PP's answer.
+    pub pp: Option<usize>,
+    /// Each filter's most probable region, in [`Replay::modes`] order.
+    pub outputs: Vec<usize>,
+    /// The observation perception made.
+    pub observation: Observation,
+}
+
+/// Options of a replay.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    /// The map to use instead of the one stored in the log.
+    pub map: Option<Map>,
+    /// Topic choices.
+    pub topics: TopicChoice,
+    /// Filter modes run side by side (PP always runs); the last is the one published.
+    pub modes: Vec<Mode>,
+    /// Region derivation.
+    pub derive: DeriveOptions,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        ReplayOptions {
+            map: None,
+            topics: TopicChoice::default(),
+            modes: vec![Mode::Paper, Mode::Best],
+            derive: DeriveOptions::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    Detections(DetectionLayout),
+    Odometry,
+    CameraInfo,
+    GroundTruth,
+    /// A wanted topic whose messages cannot be used: each is counted.
+    BadSchema,
+    /// A wanted topic not in CDR: each message is counted.
+    WrongEncoding,
+    Other,
+}
+
+/// The filters and perception, once the map is known.
+struct Engine {
+    qmap: Arc<QualitativeMap>,
+    perceiver: Perceiver,
+    filters: Vec<Filter>,
+    evaluation: Evaluation,
+    region_ids: BTreeMap<String, usize>,
+}
+
+/// Replays one log.
+pub struct Replay {
+    options: ReplayOptions,
+    roles: BTreeMap<u16, Role>,
+    chosen: [Option<u16>; 4],
+    engine: Option<Engine>,
+    problems: Problems,
+    frames: u64,
+    run: u32,
+    last_frame_ns: Option<u64>,
+    truth_id: String,
+    truth: Option<usize>,
+    /// Odometry: distance travelled up to the last message, m.
+    odom_total: f64,
+    /// The last odometry message: time, x, y.
+    odom_last_pose: Option<(u64, f64, f64)>,
+    /// Speed between the last two odometry messages, m/s.
+    odom_speed: f64,
+    odom_at_last_frame: f64,
+    intrinsics: Option<Intrinsics>,
+    seen_topics: Vec<(String, String)>,
+    detections: Vec<Detection>,
+}
+
+fn same_type(schema_name: &str, wanted: &str) -> bool {
+    schema::short_name(schema_name) == schema::short_name(wanted)
+}
+
+impl Replay {
+    /// A replay with `options`; the map comes from the options or the log's attachment.
+    pub fn new(options: ReplayOptions) -> Result<Replay, LogError> {
+        let mut replay = Replay {
+            options,
+            roles: BTreeMap::new(),
+            chosen: [None; 4],
+            engine: None,
+            problems: Problems::default(),
+            frames: 0,
+            run: 0,
+            last_frame_ns: None,
+            truth_id: String::new(),
+            truth: None,
+            odom_total: 0.0,
+            odom_last_pose: None,
+            odom_speed: 0.0,
+            odom_at_last_frame: 0.0,
+            intrinsics: None,
+            seen_topics: Vec::new(),
+            detections: Vec::new(),
+        };
+        if replay.options.modes.is_empty() {
+            replay.options.modes.push(Mode::Paper);
+        }
+        if let Some(map) = replay.options.map.take() {
+            replay.start(map)?;
+        }
+        Ok(replay)
+    }
+
+    /// The filter modes, in output order.
+    pub fn modes(&self) -> &[Mode] {
+        &self.options.modes
+    }
+
+    /// The qualitative map, once known.
+    pub fn qmap(&self) -> Option<&Arc<QualitativeMap>> {
+        self.engine.as_ref().map(|e| &e.qmap)
+    }
+
+    /// The belief of filter `k` (mode order), once the map is known.
+    pub fn belief(&self, k: usize) -> Option<&[f64]> {
+        self.engine
+            .as_ref()
+            .and_then(|e| e.filters.get(k))
+            .map(Filter::belief)
+    }
+
+    /// The problems met so far.
+    pub fn problems(&self) -> Problems {
+        let mut p = self.problems.clone();
+        if let Some(e) = &self.engine {
+            p.perception = e.perceiver.warnings();
+        }
+        p
+    }
+
+    /// Frames replayed so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// The tables over the frames so far (`None` before the map is known).
+    pub fn report(&self) -> Option<Report> {
+        self.engine.as_ref().map(|e| e.evaluation.report())
+    }
+
+    fn start(&mut self, map: Map) -> Result<(), LogError> {
+        let qmap = QualitativeMap::derive_with(map, self.options.derive)
+            .map_err(|e| LogError::NoMap(format!("deriving the map's regions failed: {e}")))?;
+        let qmap = Arc::new(qmap);
+        let mapped = qmap.mapped_regions();
+        let region_ids: BTreeMap<String, usize> = mapped
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.id.clone(), i))
+            .collect();
+        let regions = RegionSet {
+            ids: mapped.iter().map(|r| r.id.clone()).collect(),
+            neighbours: mapped
+                .iter()
+                .map(|r| {
+                    r.neighbours
+                        .iter()
+                        .filter(|n| n.region < mapped.len())
+                        .map(|n| n.region)
+                        .collect()
+                })
+                .collect(),
+        };
+        let mut names = vec!["pp"];
+        names.extend(self.options.modes.iter().map(|m| m.name()));
+        let evaluation = Evaluation::new(regions, &names);
+        let intrinsics = self
+            .intrinsics
+            .unwrap_or_else(|| Intrinsics::from_camera(&qmap.map().camera));
+        let perceiver = Perceiver::new(qmap.map(), intrinsics);
+        let filters = self
+            .options
+            .modes
+            .iter()
+            .map(|m| Filter::new(&qmap, m.options()))
+            .collect();
+        self.engine = Some(Engine {
+            qmap,
+            perceiver,
+            filters,
+            evaluation,
+            region_ids,
+        });
+        Ok(())
+    }
+
+    fn classify(&mut self, channel: &ChannelInfo) -> Role {
+        self.seen_topics
+            .push((channel.topic.clone(), channel.schema_name.clone()));
+        let t = &self.options.topics;
+        let want = |choice: &Option<String>, wanted_type: &str| match choice {
+            Some(topic) => *topic == channel.topic,
+            None => same_type(&channel.schema_name, wanted_type),
+        };
+        let slot_role = if want(&t.detections, DETECTIONS_TYPE) {
+            Some((0, Role::Detections(DetectionLayout::V4)))
+        } else if want(&t.odometry, ODOMETRY_TYPE) {
+            Some((1, Role::Odometry))
+        } else if want(&t.camera_info, CAMERA_INFO_TYPE) {
+            Some((2, Role::CameraInfo))
+        } else if t.ground_truth.as_deref().unwrap_or(GROUND_TRUTH_REGION) == channel.topic {
+            Some((3, Role::GroundTruth))
+        } else {
+            None
+        };
+        let Some((slot, mut role)) = slot_role else {
+            return Role::Other;
+        };
+        if let Some(first) = self.chosen[slot]
+            && first != channel.id
+        {
+            self.problems.ignored_channels.push(channel.topic.clone());
+            return Role::Other;
+        }
+        self.chosen[slot] = Some(channel.id);
+        if let Role::Detections(_) = role {
+            let text = String::from_utf8_lossy(&channel.schema_data);
+            match schema::detection_layout(&text) {
+                Ok(Some(layout)) => role = Role::Detections(layout),
+                Ok(None) => {
+                    return self.bad_schema(channel, "a Detection2DArray layout PQS does not know (neither vision_msgs 4.x nor 3.x)".into());
+                }
+                Err(e) => return self.bad_schema(channel, e.to_string()),
+            }
+        } else {
+            let wanted = match role {
+                Role::Odometry => ODOMETRY_TYPE,
+                Role::CameraInfo => CAMERA_INFO_TYPE,
+                _ => STRING_TYPE,
+            };
+            let text = String::from_utf8_lossy(&channel.schema_data);
+            match schema::matches_known(wanted, &text) {
+                Ok(true) => {}
+                Ok(false) => {
+                    return self.bad_schema(channel, format!("its schema is not {wanted}"));
+                }
+                Err(e) => return self.bad_schema(channel, e.to_string()),
+            }
+        }
+        if channel.message_encoding != "cdr" {
+            self.problems.note(format!(
+                "{}: message encoding {:?}, not cdr",
+                channel.topic, channel.message_encoding
+            ));
+            return Role::WrongEncoding;
+        }
+        role
+    }
+
+    fn bad_schema(&mut self, channel: &ChannelInfo, why: String) -> Role {
+        self.problems.note(format!(
+            "{} ({}): {why}",
+            channel.topic, channel.schema_name
+        ));
+        Role::BadSchema
+    }
+
+    /// Takes one record of the log; a detection message gives a frame.
+    pub fn feed(&mut self, record: &LogRecord<'_>) -> Result<Option<Frame>, LogError> {
+        match record {
+            LogRecord::Channel(channel) => {
+                let role = self.classify(channel);
+                self.roles.insert(channel.id, role);
+                Ok(None)
+            }
+            LogRecord::Attachment { name, data, .. } => {
+                if name == MAP_ATTACHMENT && self.engine.is_none() {
+                    let text = String::from_utf8_lossy(data);
+                    let map = Map::from_toml(&text)?;
+                    self.start(map)?;
+                }
+                Ok(None)
+            }
+            LogRecord::Metadata(_) => Ok(None),
+            LogRecord::Message {
+                channel,
+                log_time,
+                data,
+                ..
+            } => {
+                let role = self.roles.get(&channel.id).copied().unwrap_or(Role::Other);
+                self.message(role, channel, *log_time, data)
+            }
+        }
+    }
+
+    fn undecodable(&mut self, topic: &str, e: CdrError) {
+        self.problems.undecodable += 1;
+        self.problems.note(format!("{topic}: {e}"));
+    }
+
+    fn message(
+        &mut self,
+        role: Role,
+        channel: &ChannelInfo,
+        time_ns: u64,
+        data: &[u8],
+    ) -> Result<Option<Frame>, LogError> {
+        match role {
+            Role::Other => {}
+            Role::BadSchema => self.problems.bad_schema += 1,
+            Role::WrongEncoding => self.problems.wrong_encoding += 1,
+            Role::GroundTruth => match decode::<StringMsg>(data) {
+                Ok(m) => {
+                    if let Some(e) = &self.engine {
+                        if let Some(&r) = e.region_ids.get(&m.data) {
+                            self.truth = Some(r);
+                        } else if !m.data.starts_with('N') {
+                            // Inside a footprint, outside the bounds: nothing to score.
+                            self.truth = None;
+                        }
+                    }
+                    self.truth_id = m.data;
+                }
+                Err(e) => self.undecodable(&channel.topic, e),
+            },
+            Role::Odometry => match decode::<Odometry>(data) {
+                Ok(m) => self.odometry(time_ns, &m),
+                Err(e) => self.undecodable(&channel.topic, e),
+            },
+            Role::CameraInfo => match decode::<CameraInfo>(data) {
+                Ok(m) => self.camera_info(&m),
+                Err(e) => self.undecodable(&channel.topic, e),
+            },
+            Role::Detections(layout) => {
+                let decoded = match layout {
+                    DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
+                        to_detections(&m, &mut self.detections);
+                    }),
+                    DetectionLayout::V3 => decode::<msgs::v3::Detection2DArray>(data).map(|m| {
+                        to_detections_v3(&m, &mut self.detections);
+                    }),
+                };
+                match decoded {
+                    Ok(()) => return self.frame(time_ns),
+                    Err(e) => self.undecodable(&channel.topic, e),
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    fn odometry(&mut self, time_ns: u64, m: &Odometry) {
+        let p = m.pose.pose.position;
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            self.problems.undecodable += 1;
+            return;
+        }
+        if let Some((t0, x0, y0)) = self.odom_last_pose {
+            let ds = ((p.x - x0).powi(2) + (p.y - y0).powi(2)).sqrt();
+            let dt = time_ns.saturating_sub(t0) as f64 * 1e-9;
+            // A jump (odometry reset, a new run) is not motion.
+            if ds < 2.0 {
+                self.odom_total += ds;
+                self.odom_speed = if dt > 0.0 { ds / dt } else { 0.0 };
+            }
+        }
+        self.odom_last_pose = Some((time_ns, p.x, p.y));
+    }
+
+    /// Odometry distance at `time_ns`, extrapolated from the last message at its speed.
+    fn odom_distance_at(&self, time_ns: u64) -> Option<f64> {
+        let (t0, _, _) = self.odom_last_pose?;
+        let ahead = (time_ns.saturating_sub(t0) as f64 * 1e-9).min(0.2);
+        Some(self.odom_total + self.odom_speed * ahead)
+    }
+
+    fn camera_info(&mut self, m: &CameraInfo) {
+        let k = Intrinsics {
+            fx: m.k[0],
+            fy: m.k[4],
+            cx: m.k[2],
+            cy: m.k[5],
+            width: m.width,
+            height: m.height,
+        };
+        let valid = k.fx.is_finite()
+            && k.fx > 0.0
+            && k.fy.is_finite()
+            && k.fy > 0.0
+            && k.cx.is_finite()
+            && k.cy.is_finite()
+            && k.width > 0
+            && k.height > 0;
+        if !valid {
+            self.problems.undecodable += 1;
+            self.problems
+                .note("camera info with unusable intrinsics".into());
+            return;
+        }
+        if self.intrinsics != Some(k) {
+            self.intrinsics = Some(k);
+            if let Some(e) = &mut self.engine {
+                e.perceiver.set_intrinsics(k);
+            }
+        }
+    }
+
+    fn frame(&mut self, time_ns: u64) -> Result<Option<Frame>, LogError> {
+        let odom_now = self.odom_distance_at(time_ns);
+        let Some(engine) = self.engine.as_mut() else {
+            return Err(LogError::NoMap(
+                "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
+            ));
+        };
+        let new_run = self
+            .last_frame_ns
+            .is_some_and(|t| time_ns.saturating_sub(t) as f64 * 1e-9 > RUN_GAP_S);
+        if new_run {
+            self.run += 1;
+            for f in &mut engine.filters {
+                f.reset();
+            }
+            engine.perceiver.clear_memory();
+        }
+        let distance = match (odom_now, self.last_frame_ns) {
+            (Some(now), Some(_)) if !new_run => Some((now - self.odom_at_last_frame).max(0.0)),
+            _ => None,
+        };
+        if let Some(now) = odom_now {
+            self.odom_at_last_frame = now;
+        }
+        self.last_frame_ns = Some(time_ns);
+        let observation = engine.perceiver.perceive(&self.detections);
+        // One PP run serves every filter: they share the map's rules.
+        let evidence = engine.filters.first().and_then(|f| {
+            pqs_filter::pp::perceptual_procedure(f.rules().iter().map(Vec::as_slice), &observation)
+        });
+        let pp = evidence.as_ref().and_then(|e| e.answer());
+        let mut outputs = Vec::with_capacity(engine.filters.len());
+        for f in &mut engine.filters {
+            if self.frames > 0 && !new_run {
+                f.predict(distance);
+            }
+            let step = f.update_with_evidence(&observation, evidence.clone());
+            outputs.push(step.best);
+        }
+        let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
+        let mut record_outputs = Vec::with_capacity(outputs.len() + 1);
+        record_outputs.push(pp);
+        record_outputs.extend(outputs.iter().map(|&o| Some(o)));
+        engine
+            .evaluation
+            .record(self.truth, &record_outputs, objects);
+        let mut landmarks: Vec<String> = Vec::new();
+        for d in &self.detections {
+            if !landmarks.contains(&d.landmark)
+                && engine.qmap.map().landmark_index(&d.landmark).is_some()
+            {
+                landmarks.push(d.landmark.clone());
+            }
+        }
+        let frame = Frame {
+            index: self.frames,
+            time_ns,
+            run: self.run,
+            truth_id: self.truth_id.clone(),
+            truth: self.truth,
+            objects,
+            landmarks,
+            pp,
+            outputs,
+            observation,
+        };
+        self.frames += 1;
+        Ok(Some(frame))
+    }
+
+    /// Ends the replay: an error when the log had no detections, listing what it has.
+    pub fn finish(&self) -> Result<(), LogError> {
+        if self.frames > 0 || self.chosen[0].is_some() {
+            return Ok(());
+        }
+        let mut list: Vec<String> = self
+            .seen_topics
+            .iter()
+            .map(|(t, ty)| format!("{t} ({})", if ty.is_empty() { "no schema" } else { ty }))
+            .collect();
+        list.sort();
+        list.dedup();
+        let what = match &self.options.topics.detections {
+            Some(topic) => format!("the log has no topic {topic}"),
+            None => format!("the log has no {DETECTIONS_TYPE} topic"),
+        };
+        Err(LogError::MissingTopic {
+            what: format!(
+                "{what}; it contains {}",
+                if list.is_empty() {
+                    "no topics".to_owned()
+                } else {
+                    list.join(", ")
+                }
+            ),
+        })
+    }
+}
+
+/// A detection's pose, when usable: zero or non-finite means "no depth".
+fn center_of(p: &msgs::Point) -> Option<[f64; 3]> {
+    let finite = p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+    (finite && p.z > 0.0).then_some([p.x, p.y, p.z])
+}
+
+fn to_detections(m: &Detection2DArray, out: &mut Vec<Detection>) {
+    out.clear();
+    for d in &m.detections {
+        let Some(best) = d.results.first() else {
+            continue;
+        };
+        out.push(Detection {
+            landmark: best.hypothesis.class_id.clone(),
+            bbox: PixelBox::from_center_size(
+                d.bbox.center.position.x,
+                d.bbox.center.position.y,
+                d.bbox.size_x,
+                d.bbox.size_y,
+            ),
+            center_optical: center_of(&best.pose.pose.position),
+            score: best.hypothesis.score,
+        });
+    }
+}
+
+fn to_detections_v3(m: &msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
+    out.clear();
+    for d in &m.detections {
+        let Some(best) = d.results.first() else {
+            continue;
+        };
+        out.push(Detection {
+            landmark: best.id.clone(),
+            bbox: PixelBox::from_center_size(
+                d.bbox.center.x,
+                d.bbox.center.y,
+                d.bbox.size_x,
+                d.bbox.size_y,
+            ),
+            center_optical: center_of(&best.pose.pose.position),
+            score: best.score,
+        });
+    }
+}

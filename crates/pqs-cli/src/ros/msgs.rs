@@ -1,0 +1,376 @@
+//! Serde mirrors of the ROS 2 (Humble/Jazzy) messages PQS reads and writes.
+//!
+//! Field order is the `.msg` order: CDR has no field names, only order and alignment.
+
+use serde::{Deserialize, Serialize};
+use serde_big_array::BigArray;
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds since the epoch.
+    pub sec: i32,
+    /// Nanoseconds within the second, `< 1e9`.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// The time of `nanos` nanoseconds since the epoch (saturating at `i32::MAX` seconds).
+    pub fn from_nanos(nanos: u64) -> Time {
+        Time {
+            sec: i32::try_from(nanos / 1_000_000_000).unwrap_or(i32::MAX),
+            nanosec: (nanos % 1_000_000_000) as u32,
+        }
+    }
+
+    /// Nanoseconds since the epoch; negative seconds count as 0.
+    pub fn to_nanos(self) -> u64 {
+        u64::try_from(self.sec).unwrap_or(0) * 1_000_000_000 + u64::from(self.nanosec)
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Header {
+    /// Acquisition time.
+    pub stamp: Time,
+    /// Coordinate frame of the data.
+    pub frame_id: String,
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+
+/// `std_msgs/msg/MultiArrayDimension`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MultiArrayDimension {
+    /// Name of the dimension.
+    pub label: String,
+    /// Number of elements along it.
+    pub size: u32,
+    /// Stride of the dimension.
+    pub stride: u32,
+}
+
+/// `std_msgs/msg/MultiArrayLayout`.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MultiArrayLayout {
+    /// The dimensions, outermost first.
+    pub dim: Vec<MultiArrayDimension>,
+    /// Padding elements at the front of `data`.
+    pub data_offset: u32,
+}
+
+/// `std_msgs/msg/Float64MultiArray`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Float64MultiArray {
+    /// Layout of `data`.
+    pub layout: MultiArrayLayout,
+    /// The values.
+    pub data: Vec<f64>,
+}
+
+/// `geometry_msgs/msg/Point` (m).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// z, m.
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Vector3`.
+pub type Vector3 = Point;
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Quaternion::from_yaw(0.0)
+    }
+}
+
+impl Quaternion {
+    /// A rotation of `yaw` radians about +z.
+    pub fn from_yaw(yaw: f64) -> Quaternion {
+        let (s, c) = (0.5 * yaw).sin_cos();
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }
+    }
+
+    /// The yaw (rotation about +z), radians in (−π, π].
+    pub fn yaw(&self) -> f64 {
+        (2.0 * (self.w * self.z + self.x * self.y))
+            .atan2(1.0 - 2.0 * (self.y * self.y + self.z * self.z))
+    }
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position, m.
+    pub position: Point,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/msg/Pose2D` (vision_msgs 3.x box centres).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct GeometryPose2D {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// Rotation, radians.
+    pub theta: f64,
+}
+
+/// A row-major 6×6 covariance (`float64[36]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Covariance(#[serde(with = "BigArray")] pub [f64; 36]);
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Covariance([0.0; 36])
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    /// The pose.
+    pub pose: Pose,
+    /// Covariance of (x, y, z, roll, pitch, yaw).
+    pub covariance: Covariance,
+}
+
+/// `geometry_msgs/msg/PoseWithCovarianceStamped`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovarianceStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: PoseWithCovariance,
+}
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Stamp and frame.
+    pub header: Header,
+    /// The pose.
+    pub pose: Pose,
+}
+
+/// `geometry_msgs/msg/Twist`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Twist {
+    /// Linear velocity, m/s.
+    pub linear: Vector3,
+    /// Angular velocity, rad/s.
+    pub angular: Vector3,
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    /// The twist.
+    pub twist: Twist,
+    /// Its covariance.
+    pub covariance: Covariance,
+}
+
+/// `nav_msgs/msg/Odometry`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Odometry {
+    /// Stamp and the pose's frame (`odom`).
+    pub header: Header,
+    /// The twist's frame (`base_link`).
+    pub child_frame_id: String,
+    /// `odom_from_base_link`.
+    pub pose: PoseWithCovariance,
+    /// Velocity in `child_frame_id`.
+    pub twist: TwistWithCovariance,
+}
+
+/// `sensor_msgs/msg/RegionOfInterest`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RegionOfInterest {
+    /// Left column.
+    pub x_offset: u32,
+    /// Top row.
+    pub y_offset: u32,
+    /// Rows.
+    pub height: u32,
+    /// Columns.
+    pub width: u32,
+    /// Whether to rectify.
+    pub do_rectify: bool,
+}
+
+/// `sensor_msgs/msg/CameraInfo`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CameraInfo {
+    /// Stamp and the optical frame.
+    pub header: Header,
+    /// Image rows.
+    pub height: u32,
+    /// Image columns.
+    pub width: u32,
+    /// `plumb_bob`, …
+    pub distortion_model: String,
+    /// Distortion coefficients.
+    pub d: Vec<f64>,
+    /// Intrinsic matrix, row-major 3×3.
+    pub k: [f64; 9],
+    /// Rectification, row-major 3×3.
+    pub r: [f64; 9],
+    /// Projection, row-major 3×4.
+    pub p: [f64; 12],
+    /// Horizontal binning.
+    pub binning_x: u32,
+    /// Vertical binning.
+    pub binning_y: u32,
+    /// Region of interest.
+    pub roi: RegionOfInterest,
+}
+
+/// `vision_msgs/msg/Point2D` (4.x).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point2D {
+    /// Column, px.
+    pub x: f64,
+    /// Row, px.
+    pub y: f64,
+}
+
+/// `vision_msgs/msg/Pose2D` (4.x).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VisionPose2D {
+    /// Centre, px.
+    pub position: Point2D,
+    /// Rotation, radians.
+    pub theta: f64,
+}
+
+/// `vision_msgs/msg/BoundingBox2D` (4.x).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct BoundingBox2D {
+    /// Centre, px.
+    pub center: VisionPose2D,
+    /// Width, px.
+    pub size_x: f64,
+    /// Height, px.
+    pub size_y: f64,
+}
+
+/// `vision_msgs/msg/ObjectHypothesis` (4.x).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ObjectHypothesis {
+    /// Class id (PQS: the landmark id).
+    pub class_id: String,
+    /// Confidence in `[0, 1]`.
+    pub score: f64,
+}
+
+/// `vision_msgs/msg/ObjectHypothesisWithPose` (4.x).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ObjectHypothesisWithPose {
+    /// Class and score.
+    pub hypothesis: ObjectHypothesis,
+    /// Centre estimate in the camera optical frame.
+    pub pose: PoseWithCovariance,
+}
+
+/// `vision_msgs/msg/Detection2D` (4.x).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Detection2D {
+    /// Stamp and frame.
+    pub header: Header,
+    /// Class hypotheses, best first.
+    pub results: Vec<ObjectHypothesisWithPose>,
+    /// The (modal) box, px.
+    pub bbox: BoundingBox2D,
+    /// Tracking id, may be empty.
+    pub id: String,
+}
+
+/// `vision_msgs/msg/Detection2DArray` (4.x).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Detection2DArray {
+    /// Stamp and the camera's optical frame.
+    pub header: Header,
+    /// The detections.
+    pub detections: Vec<Detection2D>,
+}
+
+/// vision_msgs 3.x layouts (Foxy/Galactic), read only.
+pub mod v3 {
+    use super::{GeometryPose2D, Header, PoseWithCovariance};
+    use serde::{Deserialize, Serialize};
+
+    /// `vision_msgs/msg/ObjectHypothesisWithPose` (3.x).
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct ObjectHypothesisWithPose {
+        /// Class id.
+        pub id: String,
+        /// Confidence.
+        pub score: f64,
+        /// Centre estimate.
+        pub pose: PoseWithCovariance,
+    }
+
+    /// `vision_msgs/msg/BoundingBox2D` (3.x).
+    #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+    pub struct BoundingBox2D {
+        /// Centre, px.
+        pub center: GeometryPose2D,
+        /// Width, px.
+        pub size_x: f64,
+        /// Height, px.
+        pub size_y: f64,
+    }
+
+    /// `vision_msgs/msg/Detection2D` (3.x).
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct Detection2D {
+        /// Stamp and frame.
+        pub header: Header,
+        /// Hypotheses.
+        pub results: Vec<ObjectHypothesisWithPose>,
+        /// The box.
+        pub bbox: BoundingBox2D,
+        /// Tracking id.
+        pub id: String,
+    }
+
+    /// `vision_msgs/msg/Detection2DArray` (3.x).
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct Detection2DArray {
+        /// Stamp and frame.
+        pub header: Header,
+        /// The detections.
+        pub detections: Vec<Detection2D>,
+    }
+}

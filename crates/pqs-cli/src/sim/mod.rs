@@ -1,0 +1,273 @@
+//! The simulator: a robot driving loops around the landmarks as in the paper's experiment
+//! (§7), recorded as a ROS 2 MCAP log with detections, odometry, camera info and ground truth.
+
+pub mod motion;
+pub mod people;
+pub mod rng;
+pub mod sensors;
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+
+use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
+use roc_core::{Location, QualitativeMap};
+
+use crate::error::LogError;
+use crate::log::topics::*;
+use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use crate::ros::msgs::*;
+use motion::{DriveOptions, LoopDriver, Pose2, Trajectory};
+use people::{People, PeopleOptions};
+use rng::SimRng;
+use sensors::{Odometer, SensorNoise};
+
+/// Log time of the first message: 2026-01-01T00:00:00Z, so logs do not depend on the clock.
+pub const START_NS: u64 = 1_767_225_600 * 1_000_000_000;
+
+/// Time between runs in one log, s (replay starts a new run after a gap longer than
+/// [`crate::replay::RUN_GAP_S`]).
+pub const RUN_GAP_S: f64 = 30.0;
+
+/// What to simulate.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    /// Seed: the same seed gives the same bytes.
+    pub seed: u64,
+    /// Number of runs (each a fresh start somewhere on the loop).
+    pub runs: u32,
+    /// Driving time per run, s (ignored with a trajectory).
+    pub duration: f64,
+    /// Follow this trajectory instead of driving loops (one run).
+    pub trajectory: Option<Trajectory>,
+    /// Detection rate, Hz.
+    pub detection_hz: f64,
+    /// Odometry rate, Hz.
+    pub odometry_hz: f64,
+    /// Camera info rate, Hz.
+    pub camera_info_hz: f64,
+    /// The loop driver.
+    pub drive: DriveOptions,
+    /// People walking through.
+    pub people: PeopleOptions,
+    /// Sensor noise.
+    pub noise: SensorNoise,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            seed: 1,
+            runs: 1,
+            duration: 60.0,
+            trajectory: None,
+            detection_hz: 30.0,
+            odometry_hz: 10.0,
+            camera_info_hz: 1.0,
+            drive: DriveOptions::default(),
+            people: PeopleOptions::default(),
+            noise: SensorNoise::default(),
+        }
+    }
+}
+
+/// What a simulation wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SimSummary {
+    /// Detection frames.
+    pub frames: u64,
+    /// All messages.
+    pub messages: u64,
+    /// Frames by number of landmarks detected (0, 1, 2, 3+).
+    pub objects: [u64; 4],
+}
+
+fn header(time_ns: u64, frame: &str) -> Header {
+    Header {
+        stamp: Time::from_nanos(time_ns),
+        frame_id: frame.to_owned(),
+    }
+}
+
+fn camera_info(k: &Intrinsics, time_ns: u64) -> CameraInfo {
+    CameraInfo {
+        header: header(time_ns, OPTICAL_FRAME),
+        height: k.height,
+        width: k.width,
+        distortion_model: "plumb_bob".into(),
+        d: vec![0.0; 5],
+        k: [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0],
+        r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p: [
+            k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
+        binning_x: 0,
+        binning_y: 0,
+        roi: RegionOfInterest::default(),
+    }
+}
+
+fn pose_msg(p: Pose2) -> Pose {
+    Pose {
+        position: Point {
+            x: p.x,
+            y: p.y,
+            z: 0.0,
+        },
+        orientation: Quaternion::from_yaw(p.yaw),
+    }
+}
+
+/// Simulates `options.runs` runs on `qmap` and writes them to `writer` (which it finishes).
+/// `progress` is called with the share done in `[0, 1]`.
+pub fn simulate<W: Write + Seek>(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+    mut writer: LogWriter<W>,
+    mut progress: impl FnMut(f64),
+) -> Result<(W, SimSummary), LogError> {
+    let map = qmap.map();
+    let k = Intrinsics::from_camera(&map.camera);
+    let mut summary = SimSummary::default();
+    writer.attach(
+        MAP_ATTACHMENT,
+        MAP_MEDIA_TYPE,
+        START_NS,
+        map.source().as_bytes(),
+    )?;
+    let mut meta = BTreeMap::new();
+    meta.insert("seed".to_owned(), options.seed.to_string());
+    meta.insert("runs".to_owned(), options.runs.to_string());
+    meta.insert("duration_s".to_owned(), options.duration.to_string());
+    meta.insert("map".to_owned(), map.name.clone());
+    meta.insert(
+        "generator".to_owned(),
+        format!("pqs {}", env!("CARGO_PKG_VERSION")),
+    );
+    writer.metadata("pqs_simulation", meta)?;
+
+    let ch_det = writer.channel(DETECTIONS, DETECTIONS_TYPE)?;
+    let ch_info = writer.channel(CAMERA_INFO, CAMERA_INFO_TYPE)?;
+    let ch_odom = writer.channel(ODOMETRY, ODOMETRY_TYPE)?;
+    let ch_region = writer.channel(GROUND_TRUTH_REGION, STRING_TYPE)?;
+    let ch_pose = writer.channel(GROUND_TRUTH_POSE, POSE_STAMPED_TYPE)?;
+
+    let mut master = SimRng::new(options.seed);
+    let runs = if options.trajectory.is_some() {
+        1
+    } else {
+        options.runs.max(1)
+    };
+    let duration = options
+        .trajectory
+        .as_ref()
+        .map_or(options.duration, Trajectory::duration)
+        .max(0.0);
+    let dt = 1.0 / options.detection_hz;
+    let frames_per_run = (duration * options.detection_hz).round() as u64;
+    let odom_every = (options.detection_hz / options.odometry_hz)
+        .round()
+        .max(1.0) as u64;
+    let info_every = (options.detection_hz / options.camera_info_hz)
+        .round()
+        .max(1.0) as u64;
+    let total = frames_per_run * u64::from(runs);
+    let mut run_start = START_NS;
+    for run in 0..runs {
+        let mut drive_rng = master.fork(3 * u64::from(run));
+        let mut people_rng = master.fork(3 * u64::from(run) + 1);
+        let mut sensor_rng = master.fork(3 * u64::from(run) + 2);
+        let mut driver = LoopDriver::new(map, options.drive, &mut drive_rng);
+        let center = driver.center();
+        let mut people = People::new(options.people, center, 7.0);
+        let mut odometer = Odometer::default();
+        let mut last_odom: Option<(u64, Pose2)> = None;
+        for frame in 0..frames_per_run {
+            let t = frame as f64 * dt;
+            let time_ns = run_start + (t * 1e9).round() as u64;
+            let truth = match &options.trajectory {
+                Some(tr) => tr.at(t),
+                None if frame == 0 => driver.pose(),
+                None => driver.step(map, dt, &mut drive_rng),
+            };
+            people.step(dt, &mut people_rng);
+            odometer.step(truth, &options.noise, &mut sensor_rng);
+
+            let region = match qmap.locate(truth.point()) {
+                Location::Mapped(r) | Location::Negligible(Some(r)) => qmap.regions()[r].id.clone(),
+                Location::Negligible(None) => "negligible".to_owned(),
+                Location::Inside(l) => format!("inside:{}", map.landmarks()[l].id),
+                Location::Outside => "outside".to_owned(),
+            };
+            writer.write(ch_region, time_ns, &StringMsg { data: region })?;
+            writer.write(
+                ch_pose,
+                time_ns,
+                &PoseStamped {
+                    header: header(time_ns, MAP_FRAME),
+                    pose: pose_msg(truth),
+                },
+            )?;
+            summary.messages += 2;
+            if frame % info_every == 0 {
+                writer.write(ch_info, time_ns, &camera_info(&k, time_ns))?;
+                summary.messages += 1;
+            }
+            if frame % odom_every == 0 {
+                let odom_pose = odometer.pose;
+                let (v, w) = match last_odom {
+                    Some((t0, p0)) => {
+                        let span = (time_ns - t0) as f64 * 1e-9;
+                        let ds =
+                            ((odom_pose.x - p0.x).powi(2) + (odom_pose.y - p0.y).powi(2)).sqrt();
+                        (
+                            ds / span,
+                            roc_core::angle::wrap(odom_pose.yaw - p0.yaw) / span,
+                        )
+                    }
+                    None => (0.0, 0.0),
+                };
+                last_odom = Some((time_ns, odom_pose));
+                let mut msg = Odometry {
+                    header: header(time_ns, ODOM_FRAME),
+                    child_frame_id: BASE_FRAME.into(),
+                    pose: PoseWithCovariance {
+                        pose: pose_msg(odom_pose),
+                        covariance: Covariance::default(),
+                    },
+                    twist: TwistWithCovariance::default(),
+                };
+                msg.twist.twist.linear.x = v;
+                msg.twist.twist.angular.z = w;
+                for (i, var) in [(0, 0.01), (7, 0.01), (35, 0.005)] {
+                    msg.pose.covariance.0[i] = var;
+                }
+                writer.write(ch_odom, time_ns, &msg)?;
+                summary.messages += 1;
+            }
+
+            let occluders = people.occluders(truth.point(), map.robot_radius);
+            let world_from_cam = world_from_camera(&truth.isometry(), &map.camera);
+            let boxes = modal_boxes(map, &world_from_cam, &occluders);
+            let hdr = header(time_ns, OPTICAL_FRAME);
+            let detections =
+                sensors::detections(map, &boxes, &options.noise, &hdr, &mut sensor_rng);
+            summary.objects[detections.len().min(3)] += 1;
+            writer.write(
+                ch_det,
+                time_ns,
+                &Detection2DArray {
+                    header: hdr,
+                    detections,
+                },
+            )?;
+            summary.messages += 1;
+            summary.frames += 1;
+            if summary.frames % 256 == 0 && total > 0 {
+                progress(summary.frames as f64 / total as f64);
+            }
+        }
+        run_start += ((duration + RUN_GAP_S) * 1e9).round() as u64;
+    }
+    progress(1.0);
+    Ok((writer.finish()?, summary))
+}

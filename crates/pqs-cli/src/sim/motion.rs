@@ -1,0 +1,279 @@
+//! How the simulated robot moves: loops around the landmarks with left turns only, veering
+//! off course at random (the paper's §7), or a trajectory read from a file.
+
+use nalgebra::{Isometry2, Point2, Vector2};
+use roc_core::Map;
+
+use crate::sim::rng::SimRng;
+
+/// A pose on the floor: position (m) and heading (rad, counter-clockwise from +x).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose2 {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub yaw: f64,
+}
+
+impl Pose2 {
+    /// `world_from_robot`.
+    pub fn isometry(&self) -> Isometry2<f64> {
+        Isometry2::new(Vector2::new(self.x, self.y), self.yaw)
+    }
+
+    /// The position.
+    pub fn point(&self) -> Point2<f64> {
+        Point2::new(self.x, self.y)
+    }
+}
+
+/// Parameters of the loop driver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveOptions {
+    /// Forward speed, m/s.
+    pub speed: f64,
+    /// Loop radius about the landmarks' centre is drawn per loop in this range, m.
+    pub radius: (f64, f64),
+    /// Standard deviation of the random course offset, rad.
+    pub veer_sigma: f64,
+    /// Correlation time of the course offset, s.
+    pub veer_time: f64,
+    /// Fastest left turn, rad/s.
+    pub max_turn_rate: f64,
+}
+
+impl Default for DriveOptions {
+    fn default() -> Self {
+        DriveOptions {
+            speed: 0.3,
+            radius: (2.7, 3.3),
+            veer_sigma: 0.15,
+            veer_time: 1.5,
+            max_turn_rate: 0.6,
+        }
+    }
+}
+
+/// The loop driver's state.
+#[derive(Debug, Clone)]
+pub struct LoopDriver {
+    options: DriveOptions,
+    center: Point2<f64>,
+    pose: Pose2,
+    target_radius: f64,
+    veer: f64,
+    /// Polar angle about the centre when the current loop began (a new radius each turn).
+    loop_start: f64,
+    swept: f64,
+    last_angle: f64,
+}
+
+impl LoopDriver {
+    /// A driver starting at a random point of a loop about `map`'s landmarks.
+    pub fn new(map: &Map, options: DriveOptions, rng: &mut SimRng) -> LoopDriver {
+        let center = landmarks_center(map);
+        let target_radius = rng.uniform(options.radius.0, options.radius.1);
+        let angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        let pose = Pose2 {
+            x: center.x + target_radius * angle.cos(),
+            y: center.y + target_radius * angle.sin(),
+            yaw: angle + std::f64::consts::FRAC_PI_2,
+        };
+        LoopDriver {
+            options,
+            center,
+            pose,
+            target_radius,
+            veer: 0.0,
+            loop_start: angle,
+            swept: 0.0,
+            last_angle: angle,
+        }
+    }
+
+    /// The centre the loops go round.
+    pub fn center(&self) -> Point2<f64> {
+        self.center
+    }
+
+    /// The current pose.
+    pub fn pose(&self) -> Pose2 {
+        self.pose
+    }
+
+    /// Advances by `dt` seconds, keeping clear of footprints and inside the bounds.
+    pub fn step(&mut self, map: &Map, dt: f64, rng: &mut SimRng) -> Pose2 {
+        let o = self.options;
+        // Ornstein–Uhlenbeck course offset.
+        let a = (-dt / o.veer_time).exp();
+        self.veer = a * self.veer + o.veer_sigma * (1.0 - a * a).sqrt() * rng.normal();
+        let d = self.pose.point() - self.center;
+        let r = d.norm().max(1e-9);
+        let angle = d.y.atan2(d.x);
+        self.swept += roc_core::angle::wrap(angle - self.last_angle);
+        self.last_angle = angle;
+        if self.swept > std::f64::consts::TAU {
+            self.swept = 0.0;
+            self.loop_start = angle;
+            self.target_radius = rng.uniform(o.radius.0, o.radius.1);
+        }
+        let tangent = angle + std::f64::consts::FRAC_PI_2;
+        let correction = (0.8 * (r - self.target_radius)).clamp(-0.8, 0.8);
+        let desired = tangent + correction + self.veer;
+        let error = roc_core::angle::wrap(desired - self.pose.yaw);
+        let mut turn = (1.5 * error).clamp(0.0, o.max_turn_rate);
+        let mut speed = o.speed;
+        if !self.clear_ahead(map, 0.4) {
+            // Blocked: turn left on the spot until the way is clear.
+            turn = o.max_turn_rate;
+            speed = 0.0;
+        }
+        self.pose.yaw = roc_core::angle::wrap(self.pose.yaw + turn * dt);
+        self.pose.x += speed * dt * self.pose.yaw.cos();
+        self.pose.y += speed * dt * self.pose.yaw.sin();
+        self.pose
+    }
+
+    fn clear_ahead(&self, map: &Map, lookahead: f64) -> bool {
+        let margin = map.robot_radius + 0.05;
+        (1..=4).all(|k| {
+            let s = lookahead * k as f64 / 4.0;
+            let p = Point2::new(
+                self.pose.x + s * self.pose.yaw.cos(),
+                self.pose.y + s * self.pose.yaw.sin(),
+            );
+            let inside_bounds = p.x > map.bounds.min.x + margin
+                && p.x < map.bounds.max.x - margin
+                && p.y > map.bounds.min.y + margin
+                && p.y < map.bounds.max.y - margin;
+            inside_bounds
+                && map
+                    .landmarks()
+                    .iter()
+                    .all(|l| distance_to_footprint(&l.footprint, p) > margin)
+        })
+    }
+}
+
+/// A trajectory given as timed poses, interpolated linearly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// (time s, pose), times strictly increasing.
+    pub points: Vec<(f64, Pose2)>,
+}
+
+/// A trajectory file that does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("trajectory line {line}: {message}")]
+pub struct TrajectoryError {
+    /// 1-based line.
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Trajectory {
+    /// Parses CSV lines `t,x,y,yaw_deg` (seconds, metres, degrees); `#` comments and a header
+    /// line starting with a letter are skipped.
+    pub fn parse(text: &str) -> Result<Trajectory, TrajectoryError> {
+        let mut points: Vec<(f64, Pose2)> = Vec::new();
+        for (k, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() || line.starts_with(|c: char| c.is_ascii_alphabetic()) {
+                continue;
+            }
+            let err = |message: String| TrajectoryError {
+                line: k + 1,
+                message,
+            };
+            let values: Vec<f64> = line
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| err(format!("{e} in {line:?}")))?;
+            let [t, x, y, yaw_deg] = values[..] else {
+                return Err(err(format!(
+                    "expected 4 values t,x,y,yaw_deg, found {}",
+                    values.len()
+                )));
+            };
+            if !values.iter().all(|v| v.is_finite()) {
+                return Err(err("values must be finite".into()));
+            }
+            if points.last().is_some_and(|(last, _)| t <= *last) {
+                return Err(err(format!("time {t} does not increase")));
+            }
+            points.push((
+                t,
+                Pose2 {
+                    x,
+                    y,
+                    yaw: yaw_deg.to_radians(),
+                },
+            ));
+        }
+        if points.len() < 2 {
+            return Err(TrajectoryError {
+                line: text.lines().count(),
+                message: "a trajectory needs at least 2 poses".into(),
+            });
+        }
+        Ok(Trajectory { points })
+    }
+
+    /// Length in time, s.
+    pub fn duration(&self) -> f64 {
+        match (self.points.first(), self.points.last()) {
+            (Some(a), Some(b)) => b.0 - a.0,
+            _ => 0.0,
+        }
+    }
+
+    /// The pose `t` seconds after the first one (clamped to the ends).
+    pub fn at(&self, t: f64) -> Pose2 {
+        let t0 = self.points[0].0;
+        let t = t0 + t;
+        let k = self.points.partition_point(|(ti, _)| *ti <= t);
+        if k == 0 {
+            return self.points[0].1;
+        }
+        if k >= self.points.len() {
+            return self.points[self.points.len() - 1].1;
+        }
+        let (ta, a) = self.points[k - 1];
+        let (tb, b) = self.points[k];
+        let s = (t - ta) / (tb - ta);
+        Pose2 {
+            x: a.x + s * (b.x - a.x),
+            y: a.y + s * (b.y - a.y),
+            yaw: a.yaw + s * roc_core::angle::wrap(b.yaw - a.yaw),
+        }
+    }
+}
+
+/// Distance from `p` to a footprint, m (0 inside).
+pub fn distance_to_footprint(footprint: &roc_core::Footprint, p: Point2<f64>) -> f64 {
+    if footprint.contains(p) {
+        return 0.0;
+    }
+    footprint
+        .edges()
+        .map(|(a, b)| {
+            let ab = b - a;
+            let t = ((p - a).dot(&ab) / ab.norm_squared().max(1e-300)).clamp(0.0, 1.0);
+            (a + t * ab - p).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The mean of the landmarks' centroids, m.
+pub fn landmarks_center(map: &Map) -> Point2<f64> {
+    let n = map.landmarks().len().max(1) as f64;
+    let sum = map
+        .landmarks()
+        .iter()
+        .fold(Vector2::zeros(), |s, l| s + l.footprint.centroid().coords);
+    Point2::from(sum / n)
+}

@@ -1,0 +1,183 @@
+//! The log library end to end, in memory: simulate → read back → replay, and the vision_msgs
+//! 3.x layout decoding to the same frames as 4.x.
+
+use std::io::Cursor;
+
+use pqs_cli::log::topics::*;
+use pqs_cli::log::{LogReader, LogRecord, LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_cli::ros::msgs::{self, Detection2DArray, StringMsg};
+use pqs_cli::ros::{decode, schema};
+use pqs_cli::sim::{SimOptions, simulate};
+use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+
+fn simulated(seconds: f64) -> Vec<u8> {
+    let qmap =
+        QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap");
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let options = SimOptions {
+        duration: seconds,
+        ..SimOptions::default()
+    };
+    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    assert_eq!(summary.frames, (seconds * 30.0).round() as u64);
+    out.into_inner()
+}
+
+fn replay_frames(bytes: &[u8]) -> Vec<(Option<usize>, Vec<usize>, u8)> {
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes);
+    let mut frames = Vec::new();
+    while let Some(record) = reader.next_record() {
+        let record = record.expect("record");
+        if let Some(f) = replay.feed(&record).expect("feed") {
+            frames.push((f.pp, f.outputs, f.objects));
+        }
+    }
+    replay.finish().expect("detections found");
+    frames
+}
+
+#[test]
+fn simulated_log_has_map_and_every_topic() {
+    let bytes = simulated(3.0);
+    let mut reader = LogReader::new(bytes.as_slice());
+    let mut topics = std::collections::BTreeMap::<String, u64>::new();
+    let mut map_text = None;
+    while let Some(record) = reader.next_record() {
+        match record.expect("record") {
+            LogRecord::Message { channel, data, .. } => {
+                *topics.entry(channel.topic.clone()).or_default() += 1;
+                if channel.topic == GROUND_TRUTH_REGION {
+                    let region: StringMsg = decode(data).expect("region");
+                    assert!(region.data.starts_with('R') || region.data.starts_with('N'));
+                }
+                if channel.topic == DETECTIONS {
+                    assert_eq!(
+                        schema::detection_layout(&String::from_utf8_lossy(&channel.schema_data)),
+                        Ok(Some(schema::DetectionLayout::V4))
+                    );
+                }
+            }
+            LogRecord::Attachment { name, data, .. } if name == MAP_ATTACHMENT => {
+                map_text = Some(String::from_utf8(data.to_vec()).expect("utf-8"));
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(map_text.as_deref(), Some(THREE_BOXES_TOML));
+    assert_eq!(topics[DETECTIONS], 90);
+    assert_eq!(topics[GROUND_TRUTH_REGION], 90);
+    assert_eq!(topics[GROUND_TRUTH_POSE], 90);
+    assert_eq!(topics[ODOMETRY], 30);
+    assert_eq!(topics[CAMERA_INFO], 3);
+}
+
+#[test]
+fn vision_msgs_3_layout_gives_the_same_frames() {
+    let v4 = simulated(4.0);
+    // Rewrite the log with the detections in the 3.x layout.
+    let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    writer
+        .attach(
+            MAP_ATTACHMENT,
+            MAP_MEDIA_TYPE,
+            0,
+            THREE_BOXES_TOML.as_bytes(),
+        )
+        .expect("attach");
+    let v3_text = schema::full_text_v3(DETECTIONS_TYPE);
+    let mut reader = LogReader::new(v4.as_slice());
+    while let Some(record) = reader.next_record() {
+        let LogRecord::Message {
+            channel,
+            sequence,
+            log_time,
+            publish_time,
+            data,
+        } = record.expect("record")
+        else {
+            continue;
+        };
+        if channel.topic == DETECTIONS {
+            let m: Detection2DArray = decode(data).expect("v4");
+            let old = msgs::v3::Detection2DArray {
+                header: m.header,
+                detections: m
+                    .detections
+                    .into_iter()
+                    .map(|d| msgs::v3::Detection2D {
+                        header: d.header,
+                        results: d
+                            .results
+                            .into_iter()
+                            .map(|r| msgs::v3::ObjectHypothesisWithPose {
+                                id: r.hypothesis.class_id,
+                                score: r.hypothesis.score,
+                                pose: r.pose,
+                            })
+                            .collect(),
+                        bbox: msgs::v3::BoundingBox2D {
+                            center: msgs::GeometryPose2D {
+                                x: d.bbox.center.position.x,
+                                y: d.bbox.center.position.y,
+                                theta: d.bbox.center.theta,
+                            },
+                            size_x: d.bbox.size_x,
+                            size_y: d.bbox.size_y,
+                        },
+                        id: d.id,
+                    })
+                    .collect(),
+            };
+            let ch = writer
+                .channel_with_schema(DETECTIONS, DETECTIONS_TYPE, &v3_text)
+                .expect("channel");
+            writer.write(ch, log_time, &old).expect("write");
+        } else {
+            writer
+                .copy(&channel, sequence, log_time, publish_time, data)
+                .expect("copy");
+        }
+    }
+    let v3 = writer.finish().expect("finish").into_inner();
+    let a = replay_frames(&v4);
+    assert_eq!(a.len(), 120);
+    assert_eq!(a, replay_frames(&v3));
+}
+
+#[test]
+fn unknown_detection_layout_is_counted_not_decoded() {
+    let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    writer
+        .attach(
+            MAP_ATTACHMENT,
+            MAP_MEDIA_TYPE,
+            0,
+            THREE_BOXES_TOML.as_bytes(),
+        )
+        .expect("attach");
+    let odd = schema::full_text(DETECTIONS_TYPE).replace("float64 score", "float32 score");
+    let ch = writer
+        .channel_with_schema(DETECTIONS, DETECTIONS_TYPE, &odd)
+        .expect("channel");
+    for t in 0..5u64 {
+        writer
+            .write(ch, t, &Detection2DArray::default())
+            .expect("write");
+    }
+    let bytes = writer.finish().expect("finish").into_inner();
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    while let Some(record) = reader.next_record() {
+        assert!(
+            replay
+                .feed(&record.expect("record"))
+                .expect("feed")
+                .is_none()
+        );
+    }
+    let p = replay.problems();
+    assert_eq!(p.bad_schema, 5);
+    assert!(p.examples[0].contains("layout"), "{:?}", p.examples);
+}

@@ -1,0 +1,327 @@
+//! `pqs simulate`, `pqs replay`, `pqs demo` and `pqs experiment` through the binary.
+
+use std::path::Path;
+
+use pqs_tests::{pqs, root, stderr, stdout, temp_dir};
+
+fn simulate(dir: &Path, name: &str, extra: &[&str]) -> std::path::PathBuf {
+    let log = dir.join(name);
+    let mut args = vec![
+        "simulate",
+        "maps/three_boxes.toml",
+        "-o",
+        log.to_str().expect("utf-8 path"),
+        "--duration",
+        "10",
+    ];
+    args.extend_from_slice(extra);
+    let o = pqs(&args);
+    assert!(o.status.success(), "simulate failed: {}", stderr(&o));
+    log
+}
+
+#[test]
+fn same_seed_writes_same_bytes() {
+    let dir = temp_dir("same-seed");
+    let a = simulate(&dir, "a.mcap", &["--seed", "5"]);
+    let b = simulate(&dir, "b.mcap", &["--seed", "5"]);
+    let c = simulate(&dir, "c.mcap", &["--seed", "6"]);
+    let (a, b, c) = (
+        std::fs::read(a).expect("a"),
+        std::fs::read(b).expect("b"),
+        std::fs::read(c).expect("c"),
+    );
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert_eq!(&a[..8], b"\x89MCAP0\r\n");
+}
+
+#[test]
+fn replay_writes_every_output_with_the_report_contract() {
+    let dir = temp_dir("replay-outputs");
+    let log = simulate(&dir, "sim.mcap", &["--seed", "3"]);
+    let (csv, report, svg, annotated) = (
+        dir.join("frames.csv"),
+        dir.join("report.json"),
+        dir.join("confusion.svg"),
+        dir.join("annotated.mcap"),
+    );
+    let o = pqs(&[
+        "replay",
+        log.to_str().expect("path"),
+        "--csv",
+        csv.to_str().expect("path"),
+        "--report",
+        report.to_str().expect("path"),
+        "--svg",
+        svg.to_str().expect("path"),
+        "-o",
+        annotated.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "replay failed: {}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("Table 2."), "{out}");
+    assert!(out.contains("Table 3."), "{out}");
+    for method in ["pp ", "pqs ", "best "] {
+        assert!(out.contains(method), "{method} missing: {out}");
+    }
+
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("JSON");
+    assert_eq!(report["frames"], 300, "10 s at 30 Hz");
+    let shares = report["objects_per_frame"].as_array().expect("shares");
+    assert_eq!(shares.len(), 4);
+    let total: f64 = shares.iter().filter_map(|v| v.as_f64()).sum();
+    assert!((total - 1.0).abs() < 1e-9, "shares sum to {total}");
+    for mode in ["pp", "pqs", "best"] {
+        let m = &report["modes"][mode];
+        for key in ["accuracy", "accuracy_n"] {
+            let a = m["overall"][key].as_f64().expect("accuracy");
+            assert!((0.0..=1.0).contains(&a), "{mode} {key} = {a}");
+        }
+        let by_objects = m["by_objects"].as_array().expect("by_objects");
+        assert_eq!(by_objects.len(), 4);
+        assert_eq!(by_objects[0]["objects"], 0);
+        let frames: u64 = by_objects.iter().filter_map(|b| b["frames"].as_u64()).sum();
+        assert_eq!(
+            frames,
+            report["frames_evaluated"].as_u64().expect("evaluated")
+        );
+        let by_region = m["by_region"].as_array().expect("by_region");
+        assert_eq!(by_region[0]["region"], "R1");
+    }
+
+    let csv = std::fs::read_to_string(&csv).expect("csv");
+    assert_eq!(csv.lines().count(), 301, "header + one row a frame");
+    assert!(csv.starts_with("frame,time_s,run,"));
+    assert!(
+        std::fs::read_to_string(&svg)
+            .expect("svg")
+            .starts_with("<svg")
+    );
+
+    // The annotated log replays too, and its copy of the input gives the same tables.
+    let again = pqs(&["replay", annotated.to_str().expect("path")]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(stdout(&again), out);
+    let bytes = std::fs::read(&annotated).expect("annotated");
+    for topic in [
+        "/pqs/region",
+        "/pqs/belief",
+        "/pqs/pose",
+        "/camera/detections",
+    ] {
+        assert!(
+            bytes.windows(topic.len()).any(|w| w == topic.as_bytes()),
+            "{topic} missing from the annotated log"
+        );
+    }
+    // Nothing left behind but the outputs.
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "annotated.mcap",
+            "confusion.svg",
+            "frames.csv",
+            "report.json",
+            "sim.mcap"
+        ]
+    );
+}
+
+#[test]
+fn replay_with_given_map_and_every_filter_mode() {
+    let dir = temp_dir("replay-modes");
+    let log = simulate(&dir, "sim.mcap", &["--seed", "4"]);
+    let o = pqs(&[
+        "replay",
+        log.to_str().expect("path"),
+        "--map",
+        "maps/three_boxes.toml",
+        "--filter",
+        "all",
+        "--confusion",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for mode in ["soft", "odometry", "recovery", "best", "Table 1."] {
+        assert!(out.contains(mode), "{mode} missing");
+    }
+    let bad = pqs(&["replay", log.to_str().expect("path"), "--filter", "magic"]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(stderr(&bad).contains("unknown --filter"));
+}
+
+#[test]
+fn rosbag2_logs_without_detections_list_their_topics() {
+    let fixtures = root().join("../shared/fixtures");
+    for (name, topics) in [
+        (
+            "rosbag2-talker.mcap",
+            ["/topic (std_msgs/msg/String)", "/rosout"],
+        ),
+        (
+            "rosbag2-cdr_test.mcap",
+            ["/test_topic (test_msgs/msg/BasicTypes)", "/array_topic"],
+        ),
+    ] {
+        let path = fixtures.join(name);
+        if !path.exists() {
+            eprintln!("skipping: {} not present", path.display());
+            continue;
+        }
+        let o = pqs(&[
+            "replay",
+            path.to_str().expect("path"),
+            "--map",
+            "maps/three_boxes.toml",
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains("no vision_msgs/msg/Detection2DArray topic"),
+            "{err}"
+        );
+        for t in topics {
+            assert!(err.contains(t), "{name}: {t} not listed in {err}");
+        }
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+    }
+}
+
+#[test]
+fn truncated_log_reports_frames_then_the_offset() {
+    let dir = temp_dir("truncated");
+    let log = simulate(&dir, "sim.mcap", &["--seed", "8"]);
+    let bytes = std::fs::read(&log).expect("log");
+    let cut = dir.join("cut.mcap");
+    let at = bytes.len() * 2 / 3;
+    std::fs::write(&cut, &bytes[..at]).expect("write");
+    let report = dir.join("report.json");
+    let o = pqs(&[
+        "replay",
+        cut.to_str().expect("path"),
+        "--report",
+        report.to_str().expect("path"),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("truncated"), "{err}");
+    assert!(err.contains(&format!("byte {at}")), "{err}");
+    assert!(stdout(&o).contains("Table 3."), "tables of the frames read");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("JSON");
+    let frames = json["frames"].as_u64().expect("frames");
+    assert!(frames > 0 && frames < 300, "{frames} frames before the cut");
+}
+
+#[test]
+fn corrupt_chunk_is_an_error_with_an_offset_not_a_panic() {
+    let dir = temp_dir("corrupt");
+    let log = simulate(&dir, "sim.mcap", &["--seed", "9"]);
+    let mut bytes = std::fs::read(&log).expect("log");
+    // Flip bytes in the middle of the data section (inside a compressed chunk).
+    let mid = bytes.len() / 2;
+    for b in &mut bytes[mid..mid + 64] {
+        *b ^= 0x5a;
+    }
+    let bad = dir.join("bad.mcap");
+    std::fs::write(&bad, &bytes).expect("write");
+    let o = pqs(&["replay", bad.to_str().expect("path")]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("byte"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+
+    let not_mcap = dir.join("not.mcap");
+    std::fs::write(&not_mcap, b"this is not an MCAP file at all").expect("write");
+    let o = pqs(&["replay", not_mcap.to_str().expect("path")]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("corrupt"), "{}", stderr(&o));
+
+    let missing = pqs(&["replay", "no/such/log.mcap"]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("no/such/log.mcap"));
+}
+
+#[test]
+fn trajectory_file_drives_the_robot() {
+    let dir = temp_dir("trajectory");
+    let traj = dir.join("path.csv");
+    std::fs::write(&traj, "t,x,y,yaw_deg\n0,5.5,-1,90\n4,5.5,3,90\n").expect("write");
+    let log = dir.join("t.mcap");
+    let o = pqs(&[
+        "simulate",
+        "maps/three_boxes.toml",
+        "-o",
+        log.to_str().expect("path"),
+        "--trajectory",
+        traj.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("120 frames"), "{}", stdout(&o));
+    std::fs::write(&traj, "0,1,2\n").expect("write");
+    let o = pqs(&[
+        "simulate",
+        "maps/three_boxes.toml",
+        "-o",
+        log.to_str().expect("path"),
+        "--trajectory",
+        traj.to_str().expect("path"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("line 1"), "{}", stderr(&o));
+}
+
+#[test]
+fn demo_prints_the_tables() {
+    let o = pqs(&["demo", "--duration", "20"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.starts_with("PQS demo:"), "{out}");
+    assert!(out.contains("600 frames"), "{out}");
+    assert!(out.contains("Table 2.") && out.contains("Table 3."));
+}
+
+#[test]
+fn readme_shows_what_the_demo_prints() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README");
+    let start = readme
+        .find("```text\nPQS demo:")
+        .expect("demo block in README")
+        + 8;
+    let block = &readme[start..start + readme[start..].find("```").expect("block end")];
+    let o = pqs(&["demo"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for line in block.lines().filter(|l| *l != "…") {
+        assert!(
+            out.lines().any(|o| o == line),
+            "README line not printed: {line:?}"
+        );
+    }
+}
+
+#[test]
+fn experiment_writes_markdown_with_its_command() {
+    let dir = temp_dir("experiment");
+    let md = dir.join("results.md");
+    let o = pqs(&[
+        "experiment",
+        "--runs",
+        "1",
+        "--duration",
+        "10",
+        "--markdown",
+        md.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&md).expect("markdown");
+    assert!(text.contains("pqs experiment --seed 2016 --runs 1 --duration 10"));
+    assert!(text.contains("| paper pqs | 59.0 | 73.2 |"));
+}
