@@ -158,6 +158,52 @@ fn replay_with_given_map_and_every_filter_mode() {
 }
 
 #[test]
+fn fit_saves_models_that_replay_uses() {
+    let dir = temp_dir("fit");
+    let train = simulate(&dir, "train.mcap", &["--seed", "21"]);
+    let test = simulate(&dir, "test.mcap", &["--seed", "22"]);
+    let o = pqs(&["fit", train.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let models = dir.join("train.models.json");
+    assert!(stdout(&o).contains(" labelled frames"), "{}", stdout(&o));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&models).expect("models")).expect("JSON");
+    assert_eq!(v["format"], "pqs-models/1");
+    assert_eq!(v["regions"][0], "R1");
+    let o = pqs(&[
+        "replay",
+        test.to_str().expect("path"),
+        "--models",
+        models.to_str().expect("path"),
+        "--filter",
+        "learned",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("learned "), "{}", stdout(&o));
+    let o = pqs(&[
+        "replay",
+        test.to_str().expect("path"),
+        "--filter",
+        "learned",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("pqs fit"), "{}", stderr(&o));
+    // Models of another map are refused with one line.
+    let o = pqs(&[
+        "replay",
+        test.to_str().expect("path"),
+        "--map",
+        "maps/two_boxes.toml",
+        "--models",
+        models.to_str().expect("path"),
+        "--filter",
+        "learned",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("fitted on map"), "{}", stderr(&o));
+}
+
+#[test]
 fn rosbag2_logs_without_detections_list_their_topics() {
     let fixtures = root().join("../shared/fixtures");
     for (name, topics) in [

@@ -23,6 +23,9 @@ pub enum Command {
     Simulate(SimulateArgs),
     /// Run PQS over a recorded ROS 2 MCAP log and report how well the robot was localised.
     Replay(ReplayArgs),
+    /// Fit models (relation confusion, landmark visibility, region transitions) from a
+    /// labelled log, for `--models` and the learned mode.
+    Fit(FitArgs),
     /// The paper's experiment: simulate 3 runs on a map, replay them, print Tables 1–3.
     Experiment(ExperimentArgs),
     /// Run the built-in demo: simulate a short log on the embedded three-box map, replay it,
@@ -93,7 +96,7 @@ pub struct ReplayArgs {
     /// Topics.
     pub topics: TopicArgs,
     /// Filter mode compared with PP and paper-mode PQS, and published in `-o`:
-    /// pqs (= paper), soft, odometry, recovery, best, or all.
+    /// pqs (= paper), soft, odometry, recovery, learned (needs --models), best, or all.
     #[arg(long, default_value = "best")]
     pub filter: String,
     /// Write one CSV row per frame.
@@ -114,6 +117,28 @@ pub struct ReplayArgs {
     /// Also print Table 1 (the confusion matrix) of the chosen mode.
     #[arg(long)]
     pub confusion: bool,
+    /// Models from `pqs fit`, used by the learned and best modes.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+}
+
+/// `pqs fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// A log with ground truth (`pqs simulate` writes one).
+    pub log: PathBuf,
+    /// The map (default: the map stored in the log).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    #[command(flatten)]
+    /// Topics.
+    pub topics: TopicArgs,
+    /// Output JSON (default: `<map>.models.json` next to `--map`, else next to the log).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Sampling resolution of region derivation, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
 }
 
 /// `pqs experiment`.

@@ -42,6 +42,9 @@ pub enum LogError {
     /// A map stored in the log or given does not load.
     #[error("the map does not load: {0}")]
     Map(#[from] roc_core::MapError),
+    /// Learned models that are missing or do not fit the map.
+    #[error("{0}")]
+    Models(String),
     /// A channel's schema layout is not one PQS can decode.
     #[error("{0}")]
     Schema(String),

@@ -9,7 +9,9 @@ use std::sync::Arc;
 
 use pqs_filter::evaluation::{Evaluation, RegionSet, Report};
 use pqs_filter::perception::{Perceiver, PerceptionWarnings};
-use pqs_filter::{Detection, Filter, Mode, Observation, PixelBox};
+use pqs_filter::{
+    Detection, Filter, FitOptions, LearnedModels, Mode, ModelFitter, Observation, PixelBox,
+};
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
 
@@ -81,6 +83,10 @@ pub struct Frame {
     /// The true mapped region scored against: the published one, or in a negligible region the
     /// last mapped region of the run.
     pub truth: Option<usize>,
+    /// True when the robot is in `truth` itself, not in a negligible region beside it.
+    pub truth_exact: bool,
+    /// True when this frame starts a new run.
+    pub new_run: bool,
     /// Distinct landmarks detected.
     pub objects: u8,
     /// Ids of the landmarks detected.
@@ -104,6 +110,10 @@ pub struct ReplayOptions {
     pub modes: Vec<Mode>,
     /// Region derivation.
     pub derive: DeriveOptions,
+    /// Models learned from a labelled log, for the modes that use them.
+    pub models: Option<LearnedModels>,
+    /// Count frames for fitting models ([`Replay::fitted_models`]).
+    pub fit: bool,
 }
 
 impl Default for ReplayOptions {
@@ -113,6 +123,8 @@ impl Default for ReplayOptions {
             topics: TopicChoice::default(),
             modes: vec![Mode::Paper, Mode::Best],
             derive: DeriveOptions::default(),
+            models: None,
+            fit: false,
         }
     }
 }
@@ -137,6 +149,7 @@ struct Engine {
     filters: Vec<Filter>,
     evaluation: Evaluation,
     region_ids: BTreeMap<String, usize>,
+    fitter: Option<ModelFitter>,
 }
 
 /// Replays one log.
@@ -230,6 +243,12 @@ impl Replay {
         self.frames
     }
 
+    /// Models fitted from the frames so far (with [`ReplayOptions::fit`]).
+    pub fn fitted_models(&self, options: FitOptions) -> Option<LearnedModels> {
+        let fitter = self.engine.as_ref()?.fitter.as_ref()?;
+        Some(fitter.fit(options))
+    }
+
     /// The tables over the frames so far (`None` before the map is known).
     pub fn report(&self) -> Option<Report> {
         self.engine.as_ref().map(|e| e.evaluation.report())
@@ -265,18 +284,28 @@ impl Replay {
             .intrinsics
             .unwrap_or_else(|| Intrinsics::from_camera(&qmap.map().camera));
         let perceiver = Perceiver::new(qmap.map(), intrinsics);
-        let filters = self
-            .options
-            .modes
-            .iter()
-            .map(|m| Filter::new(&qmap, m.options()))
-            .collect();
+        let mut filters = Vec::with_capacity(self.options.modes.len());
+        for m in &self.options.modes {
+            filters.push(match (&self.options.models, m.uses_models()) {
+                (Some(models), true) => Filter::with_models(&qmap, m.options(), models)
+                    .map_err(|e| LogError::Models(e.to_string()))?,
+                (None, true) if *m == Mode::Learned => {
+                    return Err(LogError::Models(
+                        "the learned mode needs models: fit them with `pqs fit` and pass --models"
+                            .into(),
+                    ));
+                }
+                _ => Filter::new(&qmap, m.options()),
+            });
+        }
+        let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
         self.engine = Some(Engine {
             qmap,
             perceiver,
             filters,
             evaluation,
             region_ids,
+            fitter,
         });
         Ok(())
     }
@@ -539,6 +568,15 @@ impl Replay {
         engine
             .evaluation
             .record(self.truth, &record_outputs, objects);
+        let truth_exact = self.truth.is_some() && engine.region_ids.contains_key(&self.truth_id);
+        if let Some(fitter) = engine.fitter.as_mut() {
+            fitter.record(
+                self.truth,
+                truth_exact,
+                &observation,
+                new_run || self.frames == 0,
+            );
+        }
         let mut landmarks: Vec<String> = Vec::new();
         for d in &self.detections {
             if !landmarks.contains(&d.landmark)
@@ -553,6 +591,8 @@ impl Replay {
             run: self.run,
             truth_id: self.truth_id.clone(),
             truth: self.truth,
+            truth_exact,
+            new_run,
             objects,
             landmarks,
             pp,

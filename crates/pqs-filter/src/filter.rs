@@ -3,6 +3,7 @@
 use roc_core::{PairRelation, Predicate, QualitativeMap, rule_of};
 
 use crate::graph::RegionGraph;
+use crate::learned::{LearnedModels, ModelError};
 use crate::models::{ConfusionModel, ImageModel, TransitionModel};
 use crate::observation::Observation;
 use crate::pp::{Evidence, perceptual_procedure};
@@ -72,17 +73,20 @@ pub enum Mode {
     Odometry,
     /// Paper mode with kidnapped-robot recovery.
     Recovery,
-    /// Soft evidence, odometry and recovery together.
+    /// Soft evidence with models learned from a labelled log (needs models).
+    Learned,
+    /// Soft evidence, odometry and recovery together, and learned models when given.
     Best,
 }
 
 impl Mode {
     /// All modes, paper first.
-    pub const ALL: [Mode; 5] = [
+    pub const ALL: [Mode; 6] = [
         Mode::Paper,
         Mode::Soft,
         Mode::Odometry,
         Mode::Recovery,
+        Mode::Learned,
         Mode::Best,
     ];
 
@@ -93,6 +97,7 @@ impl Mode {
             Mode::Soft => "soft",
             Mode::Odometry => "odometry",
             Mode::Recovery => "recovery",
+            Mode::Learned => "learned",
             Mode::Best => "best",
         }
     }
@@ -104,9 +109,15 @@ impl Mode {
             "soft" => Some(Mode::Soft),
             "odometry" => Some(Mode::Odometry),
             "recovery" => Some(Mode::Recovery),
+            "learned" => Some(Mode::Learned),
             "best" => Some(Mode::Best),
             _ => None,
         }
+    }
+
+    /// Whether the mode uses learned models when they are given.
+    pub fn uses_models(self) -> bool {
+        matches!(self, Mode::Learned | Mode::Best)
     }
 
     /// The options of the mode.
@@ -124,6 +135,10 @@ impl Mode {
             },
             Mode::Recovery => FilterOptions {
                 recovery: 1e-3,
+                ..paper
+            },
+            Mode::Learned => FilterOptions {
+                evidence: EvidenceModel::Soft,
                 ..paper
             },
             Mode::Best => FilterOptions {
@@ -153,6 +168,10 @@ pub struct Filter {
     leave_for: f64,
     /// Small maps: the transition matrix for `leave_for`, dense, row i = from region i.
     dense_transitions: Vec<f64>,
+    /// Learned per-frame transitions (replace the map-derived ones when present).
+    learned_transitions: Option<Vec<Vec<(usize, f64)>>>,
+    /// Learned ln P(landmark set | region) (joins soft evidence when present).
+    visibility: Option<Vec<Vec<f64>>>,
 }
 
 /// Maps up to this many regions predict with a dense matrix (contiguous, vectorised rows).
@@ -205,7 +224,24 @@ impl Filter {
             leave: Vec::new(),
             leave_for: f64::NAN,
             dense_transitions: Vec::new(),
+            learned_transitions: None,
+            visibility: None,
         }
+    }
+
+    /// A filter over `qmap` using models learned from a labelled log: their relation
+    /// confusion (soft evidence), landmark visibility (soft evidence) and region transitions.
+    pub fn with_models(
+        qmap: &QualitativeMap,
+        options: FilterOptions,
+        models: &LearnedModels,
+    ) -> Result<Filter, ModelError> {
+        models.check(qmap)?;
+        let mut f = Filter::new(qmap, options);
+        f.confusion = models.confusion.clone();
+        f.learned_transitions = Some(models.transitions.clone());
+        f.visibility = (!models.visibility.is_empty()).then(|| models.visibility.clone());
+        Ok(f)
     }
 
     /// The options in force.
@@ -243,6 +279,17 @@ impl Filter {
     /// Prediction (Algorithm 1, line 6): `distance` is the odometry distance since the last
     /// step (m) if known; used only in [`MotionModel::Odometry`].
     pub fn predict(&mut self, distance: Option<f64>) {
+        if let Some(rows) = &self.learned_transitions {
+            self.scratch.fill(0.0);
+            for (row, &b) in rows.iter().zip(&self.belief) {
+                for &(j, p) in row {
+                    self.scratch[j] += b * p;
+                }
+            }
+            std::mem::swap(&mut self.belief, &mut self.scratch);
+            self.normalise_or_reset();
+            return;
+        }
         let step = match (self.options.motion, distance) {
             (MotionModel::Odometry, Some(d)) if d.is_finite() && d >= 0.0 => d,
             _ => self.options.nominal_step,
@@ -301,12 +348,22 @@ impl Filter {
                 }
             }
             EvidenceModel::Soft => {
-                if observation.has_pairs() && self.signatures.len() == self.belief.len() {
+                // Which landmarks were seen says something even when no pair was.
+                let informative = observation.has_pairs() || self.visibility.is_some();
+                if informative && self.signatures.len() == self.belief.len() {
                     let mut l = std::mem::take(&mut self.likelihood);
                     let lls: Vec<f64> = self
                         .signatures
                         .iter()
-                        .map(|s| self.confusion.log_likelihood(s, observation))
+                        .enumerate()
+                        .map(|(i, s)| {
+                            let seen = self.visibility.as_ref().map_or(0.0, |v| {
+                                v[i].get(observation.seen_mask as usize)
+                                    .copied()
+                                    .unwrap_or(0.0)
+                            });
+                            self.confusion.log_likelihood(s, observation) + seen
+                        })
                         .collect();
                     let max = lls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
                     for (o, ll) in l.iter_mut().zip(&lls) {

@@ -244,7 +244,7 @@ impl TransitionModel {
 /// P(observed relation | true relation) for soft evidence: each part of a pair's relation is
 /// seen as its true value with probability `p_correct`, and otherwise spread over the other
 /// values in proportion to `decay^(steps in the ROC neighbourhood)`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConfusionModel {
     /// log P(observed occlusion code | true occlusion code), 14 × 14.
     pub occlusion: Vec<[f64; 14]>,

@@ -30,6 +30,8 @@ pub struct Observation {
     pub pairs: Vec<Option<PairObservation>>,
     /// Landmarks detected in the frame (valid, distinct).
     pub landmarks_seen: usize,
+    /// Which landmarks were detected: bit `i` for landmark `i` of map order (the first 64).
+    pub seen_mask: u64,
 }
 
 impl Observation {
@@ -38,7 +40,8 @@ impl Observation {
         self.pairs.iter().any(Option::is_some)
     }
 
-    /// An observation of every pair exactly as `signature` says (tests, simulation).
+    /// An observation of every pair exactly as `signature` says (tests, simulation);
+    /// `seen_mask` is left 0.
     pub fn from_signature(signature: &[PairRelation], landmarks_seen: usize) -> Observation {
         Observation {
             pairs: signature
@@ -52,6 +55,8 @@ impl Observation {
                 })
                 .collect(),
             landmarks_seen,
+            // Which landmarks the pairs involve is the map's to say: callers set it if needed.
+            seen_mask: 0,
         }
     }
 }

@@ -163,10 +163,17 @@ impl Perceiver {
             }
         }
         let landmarks_seen = seen.iter().filter(|s| s.is_some()).count();
+        let seen_mask = seen
+            .iter()
+            .take(64)
+            .enumerate()
+            .filter(|(_, s)| s.is_some())
+            .fold(0u64, |m, (i, _)| m | 1 << i);
         self.last_seen = seen;
         Observation {
             pairs,
             landmarks_seen,
+            seen_mask,
         }
     }
 

@@ -67,6 +67,7 @@ proptest! {
                                 depth: Some([Depth::Closer, Depth::Further, Depth::NonCloserFurther][d as usize]),
                             })).collect(),
                             landmarks_seen: 2,
+                            seen_mask: 0,
                         };
                         f.update(&obs);
                     }

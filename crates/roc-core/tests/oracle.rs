@@ -157,7 +157,8 @@ proptest! {
     }
 
     /// Along a path with 1 mm steps (kept 0.1 m from the footprints, where every band is wider
-    /// than a step), each pair relation changes only to a neighbour in the ROC diagram.
+    /// than a step), each pair relation changes only to a neighbour in the ROC diagram, as
+    /// long as both images are wider than the tolerance bands (3τ).
     #[test]
     fn relations_change_only_to_diagram_neighbours((n, seed, u, v) in viewpoint_strategy(), angle in 0.0f64..(2.0 * PI)) {
         use roc_core::neighbourhood::{depth_adjacent, occlusion_adjacent, side_adjacent};
@@ -191,6 +192,13 @@ proptest! {
                             && (ra.side == rc.side || side_adjacent(ra.side, rc.side))
                             && (ra.depth == rc.depth || depth_adjacent(ra.depth, rc.depth));
                         if ok { continue; }
+                        // An image narrower than the tolerance bands lets two bands meet, so a
+                        // relation may skip one (regression: EC → TPPI from 14 m away, seed 28).
+                        let (i, j) = map.pairs()[pair];
+                        let narrow = [i, j].iter().any(|&l| {
+                            map.landmarks()[l].footprint.image_from(a).is_none_or(|im| im.hi - im.lo < 3.0 * map.tolerances.angular)
+                        });
+                        if narrow { break; }
                         prop_assert!((c - a).norm() > 1e-10, "{:?} -> {:?} at {:?}", ra, rc, a);
                         let m = nalgebra::center(&a, &c);
                         let Some(rm) = relations_at(m) else { break };

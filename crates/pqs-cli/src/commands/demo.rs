@@ -21,9 +21,16 @@ pub fn run(args: DemoArgs) -> Result<()> {
         duration: args.duration,
         ..SimOptions::default()
     };
+    // Models are fitted on another simulated log (another seed), then tested on this one.
+    let training = SimOptions {
+        seed: options.seed.wrapping_add(1_000_003),
+        ..options.clone()
+    };
+    let (train_log, _) = simulate_to(&qmap, &training, Cursor::new(Vec::new()))?;
+    let models = super::fit::fit_bytes(&train_log.into_inner())?;
     let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
     let bytes = log.into_inner();
-    let replay = replay_all_modes(&bytes)?;
+    let replay = replay_all_modes(&bytes, Some(models))?;
     let report = replay.report().context("the demo log stores its map")?;
     if args.json {
         println!(

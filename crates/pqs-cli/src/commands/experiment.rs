@@ -75,6 +75,51 @@ fn comparison(report: &Report) -> String {
     s
 }
 
+/// The largest confusions of `method`, each with the relations that tell the two regions
+/// apart: where the frames could not.
+fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
+    let Some(m) = report.method(method) else {
+        return String::new();
+    };
+    let c = &m.confusion;
+    let mut cells: Vec<(u64, usize, usize)> = Vec::new();
+    for (t, row) in c.counts.iter().enumerate() {
+        for (o, &n) in row.iter().enumerate().take(c.row_labels.len()) {
+            if o != t && n > 0 {
+                cells.push((n, t, o));
+            }
+        }
+    }
+    cells.sort_by(|a, b| b.cmp(a));
+    let total: u64 = c.counts.iter().flatten().sum();
+    let regions = qmap.mapped_regions();
+    let mut s = String::new();
+    for &(n, t, o) in cells.iter().take(5) {
+        let (a, b) = (&regions[t], &regions[o]);
+        let ta = roc_core::qmap::signature_text(qmap.map(), &a.signature);
+        let tb = roc_core::qmap::signature_text(qmap.map(), &b.signature);
+        let differ: Vec<String> = ta
+            .iter()
+            .zip(&tb)
+            .filter(|(x, y)| x != y)
+            .map(|(x, y)| format!("{x} vs {y}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "- {} taken for {}: {n} frames ({:.1} % of all); they differ in {}",
+            a.id,
+            b.id,
+            100.0 * n as f64 / total.max(1) as f64,
+            if differ.is_empty() {
+                "nothing (perceptual aliases)".to_owned()
+            } else {
+                differ.join(", ")
+            }
+        );
+    }
+    s
+}
+
 /// The goals of the experiment, each with whether it holds.
 fn goals(report: &Report) -> Vec<(String, bool)> {
     let mut out = Vec::new();
@@ -131,12 +176,19 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         duration: args.duration,
         ..SimOptions::default()
     };
+    // Models are fitted on another simulated log (another seed), then tested on this one.
+    let training = SimOptions {
+        seed: options.seed.wrapping_add(1_000_003),
+        ..options.clone()
+    };
+    let (train_log, _) = simulate_to(&qmap, &training, Cursor::new(Vec::new()))?;
+    let models = super::fit::fit_bytes(&train_log.into_inner())?;
     let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
     let bytes = log.into_inner();
     if let Some(path) = &args.log {
         write_atomically(path, &bytes)?;
     }
-    let replay = replay_all_modes(&bytes)?;
+    let replay = replay_all_modes(&bytes, Some(models))?;
     report_problems(&replay);
     let report = replay
         .report()
@@ -166,9 +218,11 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .into_iter()
         .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
         .collect();
+    let worst = confusions(&report, &qmap, "best");
     print!("{text}");
     println!("Against the paper (accuracy %):\n{cmp}");
     println!("Goals:\n{}", goal_lines.join("\n"));
+    println!("\nLargest confusions of best:\n{worst}");
 
     if let Some(path) = &args.report {
         let json = serde_json::to_string_pretty(&report.to_json()).context("JSON")?;
@@ -180,7 +234,13 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
              Reproduce with (release build, deterministic for a seed):\n\n\
              ```\ncargo run --release -p pqs-cli -- {command} --markdown docs/results.md\n```\n\n\
              ## Against the paper\n\nAccuracy in percent; the paper's figures are from its \
-             Tables 2 and 3 (9483 images, 3 runs).\n\n{cmp}\n## Goals\n\n{}\n\n\
+             Tables 2 and 3 (9483 images, 3 runs). `learned` and `best` use models fitted by \
+             `pqs fit` on a second simulated log (seed + 1000003), not on the log they are \
+             scored on.\n\n{cmp}\n## Goals\n\n{}\n\n\
+             ## Where the errors are\n\nThe largest confusions of `best`, with the relations \
+             that tell the regions apart. When those relations involve a pair of landmarks \
+             that the left-facing camera rarely has in view together, single frames cannot \
+             separate the regions and only the motion model can.\n\n{worst}\n\
              ## Tables\n\n```\n{text}```\n",
             goal_lines.join("\n")
         );

@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod experiment;
+pub mod fit;
 pub mod map;
 pub mod output;
 pub mod replay;
@@ -17,6 +18,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Map(cmd) => map::run(cmd),
         Command::Simulate(args) => simulate::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Fit(args) => fit::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Demo(args) => demo::run(args),
     }

@@ -2,6 +2,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Read, Write};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -13,8 +14,8 @@ use pqs_cli::ros::msgs::{
     Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
     PoseWithCovariance, PoseWithCovarianceStamped, StringMsg, Time,
 };
-use pqs_filter::Mode;
 use pqs_filter::evaluation::Report;
+use pqs_filter::{LearnedModels, Mode};
 use roc_core::{DeriveOptions, QualitativeMap};
 
 use super::output::{AtomicFile, write_atomically};
@@ -34,14 +35,18 @@ impl std::fmt::Display for DamagedLog {
 
 impl std::error::Error for DamagedLog {}
 
-/// The modes of a `--filter` value: paper mode first, then the chosen one (or all).
-pub fn modes_of(filter: &str) -> Result<Vec<Mode>> {
+/// The modes of a `--filter` value: paper mode first, then the chosen one (or all; the
+/// learned mode only when there are models).
+pub fn modes_of(filter: &str, have_models: bool) -> Result<Vec<Mode>> {
     if filter == "all" {
-        return Ok(Mode::ALL.to_vec());
+        return Ok(Mode::ALL
+            .into_iter()
+            .filter(|m| have_models || *m != Mode::Learned)
+            .collect());
     }
     let Some(mode) = Mode::from_name(filter) else {
         bail!(
-            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, best, all"
+            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, best, all"
         );
     };
     let mut modes = vec![Mode::Paper];
@@ -105,12 +110,29 @@ pub fn drive<R: Read>(
     Ok(replay.finish().err())
 }
 
-/// Replays a log held in memory with every filter mode (demo, experiment).
-pub fn replay_all_modes(bytes: &[u8]) -> Result<Replay> {
-    let mut replay = Replay::new(ReplayOptions {
-        modes: Mode::ALL.to_vec(),
-        ..ReplayOptions::default()
-    })?;
+/// Reads models saved by `pqs fit`.
+pub fn load_models(path: &Path) -> Result<LearnedModels> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read models {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a models file", path.display()))
+}
+
+/// Replays a log held in memory with every filter mode (demo, experiment); `models` adds the
+/// learned mode.
+pub fn replay_all_modes(bytes: &[u8], models: Option<LearnedModels>) -> Result<Replay> {
+    replay_bytes(
+        bytes,
+        ReplayOptions {
+            modes: modes_of("all", models.is_some())?,
+            models,
+            ..ReplayOptions::default()
+        },
+    )
+}
+
+/// Replays a log held in memory to the end (no outputs but the replay's own tallies).
+pub fn replay_bytes(bytes: &[u8], options: ReplayOptions) -> Result<Replay> {
+    let mut replay = Replay::new(options)?;
     let progress = byte_progress(bytes.len() as u64);
     if let Some(e) = drive(bytes, &mut replay, &progress, |_, _, _| Ok(()))? {
         return Err(anyhow::Error::new(e).context("replaying the simulated log"));
@@ -252,7 +274,8 @@ fn annotate(
 
 /// Runs `pqs replay`.
 pub fn run(args: ReplayArgs) -> Result<()> {
-    let modes = modes_of(&args.filter)?;
+    let models = args.models.as_deref().map(load_models).transpose()?;
+    let modes = modes_of(&args.filter, models.is_some())?;
     let map = args.map.as_deref().map(load_map).transpose()?;
     let file =
         File::open(&args.log).with_context(|| format!("cannot open {}", args.log.display()))?;
@@ -264,6 +287,8 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         derive: DeriveOptions {
             resolution: args.resolution,
         },
+        models,
+        fit: false,
     })
     .with_context(|| args.log.display().to_string())?;
 
@@ -349,9 +374,12 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     }
     match fault {
         None => Ok(()),
-        Some(e @ (LogError::MissingTopic { .. } | LogError::NoMap(_) | LogError::Map(_))) => {
-            Err(anyhow::Error::new(e).context(args.log.display().to_string()))
-        }
+        Some(
+            e @ (LogError::MissingTopic { .. }
+            | LogError::NoMap(_)
+            | LogError::Map(_)
+            | LogError::Models(_)),
+        ) => Err(anyhow::Error::new(e).context(args.log.display().to_string())),
         Some(e) => {
             eprintln!(
                 "{}: read {} frames before the fault (tables above cover them)",

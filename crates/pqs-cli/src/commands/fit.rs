@@ -1,0 +1,79 @@
+//! `pqs fit LOG`: learn the relation confusion, landmark visibility and region transitions
+//! from a log with ground truth, and save them as JSON next to the map.
+
+use std::fs::File;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_filter::{FitOptions, LearnedModels, Mode};
+use roc_core::DeriveOptions;
+
+use super::output::write_atomically;
+use super::replay::{byte_progress, drive, replay_bytes, report_problems, topic_choice};
+use crate::cli::FitArgs;
+use crate::map_load::load_map;
+
+/// Fits models from a log held in memory (experiment, demo).
+pub fn fit_bytes(bytes: &[u8]) -> Result<LearnedModels> {
+    let replay = replay_bytes(
+        bytes,
+        ReplayOptions {
+            modes: vec![Mode::Paper],
+            fit: true,
+            ..ReplayOptions::default()
+        },
+    )?;
+    replay
+        .fitted_models(FitOptions::default())
+        .context("the training log stores no map")
+}
+
+/// Runs `pqs fit`.
+pub fn run(args: FitArgs) -> Result<()> {
+    let map = args.map.as_deref().map(load_map).transpose()?;
+    let file =
+        File::open(&args.log).with_context(|| format!("cannot open {}", args.log.display()))?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut replay = Replay::new(ReplayOptions {
+        map,
+        topics: topic_choice(&args.topics),
+        modes: vec![Mode::Paper],
+        derive: DeriveOptions {
+            resolution: args.resolution,
+        },
+        models: None,
+        fit: true,
+    })?;
+    let progress = byte_progress(size);
+    progress.set_message("fit");
+    let fault = drive(file, &mut replay, &progress, |_, _, _| Ok(()))?;
+    progress.finish_and_clear();
+    report_problems(&replay);
+    if let Some(e) = fault {
+        return Err(anyhow::Error::new(e).context(args.log.display().to_string()));
+    }
+    let models = replay
+        .fitted_models(FitOptions::default())
+        .context("the log stores no map: pass --map")?;
+    if models.frames == 0 {
+        anyhow::bail!(
+            "{}: no frame has a ground-truth region (topic {}): nothing to fit",
+            args.log.display(),
+            args.topics.ground_truth_topic
+        );
+    }
+    let output = args.output.clone().unwrap_or_else(|| {
+        let base: PathBuf = args.map.clone().unwrap_or_else(|| args.log.clone());
+        base.with_extension("models.json")
+    });
+    let json = serde_json::to_string(&models).context("JSON")?;
+    write_atomically(&output, json.as_bytes())?;
+    println!(
+        "wrote {}: models of {} regions from {} labelled frames",
+        output.display(),
+        models.regions.len(),
+        models.frames
+    );
+    Ok(())
+}
