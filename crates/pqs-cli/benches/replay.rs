@@ -1,8 +1,10 @@
 //! Replay throughput: a 10,000-frame simulated detection log replayed in memory, one thread.
 //!
-//! `replay/three-boxes/10000`: decode every record, perceive, PP and two filters (paper mode
-//! and best mode), i.e. everything `pqs replay` does per frame; the map's derivation is done
-//! once outside the timed loop. `decode/three-boxes/10000`: MCAP + CDR decoding alone.
+//! `replay/three-boxes/10000`: decode every record, perceive, PP and the paper-mode filter,
+//! i.e. everything `pqs replay --filter pqs` does per frame; the map's derivation is done once
+//! outside the timed loop. `replay-best/three-boxes/10000`: the same with the particle tracker
+//! of the best mode added (what `pqs replay` runs by default). `decode/three-boxes/10000`:
+//! MCAP and CDR decoding alone.
 //! The log is also written to `target/bench-replay-10000.mcap` for `scripts/bench_replay.sh`,
 //! which times Python's mcap-ros2-support on the same file.
 
@@ -15,6 +17,7 @@ use pqs_cli::replay::{Replay, ReplayOptions};
 use pqs_cli::ros::decode;
 use pqs_cli::ros::msgs::Detection2DArray;
 use pqs_cli::sim::{SimOptions, simulate};
+use pqs_filter::Mode;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 const FRAMES: u64 = 10_000;
@@ -39,31 +42,37 @@ fn bench_replay(c: &mut Criterion) {
     let _ = std::fs::write(target.join("bench-replay-10000.mcap"), &bytes);
     let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
 
-    let mut group = c.benchmark_group("replay");
-    group.throughput(Throughput::Elements(FRAMES));
-    group.sample_size(20);
-    group.bench_function("three-boxes/10000", |b| {
-        b.iter_batched(
-            || {
-                Replay::new(ReplayOptions {
-                    map: Some(map.clone()),
-                    ..ReplayOptions::default()
-                })
-                .expect("replay")
-            },
-            |mut replay| {
-                let mut reader = LogReader::new(bytes.as_slice());
-                while let Some(record) = reader.next_record() {
-                    let record = record.expect("record");
-                    black_box(replay.feed(&record).expect("feed"));
-                }
-                assert_eq!(replay.frames(), FRAMES);
-                replay
-            },
-            BatchSize::LargeInput,
-        )
-    });
-    group.finish();
+    for (group_name, modes, samples) in [
+        ("replay", vec![Mode::Paper], 20),
+        ("replay-best", vec![Mode::Paper, Mode::Best], 10),
+    ] {
+        let mut group = c.benchmark_group(group_name);
+        group.throughput(Throughput::Elements(FRAMES));
+        group.sample_size(samples);
+        group.bench_function("three-boxes/10000", |b| {
+            b.iter_batched(
+                || {
+                    Replay::new(ReplayOptions {
+                        map: Some(map.clone()),
+                        modes: modes.clone(),
+                        ..ReplayOptions::default()
+                    })
+                    .expect("replay")
+                },
+                |mut replay| {
+                    let mut reader = LogReader::new(bytes.as_slice());
+                    while let Some(record) = reader.next_record() {
+                        let record = record.expect("record");
+                        black_box(replay.feed(&record).expect("feed"));
+                    }
+                    assert_eq!(replay.frames(), FRAMES);
+                    replay
+                },
+                BatchSize::LargeInput,
+            )
+        });
+        group.finish();
+    }
 
     let mut group = c.benchmark_group("decode");
     group.throughput(Throughput::Elements(FRAMES));

@@ -62,6 +62,12 @@ pub struct SimulateArgs {
     /// Standard deviation of the random veering off course, degrees.
     #[arg(long)]
     pub veer_deg: Option<f64>,
+    /// Chance the detector misses a fully visible landmark.
+    #[arg(long)]
+    pub miss_rate: Option<f64>,
+    /// Landmarks showing less than this share of their width are not detected.
+    #[arg(long)]
+    pub min_visible: Option<f64>,
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,

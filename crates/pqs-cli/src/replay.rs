@@ -8,9 +8,12 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use pqs_filter::evaluation::{Evaluation, RegionSet, Report};
+use pqs_filter::models::ConfusionModel;
 use pqs_filter::perception::{Perceiver, PerceptionWarnings};
+use pqs_filter::pp::Evidence;
 use pqs_filter::{
-    Detection, Filter, FitOptions, LearnedModels, Mode, ModelFitter, Observation, PixelBox,
+    Detection, Filter, FitOptions, LearnedModels, Mode, ModelFitter, Observation, ParticleFilter,
+    ParticleOptions, PixelBox,
 };
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
@@ -25,6 +28,12 @@ use crate::ros::{CdrError, decode};
 /// A gap in the detections longer than this starts a new run: the filters restart from the
 /// uniform prior (logs of several runs, or a recording paused and resumed), s.
 pub const RUN_GAP_S: f64 = 5.0;
+
+/// Ground-truth ids of negligible regions: `N17`, or `negligible` for a sliver thinner than a
+/// cell.
+fn is_negligible_id(id: &str) -> bool {
+    id == "negligible" || (id.starts_with('N') && id[1..].bytes().all(|b| b.is_ascii_digit()))
+}
 
 /// Which topics to use; `None` chooses by type (ground truth by its topic name).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -87,16 +96,29 @@ pub struct Frame {
     pub truth_exact: bool,
     /// True when this frame starts a new run.
     pub new_run: bool,
+    /// Odometry since the previous frame: distance (m) and heading change (rad).
+    pub motion: Option<(f64, f64)>,
     /// Distinct landmarks detected.
     pub objects: u8,
-    /// Ids of the landmarks detected.
-    pub landmarks: Vec<String>,
+
     /// PP's answer.
     pub pp: Option<usize>,
     /// Each filter's most probable region, in [`Replay::modes`] order.
     pub outputs: Vec<usize>,
     /// The observation perception made.
     pub observation: Observation,
+}
+
+impl Frame {
+    /// Ids of the landmarks detected, in map order.
+    pub fn landmarks<'m>(&self, map: &'m Map) -> impl Iterator<Item = &'m str> + 'm {
+        let mask = self.observation.seen_mask;
+        map.landmarks()
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| *i < 64 && mask & (1 << i) != 0)
+            .map(|(_, l)| l.id.as_str())
+    }
 }
 
 /// Options of a replay.
@@ -135,6 +157,7 @@ enum Role {
     Odometry,
     CameraInfo,
     GroundTruth,
+    GroundTruthPose,
     /// A wanted topic whose messages cannot be used: each is counted.
     BadSchema,
     /// A wanted topic not in CDR: each message is counted.
@@ -142,11 +165,60 @@ enum Role {
     Other,
 }
 
+/// One mode's estimator: a Bayes filter over regions, or particles on the map.
+#[derive(Debug, Clone)]
+enum Tracker {
+    Regions(Box<Filter>),
+    Particles(Box<ParticleFilter>),
+}
+
+impl Tracker {
+    fn reset(&mut self) {
+        match self {
+            Tracker::Regions(f) => f.reset(),
+            Tracker::Particles(p) => p.reset(),
+        }
+    }
+
+    fn belief(&self) -> &[f64] {
+        match self {
+            Tracker::Regions(f) => f.belief(),
+            Tracker::Particles(p) => p.belief(),
+        }
+    }
+
+    /// Prediction with the odometry `(distance, turn)` since the last frame, then the update.
+    fn step(
+        &mut self,
+        predict: bool,
+        motion: Option<(f64, f64)>,
+        observation: &Observation,
+        evidence: &Option<Evidence>,
+    ) -> usize {
+        match self {
+            Tracker::Regions(f) => {
+                if predict {
+                    f.predict(motion.map(|(d, _)| d));
+                }
+                f.update_with_evidence(observation, evidence.as_ref()).best
+            }
+            Tracker::Particles(p) => {
+                if predict {
+                    p.predict(motion);
+                }
+                p.update(observation)
+            }
+        }
+    }
+}
+
 /// The filters and perception, once the map is known.
 struct Engine {
     qmap: Arc<QualitativeMap>,
     perceiver: Perceiver,
-    filters: Vec<Filter>,
+    /// The rules PP scores (shared by every mode).
+    rules: Vec<Vec<roc_core::Predicate>>,
+    filters: Vec<Tracker>,
     evaluation: Evaluation,
     region_ids: BTreeMap<String, usize>,
     fitter: Option<ModelFitter>,
@@ -156,7 +228,7 @@ struct Engine {
 pub struct Replay {
     options: ReplayOptions,
     roles: BTreeMap<u16, Role>,
-    chosen: [Option<u16>; 4],
+    chosen: [Option<u16>; 5],
     engine: Option<Engine>,
     problems: Problems,
     frames: u64,
@@ -164,13 +236,19 @@ pub struct Replay {
     last_frame_ns: Option<u64>,
     truth_id: String,
     truth: Option<usize>,
+    /// The last ground-truth pose message, for frames whose true region is negligible.
+    truth_pose_bytes: Vec<u8>,
     /// Odometry: distance travelled up to the last message, m.
     odom_total: f64,
     /// The last odometry message: time, x, y.
     odom_last_pose: Option<(u64, f64, f64)>,
     /// Speed between the last two odometry messages, m/s.
     odom_speed: f64,
-    odom_at_last_frame: f64,
+    /// Heading change up to the last message, rad; the last heading; the turn rate, rad/s.
+    odom_turn_total: f64,
+    odom_last_yaw: Option<f64>,
+    odom_turn_rate: f64,
+    odom_at_last_frame: (f64, f64),
     intrinsics: Option<Intrinsics>,
     seen_topics: Vec<(String, String)>,
     detections: Vec<Detection>,
@@ -186,7 +264,7 @@ impl Replay {
         let mut replay = Replay {
             options,
             roles: BTreeMap::new(),
-            chosen: [None; 4],
+            chosen: [None; 5],
             engine: None,
             problems: Problems::default(),
             frames: 0,
@@ -194,10 +272,14 @@ impl Replay {
             last_frame_ns: None,
             truth_id: String::new(),
             truth: None,
+            truth_pose_bytes: Vec::new(),
             odom_total: 0.0,
             odom_last_pose: None,
             odom_speed: 0.0,
-            odom_at_last_frame: 0.0,
+            odom_turn_total: 0.0,
+            odom_last_yaw: None,
+            odom_turn_rate: 0.0,
+            odom_at_last_frame: (0.0, 0.0),
             intrinsics: None,
             seen_topics: Vec::new(),
             detections: Vec::new(),
@@ -226,7 +308,7 @@ impl Replay {
         self.engine
             .as_ref()
             .and_then(|e| e.filters.get(k))
-            .map(Filter::belief)
+            .map(Tracker::belief)
     }
 
     /// The problems met so far.
@@ -286,7 +368,24 @@ impl Replay {
         let perceiver = Perceiver::new(qmap.map(), intrinsics);
         let mut filters = Vec::with_capacity(self.options.modes.len());
         for m in &self.options.modes {
-            filters.push(match (&self.options.models, m.uses_models()) {
+            if m.is_metric() {
+                let o = m.options();
+                let confusion = ConfusionModel::from_neighbourhood(o.p_correct, o.confusion_decay);
+                let models = self.options.models.as_ref().filter(|_| m.uses_models());
+                if let Some(models) = models {
+                    models
+                        .check(&qmap)
+                        .map_err(|e| LogError::Models(e.to_string()))?;
+                }
+                filters.push(Tracker::Particles(Box::new(ParticleFilter::new(
+                    &qmap,
+                    ParticleOptions::default(),
+                    confusion,
+                    models,
+                ))));
+                continue;
+            }
+            let filter = match (&self.options.models, m.uses_models()) {
                 (Some(models), true) => Filter::with_models(&qmap, m.options(), models)
                     .map_err(|e| LogError::Models(e.to_string()))?,
                 (None, true) if *m == Mode::Learned => {
@@ -296,12 +395,15 @@ impl Replay {
                     ));
                 }
                 _ => Filter::new(&qmap, m.options()),
-            });
+            };
+            filters.push(Tracker::Regions(Box::new(filter)));
         }
+        let rules = Filter::new(&qmap, Mode::Paper.options()).rules().to_vec();
         let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
         self.engine = Some(Engine {
             qmap,
             perceiver,
+            rules,
             filters,
             evaluation,
             region_ids,
@@ -326,6 +428,8 @@ impl Replay {
             Some((2, Role::CameraInfo))
         } else if t.ground_truth.as_deref().unwrap_or(GROUND_TRUTH_REGION) == channel.topic {
             Some((3, Role::GroundTruth))
+        } else if channel.topic == GROUND_TRUTH_POSE {
+            Some((4, Role::GroundTruthPose))
         } else {
             None
         };
@@ -352,6 +456,7 @@ impl Replay {
             let wanted = match role {
                 Role::Odometry => ODOMETRY_TYPE,
                 Role::CameraInfo => CAMERA_INFO_TYPE,
+                Role::GroundTruthPose => POSE_STAMPED_TYPE,
                 _ => STRING_TYPE,
             };
             let text = String::from_utf8_lossy(&channel.schema_data);
@@ -431,7 +536,7 @@ impl Replay {
                     if let Some(e) = &self.engine {
                         if let Some(&r) = e.region_ids.get(&m.data) {
                             self.truth = Some(r);
-                        } else if !m.data.starts_with('N') {
+                        } else if !is_negligible_id(&m.data) {
                             // Inside a footprint, outside the bounds: nothing to score.
                             self.truth = None;
                         }
@@ -440,6 +545,11 @@ impl Replay {
                 }
                 Err(e) => self.undecodable(&channel.topic, e),
             },
+            Role::GroundTruthPose => {
+                // Decoded only when a frame needs it (its true region is negligible).
+                self.truth_pose_bytes.clear();
+                self.truth_pose_bytes.extend_from_slice(data);
+            }
             Role::Odometry => match decode::<Odometry>(data) {
                 Ok(m) => self.odometry(time_ns, &m),
                 Err(e) => self.undecodable(&channel.topic, e),
@@ -451,10 +561,10 @@ impl Replay {
             Role::Detections(layout) => {
                 let decoded = match layout {
                     DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
-                        to_detections(&m, &mut self.detections);
+                        to_detections(m, &mut self.detections);
                     }),
                     DetectionLayout::V3 => decode::<msgs::v3::Detection2DArray>(data).map(|m| {
-                        to_detections_v3(&m, &mut self.detections);
+                        to_detections_v3(m, &mut self.detections);
                     }),
                 };
                 match decoded {
@@ -472,23 +582,34 @@ impl Replay {
             self.problems.undecodable += 1;
             return;
         }
+        let yaw = m.pose.pose.orientation.yaw();
         if let Some((t0, x0, y0)) = self.odom_last_pose {
             let ds = ((p.x - x0).powi(2) + (p.y - y0).powi(2)).sqrt();
             let dt = time_ns.saturating_sub(t0) as f64 * 1e-9;
+            let dyaw = self
+                .odom_last_yaw
+                .map_or(0.0, |y0| roc_core::angle::wrap(yaw - y0));
             // A jump (odometry reset, a new run) is not motion.
-            if ds < 2.0 {
+            if ds < 2.0 && dyaw.is_finite() {
                 self.odom_total += ds;
+                self.odom_turn_total += dyaw;
                 self.odom_speed = if dt > 0.0 { ds / dt } else { 0.0 };
+                self.odom_turn_rate = if dt > 0.0 { dyaw / dt } else { 0.0 };
             }
         }
         self.odom_last_pose = Some((time_ns, p.x, p.y));
+        self.odom_last_yaw = yaw.is_finite().then_some(yaw);
     }
 
-    /// Odometry distance at `time_ns`, extrapolated from the last message at its speed.
-    fn odom_distance_at(&self, time_ns: u64) -> Option<f64> {
+    /// Odometry distance and heading change at `time_ns`, extrapolated from the last message
+    /// at its speed and turn rate (for at most 0.2 s).
+    fn odom_motion_at(&self, time_ns: u64) -> Option<(f64, f64)> {
         let (t0, _, _) = self.odom_last_pose?;
         let ahead = (time_ns.saturating_sub(t0) as f64 * 1e-9).min(0.2);
-        Some(self.odom_total + self.odom_speed * ahead)
+        Some((
+            self.odom_total + self.odom_speed * ahead,
+            self.odom_turn_total + self.odom_turn_rate * ahead,
+        ))
     }
 
     fn camera_info(&mut self, m: &CameraInfo) {
@@ -523,7 +644,7 @@ impl Replay {
     }
 
     fn frame(&mut self, time_ns: u64) -> Result<Option<Frame>, LogError> {
-        let odom_now = self.odom_distance_at(time_ns);
+        let odom_now = self.odom_motion_at(time_ns);
         let Some(engine) = self.engine.as_mut() else {
             return Err(LogError::NoMap(
                 "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
@@ -539,8 +660,11 @@ impl Replay {
             }
             engine.perceiver.clear_memory();
         }
-        let distance = match (odom_now, self.last_frame_ns) {
-            (Some(now), Some(_)) if !new_run => Some((now - self.odom_at_last_frame).max(0.0)),
+        let motion = match (odom_now, self.last_frame_ns) {
+            (Some((d, t)), Some(_)) if !new_run => Some((
+                (d - self.odom_at_last_frame.0).max(0.0),
+                t - self.odom_at_last_frame.1,
+            )),
             _ => None,
         };
         if let Some(now) = odom_now {
@@ -549,17 +673,32 @@ impl Replay {
         self.last_frame_ns = Some(time_ns);
         let observation = engine.perceiver.perceive(&self.detections);
         // One PP run serves every filter: they share the map's rules.
-        let evidence = engine.filters.first().and_then(|f| {
-            pqs_filter::pp::perceptual_procedure(f.rules().iter().map(Vec::as_slice), &observation)
-        });
+        let evidence = pqs_filter::pp::perceptual_procedure(
+            engine.rules.iter().map(Vec::as_slice),
+            &observation,
+        );
         let pp = evidence.as_ref().and_then(|e| e.answer());
         let mut outputs = Vec::with_capacity(engine.filters.len());
+        let predict = self.frames > 0 && !new_run;
         for f in &mut engine.filters {
-            if self.frames > 0 && !new_run {
-                f.predict(distance);
+            outputs.push(f.step(predict, motion, &observation, &evidence));
+        }
+        // In a negligible sliver the robot's body lies mostly in the mapped regions beside it:
+        // score against the nearest one (the last mapped region when no true pose is logged).
+        if is_negligible_id(&self.truth_id) && !self.truth_pose_bytes.is_empty() {
+            match decode::<msgs::PoseStamped>(&self.truth_pose_bytes) {
+                Ok(m) => {
+                    let p = nalgebra::Point2::new(m.pose.position.x, m.pose.position.y);
+                    if let Some(r) = engine.qmap.nearest_mapped(p) {
+                        self.truth = Some(r);
+                    }
+                }
+                Err(e) => {
+                    self.problems.undecodable += 1;
+                    self.problems.note(format!("{GROUND_TRUTH_POSE}: {e}"));
+                }
             }
-            let step = f.update_with_evidence(&observation, evidence.clone());
-            outputs.push(step.best);
+            self.truth_pose_bytes.clear();
         }
         let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
         let mut record_outputs = Vec::with_capacity(outputs.len() + 1);
@@ -577,14 +716,6 @@ impl Replay {
                 new_run || self.frames == 0,
             );
         }
-        let mut landmarks: Vec<String> = Vec::new();
-        for d in &self.detections {
-            if !landmarks.contains(&d.landmark)
-                && engine.qmap.map().landmark_index(&d.landmark).is_some()
-            {
-                landmarks.push(d.landmark.clone());
-            }
-        }
         let frame = Frame {
             index: self.frames,
             time_ns,
@@ -593,8 +724,8 @@ impl Replay {
             truth: self.truth,
             truth_exact,
             new_run,
+            motion,
             objects,
-            landmarks,
             pp,
             outputs,
             observation,
@@ -638,14 +769,14 @@ fn center_of(p: &msgs::Point) -> Option<[f64; 3]> {
     (finite && p.z > 0.0).then_some([p.x, p.y, p.z])
 }
 
-fn to_detections(m: &Detection2DArray, out: &mut Vec<Detection>) {
+fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();
-    for d in &m.detections {
-        let Some(best) = d.results.first() else {
+    for d in m.detections {
+        let Some(best) = d.results.into_iter().next() else {
             continue;
         };
         out.push(Detection {
-            landmark: best.hypothesis.class_id.clone(),
+            landmark: best.hypothesis.class_id,
             bbox: PixelBox::from_center_size(
                 d.bbox.center.position.x,
                 d.bbox.center.position.y,
@@ -658,14 +789,14 @@ fn to_detections(m: &Detection2DArray, out: &mut Vec<Detection>) {
     }
 }
 
-fn to_detections_v3(m: &msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
+fn to_detections_v3(m: msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();
-    for d in &m.detections {
-        let Some(best) = d.results.first() else {
+    for d in m.detections {
+        let Some(best) = d.results.into_iter().next() else {
             continue;
         };
         out.push(Detection {
-            landmark: best.id.clone(),
+            landmark: best.id,
             bbox: PixelBox::from_center_size(
                 d.bbox.center.x,
                 d.bbox.center.y,

@@ -47,7 +47,7 @@ fn filter_step(c: &mut Criterion) {
         })
     });
     let obs = Observation::from_signature(&qmap.mapped_regions()[n / 2].signature, 3);
-    for mode in [Mode::Paper, Mode::Best] {
+    for mode in [Mode::Paper, Mode::Soft, Mode::Odometry] {
         let mut f = Filter::new(&qmap, mode.options());
         group.bench_function(
             BenchmarkId::new(format!("frame-{}/three-boxes", mode.name()), n),

@@ -75,18 +75,23 @@ pub enum Mode {
     Recovery,
     /// Soft evidence with models learned from a labelled log (needs models).
     Learned,
-    /// Soft evidence, odometry and recovery together, and learned models when given.
+    /// Particles moved by odometry on the map, weighted by the soft evidence and by which
+    /// landmarks are in view ([`crate::particle::ParticleFilter`]).
+    Metric,
+    /// The metric tracker with the relation confusion learned from a labelled log when models
+    /// are given: the most accurate mode.
     Best,
 }
 
 impl Mode {
     /// All modes, paper first.
-    pub const ALL: [Mode; 6] = [
+    pub const ALL: [Mode; 7] = [
         Mode::Paper,
         Mode::Soft,
         Mode::Odometry,
         Mode::Recovery,
         Mode::Learned,
+        Mode::Metric,
         Mode::Best,
     ];
 
@@ -98,6 +103,7 @@ impl Mode {
             Mode::Odometry => "odometry",
             Mode::Recovery => "recovery",
             Mode::Learned => "learned",
+            Mode::Metric => "metric",
             Mode::Best => "best",
         }
     }
@@ -110,9 +116,15 @@ impl Mode {
             "odometry" => Some(Mode::Odometry),
             "recovery" => Some(Mode::Recovery),
             "learned" => Some(Mode::Learned),
+            "metric" => Some(Mode::Metric),
             "best" => Some(Mode::Best),
             _ => None,
         }
+    }
+
+    /// Whether the mode is the particle tracker rather than a filter over regions.
+    pub fn is_metric(self) -> bool {
+        matches!(self, Mode::Metric | Mode::Best)
     }
 
     /// Whether the mode uses learned models when they are given.
@@ -137,14 +149,12 @@ impl Mode {
                 recovery: 1e-3,
                 ..paper
             },
-            Mode::Learned => FilterOptions {
+            Mode::Learned | Mode::Metric => FilterOptions {
                 evidence: EvidenceModel::Soft,
                 ..paper
             },
             Mode::Best => FilterOptions {
                 evidence: EvidenceModel::Soft,
-                motion: MotionModel::Odometry,
-                recovery: 1e-3,
                 ..paper
             },
         }
@@ -329,21 +339,24 @@ impl Filter {
     /// pair: no evidence, the belief stays the prediction.
     pub fn update(&mut self, observation: &Observation) -> StepResult {
         let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), observation);
-        self.update_with_evidence(observation, evidence)
+        let mut step = self.update_with_evidence(observation, evidence.as_ref());
+        step.evidence = evidence;
+        step
     }
 
     /// [`Filter::update`] with PP's evidence already computed for `observation` (by
     /// [`perceptual_procedure`] over [`Filter::rules`]), so several filters over one map share
     /// one PP run.
+    /// The returned [`StepResult::evidence`] is `None`: the caller holds it.
     pub fn update_with_evidence(
         &mut self,
         observation: &Observation,
-        evidence: Option<Evidence>,
+        evidence: Option<&Evidence>,
     ) -> StepResult {
         let mut ignored = false;
         match self.options.evidence {
             EvidenceModel::Argmax => {
-                if let Some(e) = &evidence {
+                if let Some(e) = evidence {
                     ignored = !self.apply_evidence(&e.regions);
                 }
             }
@@ -376,7 +389,7 @@ impl Filter {
         }
         self.mix_recovery();
         StepResult {
-            evidence,
+            evidence: None,
             best: self.best(),
             likelihood_ignored: ignored,
         }

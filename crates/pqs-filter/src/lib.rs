@@ -12,6 +12,7 @@ pub mod graph;
 pub mod learned;
 pub mod models;
 pub mod observation;
+pub mod particle;
 pub mod perception;
 pub mod pp;
 
@@ -20,4 +21,5 @@ pub use filter::{EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepRe
 pub use graph::RegionGraph;
 pub use learned::{FitOptions, LearnedModels, ModelError, ModelFitter};
 pub use observation::{Observation, PairObservation};
+pub use particle::{ParticleFilter, ParticleOptions};
 pub use roc_core::QualitativeMap;

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use nalgebra::Point2;
 
 use crate::map::Map;
-use crate::qmap::{DeriveOptions, INSIDE, Neighbour, QualitativeMap, Region};
+use crate::qmap::{DeriveOptions, INSIDE, NO_REGION, Neighbour, QualitativeMap, Region};
 use crate::raster::{
     Grid, components, simplify_loop, squared_distance_transform, trace_boundaries,
 };
@@ -502,12 +502,45 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
     for (r, a) in alias_lists.into_iter().enumerate() {
         regions[r].aliases = a;
     }
+    let home = nearest_mapped_cells(&grid, &cells, mapped, map.landmarks().len());
     QualitativeMap {
         map,
         options,
         grid,
         cells,
+        home,
         regions,
         mapped,
     }
+}
+
+/// For every cell, the mapped region a breadth-first search from all mapped cells reaches
+/// first (8-connected grid steps); [`NO_REGION`] inside footprints or where none is reachable.
+fn nearest_mapped_cells(grid: &Grid, cells: &[u32], mapped: usize, landmarks: usize) -> Vec<u32> {
+    let mut home = vec![NO_REGION; cells.len()];
+    let mut queue = std::collections::VecDeque::new();
+    for (k, &c) in cells.iter().enumerate() {
+        if (c as usize) < mapped {
+            home[k] = c;
+            queue.push_back(k);
+        }
+    }
+    let inside_min = INSIDE - landmarks as u32;
+    while let Some(k) = queue.pop_front() {
+        let (i, j) = ((k % grid.nx) as isize, (k / grid.nx) as isize);
+        for dj in -1..=1 {
+            for di in -1..=1 {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a as usize >= grid.nx || b as usize >= grid.ny {
+                    continue;
+                }
+                let n = grid.index(a as usize, b as usize);
+                if home[n] == NO_REGION && cells[n] <= inside_min {
+                    home[n] = home[k];
+                    queue.push_back(n);
+                }
+            }
+        }
+    }
+    home
 }

@@ -126,12 +126,17 @@ pub struct QualitativeMap {
     pub(crate) grid: Grid,
     /// Region index of each cell; `INSIDE - k` for cells in landmark `k`.
     pub(crate) cells: Vec<u32>,
+    /// The nearest mapped region of each cell ([`NO_REGION`] in footprints).
+    pub(crate) home: Vec<u32>,
     pub(crate) regions: Vec<Region>,
     pub(crate) mapped: usize,
 }
 
 /// Cell label of cells inside landmark 0; landmark `k` is `INSIDE - k`.
 pub(crate) const INSIDE: u32 = u32::MAX;
+
+/// "No region" in per-cell tables.
+pub const NO_REGION: u32 = u32::MAX;
 
 impl QualitativeMap {
     /// The map the regions were derived from.
@@ -203,6 +208,21 @@ impl QualitativeMap {
             Some((_, r)) => Location::Negligible(Some(r)),
             None => Location::Negligible(None),
         }
+    }
+
+    /// The mapped region nearest to `p` (by grid steps from the cell of `p`, tabled at
+    /// derivation): where a robot whose centre lies in a negligible sliver mostly is. `None`
+    /// inside a footprint or outside the bounds.
+    pub fn nearest_mapped(&self, p: Point2<f64>) -> Option<usize> {
+        let (i, j) = self.grid.cell_of(p)?;
+        let h = *self.home.get(self.grid.index(i, j))?;
+        (h != NO_REGION).then_some(h as usize)
+    }
+
+    /// [`QualitativeMap::nearest_mapped`] of every cell, row-major ([`NO_REGION`] in
+    /// footprints).
+    pub fn nearest_mapped_cells(&self) -> &[u32] {
+        &self.home
     }
 
     /// The region id of each cell, or `None` inside footprints (row-major, for rendering).

@@ -33,6 +33,7 @@ impl Grid {
         )
     }
     /// The cell containing `p`, if it is inside the grid.
+    #[inline]
     pub fn cell_of(&self, p: Point2<f64>) -> Option<(usize, usize)> {
         let fi = (p.x - self.origin.x) / self.hx;
         let fj = (p.y - self.origin.y) / self.hy;

@@ -176,7 +176,7 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
         frame.truth_id,
         id(frame.truth),
         frame.objects,
-        frame.landmarks.join(" "),
+        frame.landmarks(qmap.map()).collect::<Vec<_>>().join(" "),
         id(frame.pp)
     );
     for &o in &frame.outputs {

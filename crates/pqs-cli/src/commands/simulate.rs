@@ -87,6 +87,20 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         }
         options.drive.radius = (lo, hi);
     }
+    for (value, name) in [
+        (args.miss_rate, "--miss-rate"),
+        (args.min_visible, "--min-visible"),
+    ] {
+        if value.is_some_and(|v| !(0.0..=1.0).contains(&v)) {
+            bail!("{name} must be in [0, 1]");
+        }
+    }
+    if let Some(v) = args.miss_rate {
+        options.noise.miss_rate = v;
+    }
+    if let Some(v) = args.min_visible {
+        options.noise.min_visible_fraction = v;
+    }
     if let Some(v) = args.veer_deg {
         if !(v.is_finite() && v >= 0.0) {
             bail!("--veer-deg must be non-negative");

@@ -48,8 +48,8 @@ impl Default for DriveOptions {
     fn default() -> Self {
         DriveOptions {
             speed: 0.3,
-            radius: (2.7, 3.3),
-            veer_sigma: 0.15,
+            radius: (2.5, 3.0),
+            veer_sigma: 0.12,
             veer_time: 1.5,
             max_turn_rate: 0.6,
         }

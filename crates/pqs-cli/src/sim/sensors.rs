@@ -40,7 +40,7 @@ impl Default for SensorNoise {
             pixel_sigma: 1.5,
             depth_k: 0.0028,
             max_depth: 8.0,
-            miss_rate: 0.25,
+            miss_rate: 0.2,
             miss_per_hidden: 0.3,
             min_visible_fraction: 0.08,
             min_width_px: 4.0,

@@ -1,0 +1,513 @@
+//! A metric tracker on the qualitative map: particles (position and heading) moved by odometry
+//! and weighted by how well each frame's relations fit the signature of the region a particle
+//! is in, and by which landmarks its camera should have in view. Its answer is still a region:
+//! the mapped region holding the most weight.
+//!
+//! Why: regions that differ only in a relation between landmarks the camera rarely has in
+//! view together look the same frame after frame; a region-level Markov chain cannot tell how
+//! far the robot has gone since it entered one, a particle can. Costs O(particles) a frame.
+
+use nalgebra::Point2;
+use roc_core::synthetic::SplitMix64;
+use roc_core::{PairRelation, QualitativeMap};
+
+use crate::learned::LearnedModels;
+use crate::models::ConfusionModel;
+use crate::observation::Observation;
+
+/// Parameters of the particle tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleOptions {
+    /// Number of particles.
+    pub count: usize,
+    /// Seed of the tracker's own random numbers (replays are reproducible).
+    pub seed: u64,
+    /// Relative σ of the odometry distance.
+    pub distance_noise: f64,
+    /// σ of the heading change per frame, rad, plus `turn_noise_relative` of the turn.
+    pub turn_noise: f64,
+    /// Relative σ of the odometry turn.
+    pub turn_noise_relative: f64,
+    /// σ of a sideways slip per frame, m.
+    pub position_noise: f64,
+    /// Share of particles redrawn uniformly after every update (kidnapped robot).
+    pub recovery: f64,
+    /// P(detected | landmark in the field of view).
+    pub p_seen_in_view: f64,
+    /// P(detected | landmark out of the field of view).
+    pub p_seen_out_of_view: f64,
+    /// Distance travelled per frame without odometry, m.
+    pub nominal_step: f64,
+    /// Exponent on each frame's likelihood: frames at 30 Hz are far from independent, and
+    /// counting each in full makes the particles collapse on a wrong hypothesis.
+    pub evidence_weight: f64,
+}
+
+impl Default for ParticleOptions {
+    fn default() -> Self {
+        ParticleOptions {
+            count: 2000,
+            seed: 0x5eed,
+            distance_noise: 0.08,
+            turn_noise: 0.004,
+            turn_noise_relative: 0.08,
+            position_noise: 0.003,
+            recovery: 0.003,
+            p_seen_in_view: 0.7,
+            p_seen_out_of_view: 0.03,
+            nominal_step: 0.01,
+            evidence_weight: 0.03,
+        }
+    }
+}
+
+/// Beyond a landmark's half-width, how close to the image border its centre may be and still
+/// count as "maybe in view", rad (2°).
+const EDGE_MARGIN: f64 = 0.035;
+
+#[derive(Debug, Clone, Copy)]
+struct Particle {
+    x: f64,
+    y: f64,
+    /// Heading as a unit vector (cos, sin): turning it by a small angle needs no trigonometry.
+    hc: f64,
+    hs: f64,
+    weight: f64,
+}
+
+impl Particle {
+    fn set_heading(&mut self, heading: f64) {
+        (self.hs, self.hc) = heading.sin_cos();
+    }
+
+    fn heading(&self) -> f64 {
+        self.hs.atan2(self.hc)
+    }
+}
+
+/// (sin t, cos t) for a small turn `t` by Taylor series (exact to 1e-9 for |t| < 0.05 rad, a
+/// frame's turn), falling back to the library for larger ones.
+#[inline]
+fn small_sin_cos(t: f64) -> (f64, f64) {
+    if t.abs() < 0.05 {
+        let t2 = t * t;
+        (
+            t * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0)),
+            1.0 - 0.5 * t2 * (1.0 - t2 / 12.0),
+        )
+    } else {
+        t.sin_cos()
+    }
+}
+
+/// The particle tracker.
+#[derive(Debug, Clone)]
+pub struct ParticleFilter {
+    options: ParticleOptions,
+    rng: SplitMix64,
+    /// Standard normal draws made once: motion noise indexes them with 12 random bits
+    /// (a sin, cos, log and sqrt per draw would cost more than the rest of a particle's step).
+    normals: Vec<f64>,
+    grid: roc_core::raster::Grid,
+    /// Per cell: region index, or `u32::MAX` inside a footprint.
+    cells: Vec<u32>,
+    /// Per cell: the nearest mapped region (by grid steps), what a particle there votes for.
+    home: Vec<u32>,
+    /// ln P(detected or not | in view or not), indexed `2·in_view + seen`.
+    ln_seen: [f64; 4],
+    mapped: usize,
+    signatures: Vec<Vec<PairRelation>>,
+    landmarks: Vec<Point2<f64>>,
+    /// Per landmark, the radius of its footprint about its centroid, m.
+    radii: Vec<f64>,
+    /// Half the horizontal field of view, rad; the camera's yaw on the robot, rad.
+    half_fov: f64,
+    half_fov_sin: f64,
+    half_fov_cos: f64,
+    camera_yaw: f64,
+    camera_sin: f64,
+    camera_cos: f64,
+    bounds: (Point2<f64>, Point2<f64>),
+    confusion: ConfusionModel,
+    particles: Vec<Particle>,
+    /// Per region, this frame's log-likelihood (NaN until needed).
+    region_ll: Vec<f64>,
+    mass: Vec<f64>,
+    best: usize,
+}
+
+impl ParticleFilter {
+    /// A tracker over `qmap`, particles spread uniformly over free space with any heading;
+    /// `models` (optional) give the relation confusion.
+    pub fn new(
+        qmap: &QualitativeMap,
+        options: ParticleOptions,
+        confusion: ConfusionModel,
+        models: Option<&LearnedModels>,
+    ) -> ParticleFilter {
+        let map = qmap.map();
+        let cells: Vec<u32> = qmap
+            .cell_regions()
+            .map(|c| c.map_or(u32::MAX, |r| r as u32))
+            .collect();
+        let home = qmap.nearest_mapped_cells().to_vec();
+        let mut f = ParticleFilter {
+            options,
+            rng: SplitMix64::new(options.seed),
+            normals: normal_table(options.seed),
+            grid: *qmap.grid(),
+            cells,
+            home,
+            ln_seen: [
+                (1.0 - options.p_seen_out_of_view).ln(),
+                options.p_seen_out_of_view.ln(),
+                (1.0 - options.p_seen_in_view).ln(),
+                options.p_seen_in_view.ln(),
+            ],
+            mapped: qmap.mapped_regions().len(),
+            signatures: qmap.regions().iter().map(|r| r.signature.clone()).collect(),
+            landmarks: map
+                .landmarks()
+                .iter()
+                .map(|l| l.footprint.centroid())
+                .collect(),
+            radii: map
+                .landmarks()
+                .iter()
+                .map(|l| {
+                    let c = l.footprint.centroid();
+                    l.footprint
+                        .vertices()
+                        .iter()
+                        .map(|v| (v - c).norm())
+                        .fold(0.0, f64::max)
+                })
+                .collect(),
+            half_fov: 0.5 * map.camera.hfov,
+            half_fov_sin: (0.5 * map.camera.hfov).sin(),
+            half_fov_cos: (0.5 * map.camera.hfov).cos(),
+            camera_yaw: map.camera.yaw,
+            camera_sin: map.camera.yaw.sin(),
+            camera_cos: map.camera.yaw.cos(),
+            bounds: (map.bounds.min, map.bounds.max),
+            confusion: models.map_or(confusion, |m| m.confusion.clone()),
+            particles: Vec::with_capacity(options.count.max(1)),
+            region_ll: vec![f64::NAN; qmap.regions().len()],
+            mass: vec![0.0; qmap.mapped_regions().len()],
+            best: 0,
+        };
+        f.reset();
+        f
+    }
+
+    /// Spreads the particles uniformly again.
+    pub fn reset(&mut self) {
+        let n = self.options.count.max(1);
+        self.particles.clear();
+        for _ in 0..n {
+            let p = self.random_particle(1.0 / n as f64);
+            self.particles.push(p);
+        }
+        self.tally();
+    }
+
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.rng.uniform(lo, hi)
+    }
+
+    fn normal(&mut self) -> f64 {
+        self.normals[(self.rng.next_u64() >> (64 - NORMAL_TABLE_BITS)) as usize]
+    }
+
+    fn random_particle(&mut self, weight: f64) -> Particle {
+        let (lo, hi) = self.bounds;
+        // Free space: redraw (a bounded number of times) when inside a footprint.
+        let mut p = Particle {
+            x: 0.0,
+            y: 0.0,
+            hc: 1.0,
+            hs: 0.0,
+            weight,
+        };
+        for _ in 0..32 {
+            p.x = self.uniform(lo.x, hi.x);
+            p.y = self.uniform(lo.y, hi.y);
+            if self.region_at(p.x, p.y).is_some() {
+                break;
+            }
+        }
+        let heading = self.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        p.set_heading(heading);
+        p
+    }
+
+    fn region_at(&self, x: f64, y: f64) -> Option<usize> {
+        let (i, j) = self.grid.cell_of(Point2::new(x, y))?;
+        let label = *self.cells.get(self.grid.index(i, j))?;
+        (label != u32::MAX).then_some(label as usize)
+    }
+
+    /// Moves every particle by the odometry since the last frame: `distance` (m) along its
+    /// heading and `turn` (rad); `None` means no odometry (a nominal step, no turn).
+    pub fn predict(&mut self, motion: Option<(f64, f64)>) {
+        let o = self.options;
+        let (ds, dtheta, extra) = match motion {
+            Some((d, t)) if d.is_finite() && t.is_finite() => (d, t, 1.0),
+            // Without odometry the heading may drift anywhere: spread it more.
+            _ => (o.nominal_step, 0.0, 5.0),
+        };
+        for k in 0..self.particles.len() {
+            let n1 = self.normal();
+            let n2 = self.normal();
+            let n3 = self.normal();
+            let p = &mut self.particles[k];
+            let d = ds * (1.0 + o.distance_noise * n1);
+            let t = dtheta + extra * (o.turn_noise + o.turn_noise_relative * dtheta.abs()) * n2;
+            // Move along the mean heading of the step, then turn.
+            let (hs, hc) = small_sin_cos(0.5 * t);
+            let (c, s) = (p.hc * hc - p.hs * hs, p.hs * hc + p.hc * hs);
+            p.x += d * c - o.position_noise * n3 * s;
+            p.y += d * s + o.position_noise * n3 * c;
+            let (c2, s2) = (c * hc - s * hs, s * hc + c * hs);
+            // Renormalise: rounding would otherwise let the vector drift off the unit circle.
+            let norm = (c2 * c2 + s2 * s2).sqrt();
+            (p.hc, p.hs) = (c2 / norm, s2 / norm);
+        }
+    }
+
+    /// Weighs the particles by the frame, resamples when the weights degenerate, redraws a
+    /// few uniformly, and returns the mapped region holding the most weight.
+    pub fn update(&mut self, observation: &Observation) -> usize {
+        self.region_ll.fill(f64::NAN);
+        let o = self.options;
+        let mut lls = Vec::with_capacity(self.particles.len());
+        let mut max = f64::NEG_INFINITY;
+        for k in 0..self.particles.len() {
+            let p = self.particles[k];
+            let ll = self.weigh(p.x, p.y, p.hc, p.hs, observation) * o.evidence_weight;
+            max = max.max(ll);
+            lls.push(ll);
+        }
+        if max.is_finite() {
+            let mut total = 0.0;
+            for (p, ll) in self.particles.iter_mut().zip(&lls) {
+                p.weight *= (ll - max).exp();
+                total += p.weight;
+            }
+            if total.is_finite() && total > 1e-300 {
+                self.particles.iter_mut().for_each(|p| p.weight /= total);
+            } else {
+                let w = 1.0 / self.particles.len() as f64;
+                self.particles.iter_mut().for_each(|p| p.weight = w);
+            }
+        } else {
+            // Every particle is inside a footprint or off the map: start again.
+            self.reset();
+        }
+        self.resample_if_needed();
+        self.redraw_some(observation);
+        self.tally();
+        self.best
+    }
+
+    /// ln P(frame | the robot at `(x, y)` with `heading`), before tempering: the soft evidence
+    /// of the region there and which landmarks its camera has in view. −∞ inside a footprint
+    /// or off the map.
+    pub fn log_likelihood_at(
+        &mut self,
+        x: f64,
+        y: f64,
+        heading: f64,
+        observation: &Observation,
+    ) -> f64 {
+        self.region_ll.fill(f64::NAN);
+        let (hs, hc) = heading.sin_cos();
+        self.weigh(x, y, hc, hs, observation)
+    }
+
+    /// This frame's soft evidence for region `r`, computed once per frame.
+    fn region_log_likelihood(&mut self, r: usize, observation: &Observation) -> f64 {
+        let cached = self.region_ll[r];
+        if !cached.is_nan() {
+            return cached;
+        }
+        let ll = self
+            .confusion
+            .log_likelihood(&self.signatures[r], observation);
+        self.region_ll[r] = ll;
+        ll
+    }
+
+    fn weigh(&mut self, x: f64, y: f64, hc: f64, hs: f64, observation: &Observation) -> f64 {
+        let Some(r) = self.region_at(x, y) else {
+            return f64::NEG_INFINITY;
+        };
+        let mut ll = self.region_log_likelihood(r, observation);
+        // In view or not by cosines against the camera axis: no arc tangent per landmark.
+        let (ax, ay) = (
+            hc * self.camera_cos - hs * self.camera_sin,
+            hs * self.camera_cos + hc * self.camera_sin,
+        );
+        let (sin_h, cos_h) = (self.half_fov_sin, self.half_fov_cos);
+        for (i, c) in self.landmarks.iter().enumerate() {
+            let (dx, dy) = (c.x - x, c.y - y);
+            let dist = (dx * dx + dy * dy).sqrt().max(1e-3);
+            let cos_rel = (ax * dx + ay * dy) / dist;
+            let seen = i < 64 && observation.seen_mask & (1 << i) != 0;
+            // A landmark straddling the image border may or may not be detected: within its
+            // angular half-width (plus a margin) of the border, it says nothing.
+            let w = (self.radii[i] / dist).min(1.0) + EDGE_MARGIN;
+            let (sw, cw) = (
+                w - w * w * w / 6.0,
+                1.0 - 0.5 * w * w + w * w * w * w / 24.0,
+            );
+            let inner = cos_h * cw + sin_h * sw; // cos(half_fov − w)
+            let outer = cos_h * cw - sin_h * sw; // cos(half_fov + w)
+            let in_view = if cos_rel > inner {
+                true
+            } else if cos_rel < outer {
+                false
+            } else {
+                continue;
+            };
+            ll += self.ln_seen[usize::from(in_view) * 2 + usize::from(seen)];
+        }
+        ll
+    }
+
+    /// The particles as `(x, y, heading, weight)` (diagnostics, pictures).
+    pub fn particles(&self) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
+        self.particles
+            .iter()
+            .map(|p| (p.x, p.y, p.heading(), p.weight))
+    }
+
+    fn resample_if_needed(&mut self) {
+        let n = self.particles.len();
+        let ess = 1.0
+            / self
+                .particles
+                .iter()
+                .map(|p| p.weight * p.weight)
+                .sum::<f64>();
+        if !(ess.is_finite()) || ess >= 0.5 * n as f64 {
+            return;
+        }
+        // Systematic resampling.
+        let step = 1.0 / n as f64;
+        let mut u = self.uniform(0.0, step);
+        let mut out = Vec::with_capacity(n);
+        let mut acc = 0.0;
+        for p in &self.particles {
+            acc += p.weight;
+            while u < acc && out.len() < n {
+                out.push(Particle { weight: step, ..*p });
+                u += step;
+            }
+        }
+        while out.len() < n {
+            let last = out.last().copied().unwrap_or(self.particles[0]);
+            out.push(last);
+        }
+        self.particles = out;
+    }
+
+    /// Sensor resetting (Lenser & Veloso 2000): a few particles are redrawn where this frame
+    /// makes the robot likely — in a region whose signature fits, facing a detected landmark.
+    fn redraw_some(&mut self, observation: &Observation) {
+        let n = self.particles.len();
+        let k = (self.options.recovery * n as f64).round() as usize;
+        let max_ll = self
+            .region_ll
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
+        for _ in 0..k {
+            let i = (self.rng.next_u64() % n as u64) as usize;
+            let w = self.particles[i].weight;
+            let p = self.particle_from(observation, max_ll, w);
+            self.particles[i] = p;
+        }
+    }
+
+    fn particle_from(&mut self, observation: &Observation, max_ll: f64, weight: f64) -> Particle {
+        let mut p = self.random_particle(weight);
+        if max_ll.is_finite() {
+            for _ in 0..64 {
+                let q = self.random_particle(weight);
+                let Some(r) = self.region_at(q.x, q.y) else {
+                    continue;
+                };
+                let ll = self.region_log_likelihood(r, observation);
+                p = q;
+                if self.uniform(0.0, 1.0) < (ll - max_ll).exp() {
+                    break;
+                }
+            }
+        }
+        let seen: Vec<usize> = (0..self.landmarks.len().min(64))
+            .filter(|&i| observation.seen_mask & (1 << i) != 0)
+            .collect();
+        if !seen.is_empty() {
+            let pick = seen[(self.rng.next_u64() % seen.len() as u64) as usize];
+            let c = self.landmarks[pick];
+            let rel = self.uniform(-self.half_fov, self.half_fov);
+            p.set_heading((c.y - p.y).atan2(c.x - p.x) - self.camera_yaw - rel);
+        }
+        p
+    }
+
+    fn tally(&mut self) {
+        self.mass.fill(0.0);
+        let mut total = 0.0;
+        for p in &self.particles {
+            if let Some((i, j)) = self.grid.cell_of(Point2::new(p.x, p.y))
+                && let Some(&r) = self.home.get(self.grid.index(i, j))
+                && (r as usize) < self.mapped
+            {
+                self.mass[r as usize] += p.weight;
+                total += p.weight;
+            }
+        }
+        if total > 0.0 {
+            self.mass.iter_mut().for_each(|m| *m /= total);
+            let mut best = 0;
+            for (i, &m) in self.mass.iter().enumerate() {
+                if m > self.mass[best] {
+                    best = i;
+                }
+            }
+            self.best = best;
+        }
+    }
+
+    /// The weight of each mapped region (sums to 1; a particle in a negligible sliver counts
+    /// for the nearest mapped region).
+    pub fn belief(&self) -> &[f64] {
+        &self.mass
+    }
+
+    /// The mapped region holding the most weight (the last one when none holds any).
+    pub fn best(&self) -> usize {
+        self.best
+    }
+}
+
+const NORMAL_TABLE_BITS: u32 = 12;
+
+/// 2^12 standard normal draws (Box–Muller) from `seed`.
+fn normal_table(seed: u64) -> Vec<f64> {
+    let mut rng = SplitMix64::new(seed ^ 0x6e6f_726d_616c_7321);
+    let n = 1usize << NORMAL_TABLE_BITS;
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
+        let u2 = rng.uniform(0.0, 1.0);
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        out.push(r * c);
+        out.push(r * s);
+    }
+    out
+}
