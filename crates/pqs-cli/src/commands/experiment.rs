@@ -232,7 +232,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         let md = format!(
             "# Results: the paper's experiment, simulated\n\n\
              Reproduce with (release build, deterministic for a seed):\n\n\
-             ```\ncargo run --release -p pqs-cli -- {command} --markdown docs/results.md\n```\n\n\
+             ```\ncargo run --release -p pqs-cli -- {} --markdown docs/results.md\n```\n\n\
              ## Against the paper\n\nAccuracy in percent; the paper's figures are from its \
              Tables 2 and 3 (9483 images, 3 runs). `learned` and `best` use models fitted by \
              `pqs fit` on a second simulated log (seed + 1000003), not on the log they are \
@@ -242,6 +242,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
              that the left-facing camera rarely has in view together, single frames cannot \
              separate the regions and only the motion model can.\n\n{worst}\n\
              ## Tables\n\n```\n{text}```\n",
+            command.trim_start_matches("pqs "),
             goal_lines.join("\n")
         );
         write_atomically(path, md.as_bytes())?;
