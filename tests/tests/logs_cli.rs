@@ -368,6 +368,8 @@ fn experiment_writes_markdown_with_its_command() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&md).expect("markdown");
-    assert!(text.contains("pqs experiment --seed 2016 --runs 1 --duration 10"));
+    assert!(text.contains(
+        "cargo run --release -p pqs-cli -- experiment --seed 2016 --runs 1 --duration 10"
+    ));
     assert!(text.contains("| paper pqs | 59.0 | 73.2 |"));
 }
