@@ -181,3 +181,35 @@ fn unknown_detection_layout_is_counted_not_decoded() {
     assert_eq!(p.bad_schema, 5);
     assert!(p.examples[0].contains("layout"), "{:?}", p.examples);
 }
+
+#[test]
+fn wrong_message_encoding_is_counted_not_decoded() {
+    let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    writer
+        .attach(MAP_ATTACHMENT, MAP_MEDIA_TYPE, 0, THREE_BOXES_TOML.as_bytes())
+        .expect("attach");
+    let channel = pqs_cli::log::ChannelInfo {
+        id: 7,
+        topic: DETECTIONS.into(),
+        message_encoding: "json".into(),
+        metadata: Default::default(),
+        schema_id: 1,
+        schema_name: DETECTIONS_TYPE.into(),
+        schema_encoding: "ros2msg".into(),
+        schema_data: schema::full_text(DETECTIONS_TYPE).into_bytes().into(),
+    };
+    for t in 0..4u64 {
+        writer
+            .copy(&channel, t as u32, t, t, b"{\"detections\": []}")
+            .expect("copy");
+    }
+    let bytes = writer.finish().expect("finish").into_inner();
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    while let Some(record) = reader.next_record() {
+        assert!(replay.feed(&record.expect("record")).expect("feed").is_none());
+    }
+    let p = replay.problems();
+    assert_eq!(p.wrong_encoding, 4);
+    assert!(p.examples[0].contains("json"), "{:?}", p.examples);
+}

@@ -90,23 +90,34 @@ pub fn drive<R: Read>(
 ) -> Result<Option<LogError>> {
     let mut reader = LogReader::new(source);
     let mut last_tick = 0u64;
-    loop {
-        let record = match reader.next_record() {
-            None => break,
-            Some(Err(e)) => return Ok(Some(e)),
-            Some(Ok(r)) => r,
-        };
+    // The first fault of the log (ends the walk, reported) or of the sink (an error).
+    let mut log_fault: Option<LogError> = None;
+    let mut sink_fault: Option<anyhow::Error> = None;
+    let walked = reader.visit(|record, bytes_read| {
         let frame = match replay.feed(&record) {
             Ok(f) => f,
-            Err(e) => return Ok(Some(e)),
+            Err(e) => {
+                log_fault = Some(e);
+                return false;
+            }
         };
-        sink(replay, &record, frame.as_ref())?;
+        if let Err(e) = sink(replay, &record, frame.as_ref()) {
+            sink_fault = Some(e);
+            return false;
+        }
         if replay.frames() >= last_tick + 1024 {
             last_tick = replay.frames();
-            progress.set_position(reader.bytes_read());
+            progress.set_position(bytes_read);
         }
-    }
+        true
+    });
     progress.set_position(reader.bytes_read());
+    if let Some(e) = sink_fault {
+        return Err(e);
+    }
+    if let Some(e) = log_fault.or(walked.err()) {
+        return Ok(Some(e));
+    }
     Ok(replay.finish().err())
 }
 

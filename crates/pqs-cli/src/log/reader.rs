@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::io::Read;
 use std::sync::Arc;
 
-use mcap::records::Record;
+use mcap::records::{Record, op};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::error::LogError;
@@ -65,138 +65,66 @@ pub enum LogRecord<'a> {
     Metadata(mcap::records::Metadata),
 }
 
-/// Reads an MCAP stream record by record.
-pub struct LogReader<R> {
-    source: R,
-    reader: LinearReader,
+/// Schemas and channels seen so far: what turns raw records into [`LogRecord`]s.
+#[derive(Default)]
+struct Books {
     schemas: HashMap<u16, (String, String, Arc<[u8]>)>,
     channels: HashMap<u16, Arc<ChannelInfo>>,
-    pending_channel: Option<Arc<ChannelInfo>>,
-    record: Vec<u8>,
-    last_opcode: u8,
-    bytes_read: u64,
-    done: bool,
 }
 
-/// Records longer than this are refused (a corrupt length field must not allocate gigabytes).
-const RECORD_LIMIT: usize = 1 << 30;
-
-/// channel id, sequence, log time, publish time.
-const MESSAGE_HEADER_LEN: usize = 2 + 4 + 8 + 8;
-
-impl<R: Read> LogReader<R> {
-    /// A reader over `source` (a file, ideally behind no extra buffer: reads are chunk-sized).
-    pub fn new(source: R) -> Self {
-        let options = LinearReaderOptions::default()
-            .with_validate_chunk_crcs(true)
-            .with_record_length_limit(RECORD_LIMIT);
-        LogReader {
-            source,
-            reader: LinearReader::new_with_options(options),
-            schemas: HashMap::new(),
-            channels: HashMap::new(),
-            pending_channel: None,
-            record: Vec::new(),
-            last_opcode: 0,
-            bytes_read: 0,
-            done: false,
-        }
-    }
-
-    /// Bytes read from the source so far (the offset errors are reported at).
-    pub fn bytes_read(&self) -> u64 {
-        self.bytes_read
-    }
-
-    /// The channels seen so far.
-    pub fn channels(&self) -> impl Iterator<Item = &Arc<ChannelInfo>> {
-        self.channels.values()
-    }
-
-    /// The next record, `None` at the end of the file. After an error it yields nothing more.
-    pub fn next_record(&mut self) -> Option<Result<LogRecord<'_>, LogError>> {
-        if let Some(channel) = self.pending_channel.take() {
-            return Some(Ok(LogRecord::Channel(channel)));
-        }
-        loop {
-            if self.done {
-                return None;
-            }
-            // Copy the record out of the reader's buffer: the reader must be free to read on
-            // while the caller holds the record.
-            let opcode = match self.reader.next_event() {
-                None => {
-                    self.done = true;
-                    return None;
-                }
-                Some(Err(e)) => {
-                    self.done = true;
-                    return Some(Err(corrupt(&e, self.bytes_read)));
-                }
-                Some(Ok(LinearReadEvent::ReadRequest(n))) => {
-                    let buf = self.reader.insert(n);
-                    match read_some(&mut self.source, buf) {
-                        Ok(read) => {
-                            self.bytes_read += read as u64;
-                            self.reader.notify_read(read);
-                        }
-                        Err(e) => {
-                            self.done = true;
-                            return Some(Err(LogError::Read {
-                                offset: self.bytes_read,
-                                source: e,
-                            }));
-                        }
-                    }
-                    continue;
-                }
-                Some(Ok(LinearReadEvent::Record { data, opcode })) => {
-                    self.record.clear();
-                    self.record.extend_from_slice(data);
-                    opcode
-                }
-            };
-            match self.handle(opcode) {
-                Ok(true) => break,
-                Ok(false) => {
-                    if let Some(channel) = self.pending_channel.take() {
-                        return Some(Ok(LogRecord::Channel(channel)));
-                    }
-                }
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(e));
-                }
-            }
-        }
-        Some(self.yield_record())
-    }
-
-    /// Books schemas and channels; true when the record in `self.record` is for the caller.
-    fn handle(&mut self, opcode: u8) -> Result<bool, LogError> {
-        let offset = self.bytes_read;
+impl Books {
+    /// The record `data` of `opcode` as the caller sees it; `None` for records only booked
+    /// (schemas, repeated channels) or not of interest (indexes, statistics, chunks' framing).
+    fn interpret<'a>(
+        &mut self,
+        opcode: u8,
+        data: &'a [u8],
+        offset: u64,
+    ) -> Result<Option<LogRecord<'a>>, LogError> {
         let bad = |message: String| LogError::Corrupt { offset, message };
         match opcode {
-            mcap::records::op::SCHEMA => {
-                let Record::Schema { header, data } =
-                    mcap::parse_record(opcode, &self.record).map_err(|e| bad(e.to_string()))?
-                else {
-                    return Ok(false);
+            op::MESSAGE => {
+                if data.len() < MESSAGE_HEADER_LEN {
+                    return Err(bad("message record shorter than its header".into()));
+                }
+                // The fixed header by hand: the generic parser costs more than the rest of a
+                // frame.
+                let u64_at = |i: usize| {
+                    let mut b = [0u8; 8];
+                    b.copy_from_slice(&data[i..i + 8]);
+                    u64::from_le_bytes(b)
                 };
-                self.schemas.insert(
-                    header.id,
-                    (header.name, header.encoding, Arc::from(data.as_ref())),
-                );
-                Ok(false)
+                let channel_id = u16::from_le_bytes([data[0], data[1]]);
+                let Some(channel) = self.channels.get(&channel_id) else {
+                    return Err(bad(format!("message on unknown channel {channel_id}")));
+                };
+                Ok(Some(LogRecord::Message {
+                    channel: channel.clone(),
+                    sequence: u32::from_le_bytes([data[2], data[3], data[4], data[5]]),
+                    log_time: u64_at(6),
+                    publish_time: u64_at(14),
+                    data: &data[MESSAGE_HEADER_LEN..],
+                }))
             }
-            mcap::records::op::CHANNEL => {
+            op::SCHEMA => {
+                if let Record::Schema { header, data } =
+                    mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
+                {
+                    self.schemas.insert(
+                        header.id,
+                        (header.name, header.encoding, Arc::from(data.as_ref())),
+                    );
+                }
+                Ok(None)
+            }
+            op::CHANNEL => {
                 let Record::Channel(c) =
-                    mcap::parse_record(opcode, &self.record).map_err(|e| bad(e.to_string()))?
+                    mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
                 else {
-                    return Ok(false);
+                    return Ok(None);
                 };
                 if self.channels.contains_key(&c.id) {
-                    return Ok(false);
+                    return Ok(None);
                 }
                 let (schema_name, schema_encoding, schema_data) = match self
                     .schemas
@@ -222,75 +150,228 @@ impl<R: Read> LogReader<R> {
                     schema_data,
                 });
                 self.channels.insert(info.id, info.clone());
-                self.pending_channel = Some(info);
-                Ok(false)
+                Ok(Some(LogRecord::Channel(info)))
             }
-            mcap::records::op::MESSAGE => {
-                if self.record.len() < MESSAGE_HEADER_LEN {
-                    return Err(bad("message record shorter than its header".into()));
-                }
-                let channel = u16::from_le_bytes([self.record[0], self.record[1]]);
-                if !self.channels.contains_key(&channel) {
-                    return Err(bad(format!("message on unknown channel {channel}")));
-                }
-                self.last_opcode = opcode;
-                Ok(true)
-            }
-            mcap::records::op::ATTACHMENT | mcap::records::op::METADATA => {
-                mcap::parse_record(opcode, &self.record).map_err(|e| bad(e.to_string()))?;
-                self.last_opcode = opcode;
-                Ok(true)
-            }
-            _ => Ok(false),
-        }
-    }
-
-    fn yield_record(&self) -> Result<LogRecord<'_>, LogError> {
-        let offset = self.bytes_read;
-        if self.last_opcode == mcap::records::op::MESSAGE {
-            // The fixed header by hand: the generic parser costs more than the rest of a frame.
-            let r = &self.record;
-            let u64_at = |i: usize| {
-                let mut b = [0u8; 8];
-                b.copy_from_slice(&r[i..i + 8]);
-                u64::from_le_bytes(b)
-            };
-            let channel_id = u16::from_le_bytes([r[0], r[1]]);
-            return Ok(LogRecord::Message {
-                // `handle` checked the length and the channel.
-                channel: self.channels[&channel_id].clone(),
-                sequence: u32::from_le_bytes([r[2], r[3], r[4], r[5]]),
-                log_time: u64_at(6),
-                publish_time: u64_at(14),
-                data: &r[MESSAGE_HEADER_LEN..],
-            });
-        }
-        let record =
-            mcap::parse_record(self.last_opcode, &self.record).map_err(|e| LogError::Corrupt {
-                offset,
-                message: e.to_string(),
-            })?;
-        Ok(match record {
-            Record::Attachment { header, data, .. } => {
+            op::ATTACHMENT => {
+                let Record::Attachment {
+                    header, data: body, ..
+                } = mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
+                else {
+                    return Ok(None);
+                };
                 // log time, create time, name, media type, data length, data, CRC.
                 let start = 16 + 4 + header.name.len() + 4 + header.media_type.len() + 8;
-                let end = start + data.len();
-                LogRecord::Attachment {
+                let end = start + body.len();
+                Ok(Some(LogRecord::Attachment {
                     log_time: header.log_time,
                     create_time: header.create_time,
                     name: header.name,
                     media_type: header.media_type,
-                    data: self.record.get(start..end).unwrap_or(&[]),
+                    data: data.get(start..end).unwrap_or(&[]),
+                }))
+            }
+            op::METADATA => {
+                match mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))? {
+                    Record::Metadata(m) => Ok(Some(LogRecord::Metadata(m))),
+                    _ => Ok(None),
                 }
             }
-            Record::Metadata(m) => LogRecord::Metadata(m),
-            _ => {
-                return Err(LogError::Corrupt {
-                    offset,
-                    message: "unexpected record".into(),
-                });
+            _ => Ok(None),
+        }
+    }
+}
+
+/// Reads an MCAP stream record by record.
+pub struct LogReader<R> {
+    source: R,
+    reader: LinearReader,
+    books: Books,
+    /// [`LogReader::next_record`]'s copy of the current record, and its opcode.
+    record: Vec<u8>,
+    opcode: u8,
+    bytes_read: u64,
+    done: bool,
+}
+
+/// Records longer than this are refused (a corrupt length field must not allocate gigabytes).
+const RECORD_LIMIT: usize = 1 << 30;
+
+/// channel id, sequence, log time, publish time.
+const MESSAGE_HEADER_LEN: usize = 2 + 4 + 8 + 8;
+
+/// What the reader must do next.
+enum Next {
+    /// A record is in the reader's buffer.
+    Record,
+    /// The end of the file.
+    End,
+}
+
+impl<R: Read> LogReader<R> {
+    /// A reader over `source` (a file, ideally behind no extra buffer: reads are chunk-sized).
+    pub fn new(source: R) -> Self {
+        let options = LinearReaderOptions::default()
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(RECORD_LIMIT);
+        LogReader {
+            source,
+            reader: LinearReader::new_with_options(options),
+            books: Books::default(),
+            record: Vec::new(),
+            opcode: 0,
+            bytes_read: 0,
+            done: false,
+        }
+    }
+
+    /// Bytes read from the source so far (the offset errors are reported at).
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes_read
+    }
+
+    /// The channels seen so far.
+    pub fn channels(&self) -> impl Iterator<Item = &Arc<ChannelInfo>> {
+        self.books.channels.values()
+    }
+
+    fn fill(&mut self, n: usize) -> Result<(), LogError> {
+        let buf = self.reader.insert(n);
+        match read_some(&mut self.source, buf) {
+            Ok(read) => {
+                self.bytes_read += read as u64;
+                self.reader.notify_read(read);
+                Ok(())
             }
-        })
+            Err(e) => Err(LogError::Read {
+                offset: self.bytes_read,
+                source: e,
+            }),
+        }
+    }
+
+    /// Calls `f` with every record in file order, with the bytes read so far, straight from
+    /// the reader's buffer (no copy); `f` returns `false` to stop. A fault in the file ends
+    /// the walk with its error.
+    pub fn visit(&mut self, mut f: impl FnMut(LogRecord<'_>, u64) -> bool) -> Result<(), LogError> {
+        loop {
+            if self.done {
+                return Ok(());
+            }
+            match self.reader.next_event() {
+                None => {
+                    self.done = true;
+                    return Ok(());
+                }
+                Some(Err(e)) => {
+                    self.done = true;
+                    return Err(corrupt(&e, self.bytes_read));
+                }
+                Some(Ok(LinearReadEvent::ReadRequest(n))) => {
+                    if let Err(e) = self.fill(n) {
+                        self.done = true;
+                        return Err(e);
+                    }
+                }
+                Some(Ok(LinearReadEvent::Record { data, opcode })) => {
+                    match self.books.interpret(opcode, data, self.bytes_read) {
+                        Ok(Some(record)) => {
+                            if !f(record, self.bytes_read) {
+                                return Ok(());
+                            }
+                        }
+                        Ok(None) => {}
+                        Err(e) => {
+                            self.done = true;
+                            return Err(e);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Reads until the next record of interest is copied into `self.record`.
+    fn advance(&mut self) -> Result<Next, LogError> {
+        loop {
+            if self.done {
+                return Ok(Next::End);
+            }
+            let event = match self.reader.next_event() {
+                None => {
+                    self.done = true;
+                    return Ok(Next::End);
+                }
+                Some(Err(e)) => {
+                    self.done = true;
+                    return Err(corrupt(&e, self.bytes_read));
+                }
+                Some(Ok(event)) => event,
+            };
+            match event {
+                LinearReadEvent::ReadRequest(n) => self.fill(n)?,
+                LinearReadEvent::Record { data, opcode } => {
+                    if matches!(
+                        opcode,
+                        op::MESSAGE | op::SCHEMA | op::CHANNEL | op::ATTACHMENT | op::METADATA
+                    ) {
+                        self.record.clear();
+                        self.record.extend_from_slice(data);
+                        self.opcode = opcode;
+                        return Ok(Next::Record);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The next record, `None` at the end of the file; after an error it yields nothing more.
+    /// Copies each record out of the reader's buffer (so the caller may hold it while reading
+    /// on); [`LogReader::visit`] does not.
+    pub fn next_record(&mut self) -> Option<Result<LogRecord<'_>, LogError>> {
+        loop {
+            match self.advance() {
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+                Ok(Next::End) => return None,
+                Ok(Next::Record) => {
+                    // Schemas and repeated channels are only booked: read on.
+                    if self.opcode == op::SCHEMA
+                        || (self.opcode == op::CHANNEL && self.books_channel_known())
+                    {
+                        if let Err(e) =
+                            self.books
+                                .interpret(self.opcode, &self.record, self.bytes_read)
+                        {
+                            self.done = true;
+                            return Some(Err(e));
+                        }
+                        continue;
+                    }
+                    break;
+                }
+            }
+        }
+        let result = self
+            .books
+            .interpret(self.opcode, &self.record, self.bytes_read);
+        match result {
+            Ok(Some(record)) => Some(Ok(record)),
+            Ok(None) => None,
+            Err(e) => {
+                self.done = true;
+                Some(Err(e))
+            }
+        }
+    }
+
+    fn books_channel_known(&self) -> bool {
+        self.record.len() >= 2
+            && self
+                .books
+                .channels
+                .contains_key(&u16::from_le_bytes([self.record[0], self.record[1]]))
     }
 }
 
