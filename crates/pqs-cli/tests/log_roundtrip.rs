@@ -186,7 +186,12 @@ fn unknown_detection_layout_is_counted_not_decoded() {
 fn wrong_message_encoding_is_counted_not_decoded() {
     let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
     writer
-        .attach(MAP_ATTACHMENT, MAP_MEDIA_TYPE, 0, THREE_BOXES_TOML.as_bytes())
+        .attach(
+            MAP_ATTACHMENT,
+            MAP_MEDIA_TYPE,
+            0,
+            THREE_BOXES_TOML.as_bytes(),
+        )
         .expect("attach");
     let channel = pqs_cli::log::ChannelInfo {
         id: 7,
@@ -207,7 +212,12 @@ fn wrong_message_encoding_is_counted_not_decoded() {
     let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
     let mut reader = LogReader::new(bytes.as_slice());
     while let Some(record) = reader.next_record() {
-        assert!(replay.feed(&record.expect("record")).expect("feed").is_none());
+        assert!(
+            replay
+                .feed(&record.expect("record"))
+                .expect("feed")
+                .is_none()
+        );
     }
     let p = replay.problems();
     assert_eq!(p.wrong_encoding, 4);
