@@ -398,7 +398,11 @@ impl Replay {
             };
             filters.push(Tracker::Regions(Box::new(filter)));
         }
-        let rules = Filter::new(&qmap, Mode::Paper.options()).rules().to_vec();
+        let rules = qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| r.predicates())
+            .collect();
         let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
         self.engine = Some(Engine {
             qmap,

@@ -77,15 +77,7 @@ fn simulated_log_has_map_and_every_topic() {
 fn vision_msgs_3_layout_gives_the_same_frames() {
     let v4 = simulated(4.0);
     // Rewrite the log with the detections in the 3.x layout.
-    let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    writer
-        .attach(
-            MAP_ATTACHMENT,
-            MAP_MEDIA_TYPE,
-            0,
-            THREE_BOXES_TOML.as_bytes(),
-        )
-        .expect("attach");
+    let mut writer = writer_with_map();
     let v3_text = schema::full_text_v3(DETECTIONS_TYPE);
     let mut reader = LogReader::new(v4.as_slice());
     while let Some(record) = reader.next_record() {
@@ -146,8 +138,8 @@ fn vision_msgs_3_layout_gives_the_same_frames() {
     assert_eq!(a, replay_frames(&v3));
 }
 
-#[test]
-fn unknown_detection_layout_is_counted_not_decoded() {
+/// An in-memory log with the three-box map attached.
+fn writer_with_map() -> LogWriter<Cursor<Vec<u8>>> {
     let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
     writer
         .attach(
@@ -157,6 +149,24 @@ fn unknown_detection_layout_is_counted_not_decoded() {
             THREE_BOXES_TOML.as_bytes(),
         )
         .expect("attach");
+    writer
+}
+
+/// Replays the log, asserting it gives no frame, and returns what was skipped.
+fn problems_of_frameless(writer: LogWriter<Cursor<Vec<u8>>>) -> pqs_cli::replay::Problems {
+    let bytes = writer.finish().expect("finish").into_inner();
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    while let Some(record) = reader.next_record() {
+        let frame = replay.feed(&record.expect("record")).expect("feed");
+        assert!(frame.is_none());
+    }
+    replay.problems()
+}
+
+#[test]
+fn unknown_detection_layout_is_counted_not_decoded() {
+    let mut writer = writer_with_map();
     let odd = schema::full_text(DETECTIONS_TYPE).replace("float64 score", "float32 score");
     let ch = writer
         .channel_with_schema(DETECTIONS, DETECTIONS_TYPE, &odd)
@@ -166,33 +176,14 @@ fn unknown_detection_layout_is_counted_not_decoded() {
             .write(ch, t, &Detection2DArray::default())
             .expect("write");
     }
-    let bytes = writer.finish().expect("finish").into_inner();
-    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
-    let mut reader = LogReader::new(bytes.as_slice());
-    while let Some(record) = reader.next_record() {
-        assert!(
-            replay
-                .feed(&record.expect("record"))
-                .expect("feed")
-                .is_none()
-        );
-    }
-    let p = replay.problems();
+    let p = problems_of_frameless(writer);
     assert_eq!(p.bad_schema, 5);
     assert!(p.examples[0].contains("layout"), "{:?}", p.examples);
 }
 
 #[test]
 fn wrong_message_encoding_is_counted_not_decoded() {
-    let mut writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    writer
-        .attach(
-            MAP_ATTACHMENT,
-            MAP_MEDIA_TYPE,
-            0,
-            THREE_BOXES_TOML.as_bytes(),
-        )
-        .expect("attach");
+    let mut writer = writer_with_map();
     let channel = pqs_cli::log::ChannelInfo {
         id: 7,
         topic: DETECTIONS.into(),
@@ -208,18 +199,7 @@ fn wrong_message_encoding_is_counted_not_decoded() {
             .copy(&channel, t as u32, t, t, b"{\"detections\": []}")
             .expect("copy");
     }
-    let bytes = writer.finish().expect("finish").into_inner();
-    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
-    let mut reader = LogReader::new(bytes.as_slice());
-    while let Some(record) = reader.next_record() {
-        assert!(
-            replay
-                .feed(&record.expect("record"))
-                .expect("feed")
-                .is_none()
-        );
-    }
-    let p = replay.problems();
+    let p = problems_of_frameless(writer);
     assert_eq!(p.wrong_encoding, 4);
     assert!(p.examples[0].contains("json"), "{:?}", p.examples);
 }

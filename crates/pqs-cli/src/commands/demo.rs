@@ -1,14 +1,13 @@
 //! `pqs demo`: the built-in default. Simulates a short log on the embedded three-box map (in
 //! memory), replays it with every filter mode and prints the paper's tables.
 
-use std::io::Cursor;
-
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
+use super::fit::trained_simulation;
 use super::replay::{print_tables, replay_all_modes};
-use super::simulate::{simulate_to, summary_text};
+use super::simulate::summary_text;
 use crate::cli::DemoArgs;
 
 /// Runs the demo.
@@ -21,15 +20,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         duration: args.duration,
         ..SimOptions::default()
     };
-    // Models are fitted on another simulated log (another seed), then tested on this one.
-    let training = SimOptions {
-        seed: options.seed.wrapping_add(1_000_003),
-        ..options.clone()
-    };
-    let (train_log, _) = simulate_to(&qmap, &training, Cursor::new(Vec::new()))?;
-    let models = super::fit::fit_bytes(&train_log.into_inner())?;
-    let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
-    let bytes = log.into_inner();
+    let (bytes, summary, models) = trained_simulation(&qmap, &options)?;
     let replay = replay_all_modes(&bytes, Some(models))?;
     let report = replay.report().context("the demo log stores its map")?;
     if args.json {

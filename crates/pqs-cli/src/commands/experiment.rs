@@ -1,17 +1,16 @@
 //! `pqs experiment`: the paper's experiment (§7) in one command — simulate 3 runs on the map,
 //! replay them with every mode, print Tables 1–3 next to the paper's figures and check the goals.
 
-use std::fmt::Write as _;
-use std::io::Cursor;
-
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
 use pqs_filter::evaluation::Report;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+use std::fmt::Write as _;
 
+use super::fit::trained_simulation;
 use super::output::write_atomically;
 use super::replay::{replay_all_modes, report_problems};
-use super::simulate::{simulate_to, summary_text};
+use super::simulate::summary_text;
 use crate::cli::ExperimentArgs;
 use crate::map_load::load_map;
 
@@ -176,15 +175,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         duration: args.duration,
         ..SimOptions::default()
     };
-    // Models are fitted on another simulated log (another seed), then tested on this one.
-    let training = SimOptions {
-        seed: options.seed.wrapping_add(1_000_003),
-        ..options.clone()
-    };
-    let (train_log, _) = simulate_to(&qmap, &training, Cursor::new(Vec::new()))?;
-    let models = super::fit::fit_bytes(&train_log.into_inner())?;
-    let (log, summary) = simulate_to(&qmap, &options, Cursor::new(Vec::new()))?;
-    let bytes = log.into_inner();
+    let (bytes, summary, models) = trained_simulation(&qmap, &options)?;
     if let Some(path) = &args.log {
         write_atomically(path, &bytes)?;
     }

@@ -1,7 +1,7 @@
 //! `pqs fit LOG`: learn the relation confusion, landmark visibility and region transitions
 //! from a log with ground truth, and save them as JSON next to the map.
 
-use std::fs::File;
+use std::io::Cursor;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -10,9 +10,32 @@ use pqs_filter::{FitOptions, LearnedModels, Mode};
 use roc_core::DeriveOptions;
 
 use super::output::write_atomically;
-use super::replay::{byte_progress, drive, replay_bytes, report_problems, topic_choice};
+use pqs_cli::sim::{SimOptions, SimSummary};
+use roc_core::QualitativeMap;
+
+use super::replay::{byte_progress, drive, open_log, replay_bytes, report_problems, topic_choice};
+use super::simulate::simulate_to;
 use crate::cli::FitArgs;
 use crate::map_load::load_map;
+
+/// Seed offset of the training log `trained_simulation` fits models on.
+const TRAINING_SEED_OFFSET: u64 = 1_000_003;
+
+/// Simulates a training log (another seed) and fits models on it, then simulates the log to
+/// score: `(log bytes, its summary, models)`. Models are never fitted on the log they score.
+pub fn trained_simulation(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+) -> Result<(Vec<u8>, SimSummary, LearnedModels)> {
+    let training = SimOptions {
+        seed: options.seed.wrapping_add(TRAINING_SEED_OFFSET),
+        ..options.clone()
+    };
+    let (train_log, _) = simulate_to(qmap, &training, Cursor::new(Vec::new()))?;
+    let models = fit_bytes(&train_log.into_inner())?;
+    let (log, summary) = simulate_to(qmap, options, Cursor::new(Vec::new()))?;
+    Ok((log.into_inner(), summary, models))
+}
 
 /// Fits models from a log held in memory (experiment, demo).
 pub fn fit_bytes(bytes: &[u8]) -> Result<LearnedModels> {
@@ -32,9 +55,7 @@ pub fn fit_bytes(bytes: &[u8]) -> Result<LearnedModels> {
 /// Runs `pqs fit`.
 pub fn run(args: FitArgs) -> Result<()> {
     let map = args.map.as_deref().map(load_map).transpose()?;
-    let file =
-        File::open(&args.log).with_context(|| format!("cannot open {}", args.log.display()))?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,
         topics: topic_choice(&args.topics),

@@ -121,6 +121,13 @@ pub fn drive<R: Read>(
     Ok(replay.finish().err())
 }
 
+/// Opens a log for streaming; its size is for the progress bar (0 if unknown).
+pub fn open_log(path: &Path) -> Result<(File, u64)> {
+    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    Ok((file, size))
+}
+
 /// Reads models saved by `pqs fit`.
 pub fn load_models(path: &Path) -> Result<LearnedModels> {
     let text = std::fs::read_to_string(path)
@@ -288,9 +295,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let models = args.models.as_deref().map(load_models).transpose()?;
     let modes = modes_of(&args.filter, models.is_some())?;
     let map = args.map.as_deref().map(load_map).transpose()?;
-    let file =
-        File::open(&args.log).with_context(|| format!("cannot open {}", args.log.display()))?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,
         topics: topic_choice(&args.topics),

@@ -17,8 +17,8 @@ pub const CHUNK_SIZE: u64 = 768 * 1024;
 /// Writes a ROS 2 MCAP log.
 pub struct LogWriter<W: Write + Seek> {
     writer: mcap::Writer<W>,
-    /// (topic, type) → channel id.
-    channels: HashMap<(String, String), u16>,
+    /// (topic, type, channel id): a handful, searched without allocating a key.
+    channels: Vec<(String, String, u16)>,
     /// Per channel, the next sequence number.
     sequences: HashMap<u16, u32>,
     /// Input channel id → output channel id, for copied logs.
@@ -41,7 +41,7 @@ impl<W: Write + Seek> LogWriter<W> {
             .map_err(write_error)?;
         Ok(LogWriter {
             writer,
-            channels: HashMap::new(),
+            channels: Vec::new(),
             sequences: HashMap::new(),
             copied: HashMap::new(),
         })
@@ -60,8 +60,11 @@ impl<W: Write + Seek> LogWriter<W> {
         type_name: &str,
         text: &str,
     ) -> Result<u16, LogError> {
-        let key = (topic.to_owned(), type_name.to_owned());
-        if let Some(&id) = self.channels.get(&key) {
+        if let Some(&(_, _, id)) = self
+            .channels
+            .iter()
+            .find(|(t, ty, _)| t == topic && ty == type_name)
+        {
             return Ok(id);
         }
         let schema_id = self
@@ -72,7 +75,8 @@ impl<W: Write + Seek> LogWriter<W> {
             .writer
             .add_channel(schema_id, topic, "cdr", &BTreeMap::new())
             .map_err(write_error)?;
-        self.channels.insert(key, id);
+        self.channels
+            .push((topic.to_owned(), type_name.to_owned(), id));
         Ok(id)
     }
 
