@@ -4,8 +4,12 @@
 //! the paper's robot did ([`sim`]) and replay of a log through perception, PP and the filters
 //! ([`replay`]). The `pqs` binary is a thin layer over this library.
 
+pub mod driver;
 pub mod error;
 pub mod log;
+pub mod map_json;
+pub mod map_load;
+pub mod output;
 pub mod replay;
 pub mod ros;
 pub mod sim;

@@ -7,8 +7,8 @@
 
 mod cli;
 mod commands;
-mod map_json;
-mod map_load;
+
+use pqs_cli::{map_json, map_load};
 
 use std::process::ExitCode;
 
@@ -20,8 +20,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line: the chain of causes, outermost first.
-            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("error: {}", msg.join(": "));
+            eprintln!("error: {}", pqs_cli::driver::error_text(&e));
             if e.downcast_ref::<commands::replay::DamagedLog>().is_some() {
                 ExitCode::from(3)
             } else {

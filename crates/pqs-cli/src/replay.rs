@@ -12,8 +12,8 @@ use pqs_filter::models::ConfusionModel;
 use pqs_filter::perception::{Perceiver, PerceptionWarnings};
 use pqs_filter::pp::Evidence;
 use pqs_filter::{
-    Detection, Filter, FitOptions, LearnedModels, Mode, ModelFitter, Observation, ParticleFilter,
-    ParticleOptions, PixelBox,
+    Detection, Filter, FilterOptions, FitOptions, LearnedModels, Mode, ModelFitter, Observation,
+    ParticleFilter, ParticleOptions, PixelBox,
 };
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
@@ -167,48 +167,106 @@ enum Role {
 
 /// One mode's estimator: a Bayes filter over regions, or particles on the map.
 #[derive(Debug, Clone)]
-enum Tracker {
+pub enum Tracker {
+    /// A Bayes filter over the mapped regions.
     Regions(Box<Filter>),
+    /// The metric particle tracker.
     Particles(Box<ParticleFilter>),
 }
 
 impl Tracker {
-    fn reset(&mut self) {
+    /// The estimator of mode `mode` on `qmap` with filter options `options` (the mode's own
+    /// in a replay); `models` are used by the modes that use them, and the learned mode needs
+    /// them.
+    pub fn for_mode(
+        qmap: &QualitativeMap,
+        mode: Mode,
+        options: FilterOptions,
+        models: Option<&LearnedModels>,
+    ) -> Result<Tracker, LogError> {
+        if mode.is_metric() {
+            let confusion =
+                ConfusionModel::from_neighbourhood(options.p_correct, options.confusion_decay);
+            let models = models.filter(|_| mode.uses_models());
+            if let Some(models) = models {
+                models
+                    .check(qmap)
+                    .map_err(|e| LogError::Models(e.to_string()))?;
+            }
+            return Ok(Tracker::Particles(Box::new(ParticleFilter::new(
+                qmap,
+                ParticleOptions::default(),
+                confusion,
+                models,
+            ))));
+        }
+        let filter = match (models, mode.uses_models()) {
+            (Some(models), true) => Filter::with_models(qmap, options, models)
+                .map_err(|e| LogError::Models(e.to_string()))?,
+            (None, true) if mode == Mode::Learned => {
+                return Err(LogError::Models(
+                    "the learned mode needs models: fit them with `pqs fit` and pass --models"
+                        .into(),
+                ));
+            }
+            _ => Filter::new(qmap, options),
+        };
+        Ok(Tracker::Regions(Box::new(filter)))
+    }
+
+    /// Back to the prior.
+    pub fn reset(&mut self) {
         match self {
             Tracker::Regions(f) => f.reset(),
             Tracker::Particles(p) => p.reset(),
         }
     }
 
-    fn belief(&self) -> &[f64] {
+    /// The belief over the mapped regions.
+    pub fn belief(&self) -> &[f64] {
         match self {
             Tracker::Regions(f) => f.belief(),
             Tracker::Particles(p) => p.belief(),
         }
     }
 
+    /// The most probable region.
+    pub fn best(&self) -> usize {
+        match self {
+            Tracker::Regions(f) => f.best(),
+            Tracker::Particles(p) => p.best(),
+        }
+    }
+
+    /// Prediction with the odometry `(distance, turn)` since the last frame.
+    pub fn predict(&mut self, motion: Option<(f64, f64)>) {
+        match self {
+            Tracker::Regions(f) => f.predict(motion.map(|(d, _)| d)),
+            Tracker::Particles(p) => p.predict(motion),
+        }
+    }
+
+    /// The measurement update with a frame's observation and PP's evidence for it; the most
+    /// probable region after it.
+    pub fn update(&mut self, observation: &Observation, evidence: &Option<Evidence>) -> usize {
+        match self {
+            Tracker::Regions(f) => f.update_with_evidence(observation, evidence.as_ref()).best,
+            Tracker::Particles(p) => p.update(observation),
+        }
+    }
+
     /// Prediction with the odometry `(distance, turn)` since the last frame, then the update.
-    fn step(
+    pub fn step(
         &mut self,
         predict: bool,
         motion: Option<(f64, f64)>,
         observation: &Observation,
         evidence: &Option<Evidence>,
     ) -> usize {
-        match self {
-            Tracker::Regions(f) => {
-                if predict {
-                    f.predict(motion.map(|(d, _)| d));
-                }
-                f.update_with_evidence(observation, evidence.as_ref()).best
-            }
-            Tracker::Particles(p) => {
-                if predict {
-                    p.predict(motion);
-                }
-                p.update(observation)
-            }
+        if predict {
+            self.predict(motion);
         }
+        self.update(observation, evidence)
     }
 }
 
@@ -367,36 +425,13 @@ impl Replay {
             .unwrap_or_else(|| Intrinsics::from_camera(&qmap.map().camera));
         let perceiver = Perceiver::new(qmap.map(), intrinsics);
         let mut filters = Vec::with_capacity(self.options.modes.len());
-        for m in &self.options.modes {
-            if m.is_metric() {
-                let o = m.options();
-                let confusion = ConfusionModel::from_neighbourhood(o.p_correct, o.confusion_decay);
-                let models = self.options.models.as_ref().filter(|_| m.uses_models());
-                if let Some(models) = models {
-                    models
-                        .check(&qmap)
-                        .map_err(|e| LogError::Models(e.to_string()))?;
-                }
-                filters.push(Tracker::Particles(Box::new(ParticleFilter::new(
-                    &qmap,
-                    ParticleOptions::default(),
-                    confusion,
-                    models,
-                ))));
-                continue;
-            }
-            let filter = match (&self.options.models, m.uses_models()) {
-                (Some(models), true) => Filter::with_models(&qmap, m.options(), models)
-                    .map_err(|e| LogError::Models(e.to_string()))?,
-                (None, true) if *m == Mode::Learned => {
-                    return Err(LogError::Models(
-                        "the learned mode needs models: fit them with `pqs fit` and pass --models"
-                            .into(),
-                    ));
-                }
-                _ => Filter::new(&qmap, m.options()),
-            };
-            filters.push(Tracker::Regions(Box::new(filter)));
+        for &m in &self.options.modes {
+            filters.push(Tracker::for_mode(
+                &qmap,
+                m,
+                m.options(),
+                self.options.models.as_ref(),
+            )?);
         }
         let rules = qmap
             .mapped_regions()

@@ -4,9 +4,10 @@ pub mod demo;
 pub mod experiment;
 pub mod fit;
 pub mod map;
-pub mod output;
 pub mod replay;
 pub mod simulate;
+
+pub use pqs_cli::output;
 
 use anyhow::Result;
 

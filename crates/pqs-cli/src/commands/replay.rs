@@ -1,14 +1,13 @@
 //! `pqs replay LOG`: PQS over a recorded log; tables on stdout, files on request.
 
 use std::fs::File;
-use std::io::{BufWriter, Read, Write};
-use std::path::Path;
+use std::io::{BufWriter, Write};
 
-use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use anyhow::{Context, Result};
 use pqs_cli::LogError;
+pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, problems_json};
 use pqs_cli::log::topics::*;
-use pqs_cli::log::{LogReader, LogRecord, LogWriter};
+use pqs_cli::log::{LogRecord, LogWriter};
 use pqs_cli::replay::{Frame, Replay, ReplayOptions, TopicChoice};
 use pqs_cli::ros::msgs::{
     Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
@@ -35,27 +34,6 @@ impl std::fmt::Display for DamagedLog {
 
 impl std::error::Error for DamagedLog {}
 
-/// The modes of a `--filter` value: paper mode first, then the chosen one (or all; the
-/// learned mode only when there are models).
-pub fn modes_of(filter: &str, have_models: bool) -> Result<Vec<Mode>> {
-    if filter == "all" {
-        return Ok(Mode::ALL
-            .into_iter()
-            .filter(|m| have_models || *m != Mode::Learned)
-            .collect());
-    }
-    let Some(mode) = Mode::from_name(filter) else {
-        bail!(
-            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, best, all"
-        );
-    };
-    let mut modes = vec![Mode::Paper];
-    if mode != Mode::Paper {
-        modes.push(mode);
-    }
-    Ok(modes)
-}
-
 /// Topic flags as the library's choice.
 pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
     TopicChoice {
@@ -64,75 +42,6 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
         camera_info: t.camera_info_topic.clone(),
         ground_truth: Some(t.ground_truth_topic.clone()),
     }
-}
-
-/// A progress bar over `total` bytes on stderr; drawn only on a terminal.
-pub fn byte_progress(total: u64) -> ProgressBar {
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:30}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar
-}
-
-/// Streams `source` through `replay`, calling `sink` with every record and the frame it gave.
-/// A fault in the log ends the stream and is returned as `Ok(Some(error))`; a fault of the sink
-/// is an `Err`.
-pub fn drive<R: Read>(
-    source: R,
-    replay: &mut Replay,
-    progress: &ProgressBar,
-    mut sink: impl FnMut(&Replay, &LogRecord<'_>, Option<&Frame>) -> Result<()>,
-) -> Result<Option<LogError>> {
-    let mut reader = LogReader::new(source);
-    let mut last_tick = 0u64;
-    // The first fault of the log (ends the walk, reported) or of the sink (an error).
-    let mut log_fault: Option<LogError> = None;
-    let mut sink_fault: Option<anyhow::Error> = None;
-    let walked = reader.visit(|record, bytes_read| {
-        let frame = match replay.feed(&record) {
-            Ok(f) => f,
-            Err(e) => {
-                log_fault = Some(e);
-                return false;
-            }
-        };
-        if let Err(e) = sink(replay, &record, frame.as_ref()) {
-            sink_fault = Some(e);
-            return false;
-        }
-        if replay.frames() >= last_tick + 1024 {
-            last_tick = replay.frames();
-            progress.set_position(bytes_read);
-        }
-        true
-    });
-    progress.set_position(reader.bytes_read());
-    if let Some(e) = sink_fault {
-        return Err(e);
-    }
-    if let Some(e) = log_fault.or(walked.err()) {
-        return Ok(Some(e));
-    }
-    Ok(replay.finish().err())
-}
-
-/// Opens a log for streaming; its size is for the progress bar (0 if unknown).
-pub fn open_log(path: &Path) -> Result<(File, u64)> {
-    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
-    Ok((file, size))
-}
-
-/// Reads models saved by `pqs fit`.
-pub fn load_models(path: &Path) -> Result<LearnedModels> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read models {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: not a models file", path.display()))
 }
 
 /// Replays a log held in memory with every filter mode (demo, experiment); `models` adds the
@@ -438,21 +347,4 @@ pub fn report_problems(replay: &Replay) {
             "warning: ignored {t}: another topic of its type was chosen first (see --help for topic flags)"
         );
     }
-}
-
-/// The problems as JSON for the report.
-pub fn problems_json(replay: &Replay) -> serde_json::Value {
-    let p = replay.problems();
-    serde_json::json!({
-        "wrong_encoding": p.wrong_encoding,
-        "bad_schema": p.bad_schema,
-        "undecodable": p.undecodable,
-        "perception": {
-            "unknown_landmark": p.perception.unknown_landmark,
-            "invalid_box": p.perception.invalid_box,
-            "outside_image": p.perception.outside_image,
-            "duplicate": p.perception.duplicate,
-        },
-        "examples": p.examples,
-    })
 }

@@ -1,0 +1,284 @@
+//! What the `pqs` commands and the Python bindings share beyond the replay and the simulator
+//! themselves: streaming a log through a [`Replay`], choosing modes, loading models, the
+//! simulator's options from its flags, progress bars, and error messages as the CLI prints
+//! them.
+
+use std::fs::File;
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use pqs_filter::{LearnedModels, Mode};
+use roc_core::QualitativeMap;
+
+use crate::LogError;
+use crate::log::{LogReader, LogRecord, LogWriter};
+use crate::replay::{Frame, Replay};
+use crate::sim::motion::Trajectory;
+use crate::sim::{SimOptions, SimSummary, simulate};
+
+/// An error as one line: the chain of causes, outermost first (what `pqs` prints after
+/// `error: `).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+    msg.join(": ")
+}
+
+/// The modes of a `--filter` value: paper mode first, then the chosen one (or all; the
+/// learned mode only when there are models).
+pub fn modes_of(filter: &str, have_models: bool) -> Result<Vec<Mode>> {
+    if filter == "all" {
+        return Ok(Mode::ALL
+            .into_iter()
+            .filter(|m| have_models || *m != Mode::Learned)
+            .collect());
+    }
+    let Some(mode) = Mode::from_name(filter) else {
+        bail!(
+            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, best, all"
+        );
+    };
+    let mut modes = vec![Mode::Paper];
+    if mode != Mode::Paper {
+        modes.push(mode);
+    }
+    Ok(modes)
+}
+
+/// A progress bar over `total` bytes on stderr; drawn only on a terminal.
+pub fn byte_progress(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:30}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Streams `source` through `replay`, calling `sink` with every record and the frame it gave.
+/// A fault in the log ends the stream and is returned as `Ok(Some(error))`; a fault of the sink
+/// is an `Err`.
+pub fn drive<R: Read>(
+    source: R,
+    replay: &mut Replay,
+    progress: &ProgressBar,
+    mut sink: impl FnMut(&Replay, &LogRecord<'_>, Option<&Frame>) -> Result<()>,
+) -> Result<Option<LogError>> {
+    let mut reader = LogReader::new(source);
+    let mut last_tick = 0u64;
+    // The first fault of the log (ends the walk, reported) or of the sink (an error).
+    let mut log_fault: Option<LogError> = None;
+    let mut sink_fault: Option<anyhow::Error> = None;
+    let walked = reader.visit(|record, bytes_read| {
+        let frame = match replay.feed(&record) {
+            Ok(f) => f,
+            Err(e) => {
+                log_fault = Some(e);
+                return false;
+            }
+        };
+        if let Err(e) = sink(replay, &record, frame.as_ref()) {
+            sink_fault = Some(e);
+            return false;
+        }
+        if replay.frames() >= last_tick + 1024 {
+            last_tick = replay.frames();
+            progress.set_position(bytes_read);
+        }
+        true
+    });
+    progress.set_position(reader.bytes_read());
+    if let Some(e) = sink_fault {
+        return Err(e);
+    }
+    if let Some(e) = log_fault.or(walked.err()) {
+        return Ok(Some(e));
+    }
+    Ok(replay.finish().err())
+}
+
+/// Opens a log for streaming; its size is for the progress bar (0 if unknown).
+pub fn open_log(path: &Path) -> Result<(File, u64)> {
+    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    Ok((file, size))
+}
+
+/// Reads models saved by `pqs fit`.
+pub fn load_models(path: &Path) -> Result<LearnedModels> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read models {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a models file", path.display()))
+}
+
+/// The problems as JSON for the report.
+pub fn problems_json(replay: &Replay) -> serde_json::Value {
+    let p = replay.problems();
+    serde_json::json!({
+        "wrong_encoding": p.wrong_encoding,
+        "bad_schema": p.bad_schema,
+        "undecodable": p.undecodable,
+        "perception": {
+            "unknown_landmark": p.perception.unknown_landmark,
+            "invalid_box": p.perception.invalid_box,
+            "outside_image": p.perception.outside_image,
+            "duplicate": p.perception.duplicate,
+        },
+        "examples": p.examples,
+    })
+}
+
+/// The library string written into logs.
+pub const LIBRARY: &str = concat!("pqs ", env!("CARGO_PKG_VERSION"));
+
+/// A progress bar over the share of frames simulated; drawn only on a terminal.
+pub fn frame_progress() -> ProgressBar {
+    let bar = ProgressBar::new(1000);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} simulate [{bar:30}] {percent}% eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Simulates onto `w`, with a progress bar.
+pub fn simulate_to<W: Write + Seek>(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+    w: W,
+) -> Result<(W, SimSummary)> {
+    simulate_with(qmap, options, w, frame_progress())
+}
+
+/// Simulates onto `w`, showing progress on `bar` (a hidden bar shows none).
+pub fn simulate_with<W: Write + Seek>(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+    w: W,
+    bar: ProgressBar,
+) -> Result<(W, SimSummary)> {
+    let writer = LogWriter::new(w, LIBRARY)?;
+    let result = simulate(qmap, options, writer, |share| {
+        bar.set_position((share * 1000.0) as u64)
+    })?;
+    bar.finish_and_clear();
+    Ok(result)
+}
+
+/// The summary line of a simulation.
+pub fn summary_text(s: &SimSummary) -> String {
+    let pct = |c: u64| 100.0 * c as f64 / s.frames.max(1) as f64;
+    format!(
+        "{} frames, landmarks per frame 0/1/2/3+: {:.1}/{:.1}/{:.1}/{:.1} %, {} messages",
+        s.frames,
+        pct(s.objects[0]),
+        pct(s.objects[1]),
+        pct(s.objects[2]),
+        pct(s.objects[3]),
+        s.messages
+    )
+}
+
+/// The simulator's settings as `pqs simulate` takes them (flags, before validation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimFlags {
+    /// Random seed.
+    pub seed: u64,
+    /// Number of runs.
+    pub runs: u32,
+    /// Driving time per run, s.
+    pub duration: f64,
+    /// A trajectory file (CSV lines `t,x,y,yaw_deg`) to follow instead of driving loops.
+    pub trajectory: Option<PathBuf>,
+    /// People entering the scene per minute.
+    pub people_per_minute: f64,
+    /// Range of loop radii, m.
+    pub loop_radius: Option<[f64; 2]>,
+    /// σ of veering off course, degrees.
+    pub veer_deg: Option<f64>,
+    /// Chance of missing a fully visible landmark.
+    pub miss_rate: Option<f64>,
+    /// Smallest visible share of a landmark that is detected.
+    pub min_visible: Option<f64>,
+}
+
+impl Default for SimFlags {
+    fn default() -> Self {
+        SimFlags {
+            seed: 1,
+            runs: 1,
+            duration: 60.0,
+            trajectory: None,
+            people_per_minute: 2.0,
+            loop_radius: None,
+            veer_deg: None,
+            miss_rate: None,
+            min_visible: None,
+        }
+    }
+}
+
+/// The checks of `pqs simulate` made before its map is loaded.
+pub fn check_sim_rates(flags: &SimFlags) -> Result<()> {
+    if !(flags.duration.is_finite() && flags.duration >= 0.0) {
+        bail!("--duration must be a non-negative number of seconds");
+    }
+    if !(flags.people_per_minute.is_finite() && flags.people_per_minute >= 0.0) {
+        bail!("--people-per-minute must be non-negative");
+    }
+    Ok(())
+}
+
+/// The simulator's options from its flags, checked (messages name the flags); reads the
+/// trajectory file.
+pub fn sim_options(flags: &SimFlags) -> Result<SimOptions> {
+    check_sim_rates(flags)?;
+    let trajectory = match &flags.trajectory {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Some(Trajectory::parse(&text).with_context(|| path.display().to_string())?)
+        }
+        None => None,
+    };
+    let mut options = SimOptions {
+        seed: flags.seed,
+        runs: flags.runs,
+        duration: flags.duration,
+        trajectory,
+        ..SimOptions::default()
+    };
+    options.people.per_minute = flags.people_per_minute;
+    if let Some([lo, hi]) = flags.loop_radius {
+        if !(lo > 0.0 && hi >= lo) {
+            bail!("--loop-radius MIN,MAX needs 0 < MIN <= MAX");
+        }
+        options.drive.radius = (lo, hi);
+    }
+    for (value, name) in [
+        (flags.miss_rate, "--miss-rate"),
+        (flags.min_visible, "--min-visible"),
+    ] {
+        if value.is_some_and(|v| !(0.0..=1.0).contains(&v)) {
+            bail!("{name} must be in [0, 1]");
+        }
+    }
+    if let Some(v) = flags.miss_rate {
+        options.noise.miss_rate = v;
+    }
+    if let Some(v) = flags.min_visible {
+        options.noise.min_visible_fraction = v;
+    }
+    if let Some(v) = flags.veer_deg {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("--veer-deg must be non-negative");
+        }
+        options.drive.veer_sigma = v.to_radians();
+    }
+    Ok(options)
+}
