@@ -126,6 +126,9 @@ impl Frame {
 pub struct ReplayOptions {
     /// The map to use instead of the one stored in the log.
     pub map: Option<Map>,
+    /// The map already derived (used before `map` and the log's own): saves deriving it again
+    /// when the caller has it.
+    pub qmap: Option<Arc<QualitativeMap>>,
     /// Topic choices.
     pub topics: TopicChoice,
     /// Filter modes run side by side (PP always runs); the last is the one published.
@@ -142,6 +145,7 @@ impl Default for ReplayOptions {
     fn default() -> Self {
         ReplayOptions {
             map: None,
+            qmap: None,
             topics: TopicChoice::default(),
             modes: vec![Mode::Paper, Mode::Best],
             derive: DeriveOptions::default(),
@@ -345,7 +349,9 @@ impl Replay {
         if replay.options.modes.is_empty() {
             replay.options.modes.push(Mode::Paper);
         }
-        if let Some(map) = replay.options.map.take() {
+        if let Some(qmap) = replay.options.qmap.take() {
+            replay.start_derived(qmap)?;
+        } else if let Some(map) = replay.options.map.take() {
             replay.start(map)?;
         }
         Ok(replay)
@@ -397,7 +403,10 @@ impl Replay {
     fn start(&mut self, map: Map) -> Result<(), LogError> {
         let qmap = QualitativeMap::derive_with(map, self.options.derive)
             .map_err(|e| LogError::NoMap(format!("deriving the map's regions failed: {e}")))?;
-        let qmap = Arc::new(qmap);
+        self.start_derived(Arc::new(qmap))
+    }
+
+    fn start_derived(&mut self, qmap: Arc<QualitativeMap>) -> Result<(), LogError> {
         let mapped = qmap.mapped_regions();
         let region_ids: BTreeMap<String, usize> = mapped
             .iter()

@@ -63,6 +63,10 @@ impl Footprint {
         if points.iter().any(|p| !p.x.is_finite() || !p.y.is_finite()) {
             return Err(FootprintProblem::NotFinite);
         }
+        // parry panics on a cloud without three non-collinear points (e.g. repeated points).
+        if !spans_a_triangle(points) {
+            return Err(FootprintProblem::Degenerate);
+        }
         let glam_points: Vec<glam::DVec2> =
             points.iter().map(|p| glam::DVec2::new(p.x, p.y)).collect();
         let shape =
@@ -247,6 +251,30 @@ fn polygon_centroid(v: &[Point2<f64>], signed_area: f64) -> Point2<f64> {
         cy += (a.y + b.y) * w;
     }
     Point2::new(cx / (6.0 * signed_area), cy / (6.0 * signed_area))
+}
+
+/// True when three of `points` are not collinear (relative to the cloud's extent).
+fn spans_a_triangle(points: &[Point2<f64>]) -> bool {
+    let Some(&p0) = points.first() else {
+        return false;
+    };
+    let Some(p1) = points
+        .iter()
+        .copied()
+        .max_by(|a, b| (a - p0).norm_squared().total_cmp(&(b - p0).norm_squared()))
+    else {
+        return false;
+    };
+    let e = p1 - p0;
+    let extent = e.norm();
+    if extent == 0.0 {
+        return false;
+    }
+    let widest = points
+        .iter()
+        .map(|p| (e.x * (p.y - p0.y) - e.y * (p.x - p0.x)).abs())
+        .fold(0.0, f64::max);
+    widest > 1e-12 * extent * extent
 }
 
 #[cfg(test)]

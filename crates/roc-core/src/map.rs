@@ -268,12 +268,14 @@ impl Map {
         }
         let bounds = match &spec.bounds {
             Some(b) => {
-                let all_finite = b.min.iter().chain(b.max.iter()).all(|v| v.is_finite());
-                if !all_finite || b.min[0] >= b.max[0] || b.min[1] >= b.max[1] {
+                if !(within_reach(&b.min) && within_reach(&b.max))
+                    || b.min[0] >= b.max[0]
+                    || b.min[1] >= b.max[1]
+                {
                     return Err(MapError::invalid(
                         "bounds",
                         format!(
-                            "min {:?} must be below max {:?} in x and y, all finite",
+                            "min {:?} must be below max {:?} in x and y, all finite and within ±{MAX_COORDINATE_M:e} m",
                             b.min, b.max
                         ),
                     ));
@@ -388,21 +390,32 @@ fn landmark_from_spec(i: usize, s: &LandmarkSpec) -> Result<Landmark, MapError> 
             ));
         }
         (Some(poly), None, None) => {
+            if !poly.iter().all(within_reach) {
+                return Err(MapError::invalid(
+                    key("polygon"),
+                    format!("vertices must be finite and within ±{MAX_COORDINATE_M:e} m"),
+                ));
+            }
             let pts: Vec<Point2<f64>> = poly.iter().map(|[x, y]| Point2::new(*x, *y)).collect();
             Footprint::from_convex_points(&pts)
                 .map_err(|p| MapError::invalid(key("polygon"), p.to_string()))?
         }
         (None, Some(center), Some(size)) => {
-            if !(center[0].is_finite() && center[1].is_finite()) {
+            if !within_reach(&center) {
                 return Err(MapError::invalid(
                     key("center"),
-                    format!("must be finite, got {center:?}"),
+                    format!("must be finite and within ±{MAX_COORDINATE_M:e} m, got {center:?}"),
                 ));
             }
-            if !(size.iter().all(|v| v.is_finite() && *v > 0.0)) {
+            if !(size
+                .iter()
+                .all(|v| v.is_finite() && *v > 0.0 && *v <= MAX_COORDINATE_M))
+            {
                 return Err(MapError::invalid(
                     key("size"),
-                    format!("width and depth must be positive, got {size:?}"),
+                    format!(
+                        "width and depth must be positive and at most {MAX_COORDINATE_M:e} m, got {size:?}"
+                    ),
                 ));
             }
             let yaw = s.yaw_deg.unwrap_or(0.0);
@@ -439,6 +452,15 @@ fn landmark_from_spec(i: usize, s: &LandmarkSpec) -> Result<Landmark, MapError> 
         footprint,
         height: s.height,
     })
+}
+
+/// The largest coordinate or size a map may give, m: beyond it `f64` cannot resolve the
+/// millimetres the geometry needs (and no robot drives a thousand kilometres in one room).
+pub const MAX_COORDINATE_M: f64 = 1.0e6;
+
+fn within_reach(p: &[f64; 2]) -> bool {
+    p.iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE_M)
 }
 
 fn parse_color(text: &str) -> Option<[u8; 3]> {

@@ -58,6 +58,7 @@ pub fn run(args: FitArgs) -> Result<()> {
     let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,
+        qmap: None,
         topics: topic_choice(&args.topics),
         modes: vec![Mode::Paper],
         derive: DeriveOptions {

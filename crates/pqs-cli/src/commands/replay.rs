@@ -207,6 +207,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,
+        qmap: None,
         topics: topic_choice(&args.topics),
         modes: modes.clone(),
         derive: DeriveOptions {

@@ -1,0 +1,49 @@
+//! Any bytes as an MCAP log through the whole replay path (reader, roles, CDR, perception,
+//! PP, every filter mode, evaluation), on the embedded three-box map derived once: damage ends
+//! the walk with an error, never a panic, and the beliefs stay finite and sum to 1.
+#![no_main]
+
+use std::sync::{Arc, OnceLock};
+
+use libfuzzer_sys::fuzz_target;
+use pqs_cli::log::LogReader;
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_filter::Mode;
+use roc_core::{Map, QualitativeMap};
+
+fn qmap() -> Arc<QualitativeMap> {
+    static QMAP: OnceLock<Arc<QualitativeMap>> = OnceLock::new();
+    QMAP.get_or_init(|| {
+        let map = Map::from_toml(roc_core::THREE_BOXES_TOML).expect("embedded map");
+        Arc::new(QualitativeMap::derive(map).expect("embedded map derives"))
+    })
+    .clone()
+}
+
+fuzz_target!(|data: &[u8]| {
+    let options = ReplayOptions {
+        qmap: Some(qmap()),
+        modes: vec![
+            Mode::Paper,
+            Mode::Soft,
+            Mode::Recovery,
+            Mode::Metric,
+            Mode::Best,
+        ],
+        ..ReplayOptions::default()
+    };
+    let Ok(mut replay) = Replay::new(options) else {
+        return;
+    };
+    let mut reader = LogReader::new(data);
+    let _ = reader.visit(|record, _| replay.feed(&record).is_ok());
+    let _ = replay.finish();
+    for k in 0..replay.modes().len() {
+        if let Some(belief) = replay.belief(k) {
+            let sum: f64 = belief.iter().sum();
+            assert!(belief.iter().all(|p| p.is_finite() && *p >= 0.0));
+            assert!((sum - 1.0).abs() < 1e-6, "belief sums to {sum}");
+        }
+    }
+    let _ = replay.report();
+});
