@@ -68,6 +68,13 @@ pub struct SimulateArgs {
     /// Landmarks showing less than this share of their width are not detected.
     #[arg(long)]
     pub min_visible: Option<f64>,
+    /// Also render RGB-D images (rgb8 + 16UC1 mm depth, sensor_msgs/msg/Image) from the
+    /// camera's true pose, next to the detections.
+    #[arg(long)]
+    pub images: bool,
+    /// Image pairs per second with --images (every k-th detection frame), Hz.
+    #[arg(long, default_value_t = 30.0, requires = "images")]
+    pub image_rate: f64,
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
@@ -88,6 +95,18 @@ pub struct TopicArgs {
     /// Ground-truth region topic (std_msgs/msg/String).
     #[arg(long, default_value = "/pqs/ground_truth/region")]
     pub ground_truth_topic: String,
+    /// Colour image topic, sensor_msgs/msg/Image (default: the first image topic whose name
+    /// does not contain "depth").
+    #[arg(long)]
+    pub image_topic: Option<String>,
+    /// Registered depth image topic, 16UC1 mm or 32FC1 m (default: the first image topic whose
+    /// name contains "depth").
+    #[arg(long)]
+    pub depth_topic: Option<String>,
+    /// Segment the colour and depth images into detections even when the log has a detection
+    /// topic (used by default only when it has none).
+    #[arg(long)]
+    pub from_images: bool,
 }
 
 /// `pqs replay`.

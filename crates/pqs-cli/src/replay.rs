@@ -3,6 +3,10 @@
 //! [`Replay`] is fed records in file order ([`Replay::feed`]) and answers a [`Frame`] for each
 //! detection message; the caller decides what to write (tables, CSV, an annotated log). It
 //! never panics on bad data: messages it cannot use are counted in [`Problems`].
+//!
+//! Frames come from one [`Source`]: the detection topic, or (when the log has none, or when
+//! asked with [`TopicChoice::from_images`]) colour and registered depth images, segmented by
+//! [`pqs_vision::Segmenter`] into the same detections.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -21,9 +25,14 @@ use roc_core::{DeriveOptions, Map, QualitativeMap};
 use crate::error::LogError;
 use crate::log::topics::*;
 use crate::log::{ChannelInfo, LogRecord, MAP_ATTACHMENT};
-use crate::ros::msgs::{self, CameraInfo, Detection2DArray, Odometry, StringMsg};
+use crate::ros::msgs::{
+    self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg,
+};
 use crate::ros::schema::{self, DetectionLayout};
-use crate::ros::{CdrError, decode};
+use crate::ros::{CdrError, decode, decode_borrowed};
+use pqs_vision::{
+    ColorEncoding, ColorImage, DepthEncoding, DepthImage, SegmentOptions, Segmenter, VisionError,
+};
 
 /// A gap in the detections longer than this starts a new run: the filters restart from the
 /// uniform prior (logs of several runs, or a recording paused and resumed), s.
@@ -46,6 +55,33 @@ pub struct TopicChoice {
     pub camera_info: Option<String>,
     /// Ground-truth region topic.
     pub ground_truth: Option<String>,
+    /// Colour image topic (default: the first `sensor_msgs/msg/Image` topic whose name does
+    /// not contain `depth`).
+    pub color_image: Option<String>,
+    /// Registered depth image topic (default: the first image topic whose name contains
+    /// `depth`).
+    pub depth_image: Option<String>,
+    /// Segment the images even when the log has detections (which are then ignored).
+    pub from_images: bool,
+}
+
+/// Where a replay's frames come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Source {
+    /// `vision_msgs/msg/Detection2DArray` messages.
+    Detections,
+    /// Colour + depth `sensor_msgs/msg/Image` pairs, segmented.
+    Images,
+}
+
+impl Source {
+    /// `detections` or `images` (the report's `source` field).
+    pub fn name(self) -> &'static str {
+        match self {
+            Source::Detections => "detections",
+            Source::Images => "images",
+        }
+    }
 }
 
 /// Counts of messages that could not be used, by reason.
@@ -57,6 +93,9 @@ pub struct Problems {
     pub bad_schema: u64,
     /// Messages that do not decode.
     pub undecodable: u64,
+    /// Image messages that cannot be segmented: size not matching `step`/`width`/`height`,
+    /// unknown encoding, empty, depth not registered to the colour image.
+    pub bad_images: u64,
     /// Detections skipped by perception (unknown id, bad box, …).
     pub perception: PerceptionWarnings,
     /// Channels of a wanted type ignored because another was chosen first.
@@ -68,7 +107,7 @@ pub struct Problems {
 impl Problems {
     /// Messages skipped for any reason (perception warnings not included).
     pub fn messages(&self) -> u64 {
-        self.wrong_encoding + self.bad_schema + self.undecodable
+        self.wrong_encoding + self.bad_schema + self.undecodable + self.bad_images
     }
 
     fn note(&mut self, text: String) {
@@ -162,6 +201,8 @@ enum Role {
     CameraInfo,
     GroundTruth,
     GroundTruthPose,
+    ColorImage,
+    DepthImage,
     /// A wanted topic whose messages cannot be used: each is counted.
     BadSchema,
     /// A wanted topic not in CDR: each message is counted.
@@ -290,7 +331,9 @@ struct Engine {
 pub struct Replay {
     options: ReplayOptions,
     roles: BTreeMap<u16, Role>,
-    chosen: [Option<u16>; 5],
+    /// Chosen channel per slot: detections, odometry, camera info, ground truth, true pose,
+    /// colour image, depth image.
+    chosen: [Option<u16>; 7],
     engine: Option<Engine>,
     problems: Problems,
     frames: u64,
@@ -314,6 +357,58 @@ pub struct Replay {
     intrinsics: Option<Intrinsics>,
     seen_topics: Vec<(String, String)>,
     detections: Vec<Detection>,
+    source: Option<Source>,
+    images: ImagePath,
+}
+
+/// A colour or depth image waiting for its partner: stamp, size, step, encoding, bytes.
+#[derive(Debug, Clone)]
+struct Pending<E> {
+    stamp_ns: Option<u64>,
+    width: u32,
+    height: u32,
+    step: u32,
+    encoding: Option<E>,
+    big_endian: bool,
+    data: Vec<u8>,
+}
+
+impl<E> Default for Pending<E> {
+    fn default() -> Self {
+        Pending {
+            stamp_ns: None,
+            width: 0,
+            height: 0,
+            step: 0,
+            encoding: None,
+            big_endian: false,
+            data: Vec::new(),
+        }
+    }
+}
+
+impl<E> Pending<E> {
+    fn store(&mut self, stamp_ns: u64, m: &Image<'_>, encoding: E) {
+        self.stamp_ns = Some(stamp_ns);
+        self.width = m.width;
+        self.height = m.height;
+        self.step = m.step;
+        self.encoding = Some(encoding);
+        self.big_endian = m.is_bigendian != 0;
+        self.data.clear();
+        self.data.extend_from_slice(m.data);
+    }
+}
+
+/// The image path's state: the segmenter (once the map is known), the image waiting for its
+/// partner, the topics used.
+#[derive(Default)]
+struct ImagePath {
+    segmenter: Option<Segmenter>,
+    color: Pending<ColorEncoding>,
+    depth: Pending<DepthEncoding>,
+    color_topic: Option<String>,
+    depth_topic: Option<String>,
 }
 
 fn same_type(schema_name: &str, wanted: &str) -> bool {
@@ -326,7 +421,7 @@ impl Replay {
         let mut replay = Replay {
             options,
             roles: BTreeMap::new(),
-            chosen: [None; 5],
+            chosen: [None; 7],
             engine: None,
             problems: Problems::default(),
             frames: 0,
@@ -345,6 +440,8 @@ impl Replay {
             intrinsics: None,
             seen_topics: Vec::new(),
             detections: Vec::new(),
+            source: None,
+            images: ImagePath::default(),
         };
         if replay.options.modes.is_empty() {
             replay.options.modes.push(Mode::Paper);
@@ -468,7 +565,9 @@ impl Replay {
             Some(topic) => *topic == channel.topic,
             None => same_type(&channel.schema_name, wanted_type),
         };
-        let slot_role = if want(&t.detections, DETECTIONS_TYPE) {
+        // Ground truth is never a detector's output (simulated logs carry the true boxes too).
+        let truth_topic = t.detections.is_none() && channel.topic.starts_with("/pqs/ground_truth/");
+        let slot_role = if want(&t.detections, DETECTIONS_TYPE) && !truth_topic {
             Some((0, Role::Detections(DetectionLayout::V4)))
         } else if want(&t.odometry, ODOMETRY_TYPE) {
             Some((1, Role::Odometry))
@@ -478,6 +577,18 @@ impl Replay {
             Some((3, Role::GroundTruth))
         } else if channel.topic == GROUND_TRUTH_POSE {
             Some((4, Role::GroundTruthPose))
+        } else if t.depth_image.as_deref() == Some(channel.topic.as_str()) {
+            Some((6, Role::DepthImage))
+        } else if t.color_image.as_deref() == Some(channel.topic.as_str()) {
+            Some((5, Role::ColorImage))
+        } else if same_type(&channel.schema_name, IMAGE_TYPE) {
+            // By name: depth topics say so (`/camera/depth/image_raw`, `…/aligned_depth_to_color/…`).
+            let depth = channel.topic.to_ascii_lowercase().contains("depth");
+            match (depth, &t.depth_image, &t.color_image) {
+                (true, None, _) => Some((6, Role::DepthImage)),
+                (false, _, None) => Some((5, Role::ColorImage)),
+                _ => None,
+            }
         } else {
             None
         };
@@ -505,6 +616,7 @@ impl Replay {
                 Role::Odometry => ODOMETRY_TYPE,
                 Role::CameraInfo => CAMERA_INFO_TYPE,
                 Role::GroundTruthPose => POSE_STAMPED_TYPE,
+                Role::ColorImage | Role::DepthImage => IMAGE_TYPE,
                 _ => STRING_TYPE,
             };
             let text = String::from_utf8_lossy(&channel.schema_data);
@@ -515,6 +627,11 @@ impl Replay {
                 }
                 Err(e) => return self.bad_schema(channel, e.to_string()),
             }
+        }
+        match role {
+            Role::ColorImage => self.images.color_topic = Some(channel.topic.clone()),
+            Role::DepthImage => self.images.depth_topic = Some(channel.topic.clone()),
+            _ => {}
         }
         if channel.message_encoding != "cdr" {
             self.problems.note(format!(
@@ -606,7 +723,12 @@ impl Replay {
                 Ok(m) => self.camera_info(&m),
                 Err(e) => self.undecodable(&channel.topic, e),
             },
+            Role::ColorImage | Role::DepthImage => {
+                return self.image(role == Role::DepthImage, &channel.topic, data);
+            }
+            Role::Detections(_) if self.options.topics.from_images => {}
             Role::Detections(layout) => {
+                self.source = Some(Source::Detections);
                 let decoded = match layout {
                     DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
                         to_detections(m, &mut self.detections);
@@ -622,6 +744,136 @@ impl Replay {
             }
         }
         Ok(None)
+    }
+
+    /// Where the frames come from, once the first frame has been made (or decided).
+    pub fn source(&self) -> Option<Source> {
+        self.source
+    }
+
+    /// The colour and depth image topics in use, if any.
+    pub fn image_topics(&self) -> (Option<&str>, Option<&str>) {
+        (
+            self.images.color_topic.as_deref(),
+            self.images.depth_topic.as_deref(),
+        )
+    }
+
+    fn bad_image(&mut self, topic: &str, e: &VisionError) {
+        self.problems.bad_images += 1;
+        self.problems.note(format!("{topic}: {e}"));
+    }
+
+    /// One colour or depth image: kept until its partner of the same stamp arrives, then the
+    /// pair is segmented into a frame. Ignored while the detection path runs.
+    fn image(
+        &mut self,
+        is_depth: bool,
+        topic: &str,
+        data: &[u8],
+    ) -> Result<Option<Frame>, LogError> {
+        let detections_run = self.source == Some(Source::Detections)
+            || (!self.options.topics.from_images && self.chosen[0].is_some());
+        if detections_run {
+            return Ok(None);
+        }
+        self.source = Some(Source::Images);
+        let m: Image<'_> = match decode_borrowed(data) {
+            Ok(m) => m,
+            Err(e) => {
+                self.undecodable(topic, e);
+                return Ok(None);
+            }
+        };
+        let stamp = m.header.stamp.to_nanos();
+        if is_depth {
+            match DepthImage::from_ros(
+                m.data,
+                m.width,
+                m.height,
+                m.step,
+                &m.encoding,
+                m.is_bigendian,
+            ) {
+                Ok(_) => {}
+                Err(e) => {
+                    self.bad_image(topic, &e);
+                    return Ok(None);
+                }
+            }
+            let Some(enc) = DepthEncoding::from_ros(&m.encoding) else {
+                return Ok(None);
+            };
+            self.images.depth.store(stamp, &m, enc);
+        } else {
+            if let Err(e) = ColorImage::from_ros(m.data, m.width, m.height, m.step, &m.encoding) {
+                self.bad_image(topic, &e);
+                return Ok(None);
+            }
+            let Some(enc) = ColorEncoding::from_ros(&m.encoding) else {
+                return Ok(None);
+            };
+            self.images.color.store(stamp, &m, enc);
+        }
+        // A pair of one stamp, or a colour image in a log without a depth topic.
+        let paired = self.images.color.stamp_ns.is_some()
+            && self.images.color.stamp_ns == self.images.depth.stamp_ns;
+        let color_only = !is_depth && self.chosen[6].is_none();
+        if !(paired || color_only) {
+            return Ok(None);
+        }
+        self.segment_pending(topic, paired)
+    }
+
+    /// Segments the waiting colour image (with the depth image when `with_depth`) into
+    /// detections and makes the frame.
+    fn segment_pending(
+        &mut self,
+        topic: &str,
+        with_depth: bool,
+    ) -> Result<Option<Frame>, LogError> {
+        let Some(time_ns) = self.images.color.stamp_ns.take() else {
+            return Ok(None);
+        };
+        if with_depth {
+            self.images.depth.stamp_ns = None;
+        }
+        let Some(engine) = self.engine.as_ref() else {
+            // No map yet: `frame` says so.
+            return self.frame(time_ns);
+        };
+        let intrinsics = self
+            .intrinsics
+            .unwrap_or_else(|| Intrinsics::from_camera(&engine.qmap.map().camera));
+        let segmenter = self.images.segmenter.get_or_insert_with(|| {
+            Segmenter::for_map(engine.qmap.map(), intrinsics, SegmentOptions::default())
+        });
+        let (c, d) = (&self.images.color, &self.images.depth);
+        let result = c
+            .encoding
+            .ok_or_else(|| VisionError::UnknownEncoding(String::new()))
+            .and_then(|enc| ColorImage::new(&c.data, c.width, c.height, c.step as usize, enc))
+            .and_then(|color| {
+                let depth = match (with_depth, d.encoding) {
+                    (true, Some(enc)) => Some(DepthImage::new(
+                        &d.data,
+                        d.width,
+                        d.height,
+                        d.step as usize,
+                        enc,
+                        d.big_endian,
+                    )?),
+                    _ => None,
+                };
+                segmenter.detections(&color, depth.as_ref(), &mut self.detections)
+            });
+        match result {
+            Ok(()) => self.frame(time_ns),
+            Err(e) => {
+                self.bad_image(topic, &e);
+                Ok(None)
+            }
+        }
     }
 
     fn odometry(&mut self, time_ns: u64, m: &Odometry) {
@@ -687,6 +939,9 @@ impl Replay {
             self.intrinsics = Some(k);
             if let Some(e) = &mut self.engine {
                 e.perceiver.set_intrinsics(k);
+            }
+            if let Some(s) = &mut self.images.segmenter {
+                s.set_intrinsics(k);
             }
         }
     }
@@ -782,9 +1037,14 @@ impl Replay {
         Ok(Some(frame))
     }
 
-    /// Ends the replay: an error when the log had no detections, listing what it has.
+    /// Ends the replay: an error when the log had neither detections nor images (or no images
+    /// with [`TopicChoice::from_images`]), listing what it has.
     pub fn finish(&self) -> Result<(), LogError> {
-        if self.frames > 0 || self.chosen[0].is_some() {
+        let images = self.chosen[5].is_some();
+        if self.frames > 0
+            || (self.chosen[0].is_some() && !self.options.topics.from_images)
+            || images
+        {
             return Ok(());
         }
         let mut list: Vec<String> = self
@@ -794,9 +1054,15 @@ impl Replay {
             .collect();
         list.sort();
         list.dedup();
-        let what = match &self.options.topics.detections {
-            Some(topic) => format!("the log has no topic {topic}"),
-            None => format!("the log has no {DETECTIONS_TYPE} topic"),
+        let what = match (
+            &self.options.topics.detections,
+            self.options.topics.from_images,
+        ) {
+            (_, true) => format!("the log has no colour {IMAGE_TYPE} topic to segment"),
+            (Some(topic), false) => format!("the log has no topic {topic}"),
+            (None, false) => {
+                format!("the log has no {DETECTIONS_TYPE} topic (nor colour {IMAGE_TYPE} topic)")
+            }
         };
         Err(LogError::MissingTopic {
             what: format!(

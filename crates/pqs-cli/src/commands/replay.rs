@@ -8,7 +8,7 @@ use pqs_cli::LogError;
 pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, problems_json};
 use pqs_cli::log::topics::*;
 use pqs_cli::log::{LogRecord, LogWriter};
-use pqs_cli::replay::{Frame, Replay, ReplayOptions, TopicChoice};
+use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
 use pqs_cli::ros::msgs::{
     Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
     PoseWithCovariance, PoseWithCovarianceStamped, StringMsg, Time,
@@ -41,6 +41,9 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
         odometry: t.odometry_topic.clone(),
         camera_info: t.camera_info_topic.clone(),
         ground_truth: Some(t.ground_truth_topic.clone()),
+        color_image: t.image_topic.clone(),
+        depth_image: t.depth_topic.clone(),
+        from_images: t.from_images,
     }
 }
 
@@ -269,11 +272,14 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let chosen = modes.last().map_or("pqs", |m| m.name());
     let nothing_read = replay.frames() == 0 && fault.is_some();
     if let Some(report) = replay.report().filter(|_| !nothing_read) {
+        println!("{}", source_text(&replay));
         print_tables(&report, args.confusion.then_some(chosen));
         if let Some(path) = &args.report {
             let mut json = report.to_json();
             json["log"] = serde_json::json!(args.log.display().to_string());
             json["problems"] = problems_json(&replay);
+            json["problems"]["bad_images"] = serde_json::json!(replay.problems().bad_images);
+            json["source"] = serde_json::json!(replay.source().map(Source::name));
             let text = serde_json::to_string_pretty(&json).context("JSON")?;
             write_atomically(path, text.as_bytes())?;
         }
@@ -317,12 +323,33 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     }
 }
 
+/// Which path made the frames, in words: `source: detections` or `source: images (…)`.
+pub fn source_text(replay: &Replay) -> String {
+    match replay.source() {
+        Some(Source::Images) => {
+            let (color, depth) = replay.image_topics();
+            format!(
+                "source: images (segmented {} + {})",
+                color.unwrap_or("?"),
+                depth.unwrap_or("no depth")
+            )
+        }
+        Some(Source::Detections) => "source: detections".to_owned(),
+        None => "source: none (no frames)".to_owned(),
+    }
+}
+
 /// Counts of skipped messages on stderr, one line each.
 pub fn report_problems(replay: &Replay) {
     let p = replay.problems();
     if p.messages() > 0 {
+        let images = if p.bad_images > 0 {
+            format!(", {} bad images", p.bad_images)
+        } else {
+            String::new()
+        };
         eprintln!(
-            "warning: skipped {} messages ({} wrong encoding, {} bad schema, {} undecodable)",
+            "warning: skipped {} messages ({} wrong encoding, {} bad schema, {} undecodable{images})",
             p.messages(),
             p.wrong_encoding,
             p.bad_schema,

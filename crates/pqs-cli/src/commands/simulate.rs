@@ -7,6 +7,7 @@ pub use pqs_cli::driver::{simulate_to, summary_text};
 use super::output::AtomicFile;
 use crate::cli::SimulateArgs;
 use crate::map_load::load_qualitative_map;
+use pqs_cli::sim::render::ImageOptions;
 
 /// Runs `pqs simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {
@@ -23,7 +24,16 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     };
     check_sim_rates(&flags)?;
     let qmap = load_qualitative_map(&args.map, args.resolution)?;
-    let options = sim_options(&flags)?;
+    let mut options = sim_options(&flags)?;
+    if args.images {
+        if !(args.image_rate.is_finite() && args.image_rate > 0.0) {
+            anyhow::bail!("--image-rate must be a positive number of Hz");
+        }
+        options.images = Some(ImageOptions {
+            rate_hz: args.image_rate,
+            ..ImageOptions::default()
+        });
+    }
     let mut out = AtomicFile::create(&args.output)?;
     let (_, summary) = simulate_to(&qmap, &options, out.file())?;
     out.commit()?;

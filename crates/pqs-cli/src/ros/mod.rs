@@ -4,6 +4,7 @@ pub mod msgs;
 pub mod schema;
 
 use byteorder::{BigEndian, LittleEndian};
+use serde::Deserialize;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use thiserror::Error;
@@ -38,6 +39,11 @@ pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
 
 /// Decodes a CDR message (either byte order); alignment counts from after the header.
 pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, CdrError> {
+    decode_borrowed(data)
+}
+
+/// Decodes a CDR message that may borrow from `data` (an [`msgs::Image`]'s pixels).
+pub fn decode_borrowed<'de, T: Deserialize<'de>>(data: &'de [u8]) -> Result<T, CdrError> {
     if data.len() < 4 {
         return Err(CdrError::Short(data.len()));
     }
@@ -89,6 +95,35 @@ mod tests {
         // Header: sec, nanosec, "odom\0" (4 + 5) → 17 bytes, then child frame length aligned to 4.
         assert_eq!(&bytes[4..8], &1i32.to_le_bytes());
         assert_eq!(decode::<Odometry>(&bytes), Ok(odom));
+    }
+
+    #[test]
+    fn image_round_trips_in_place() {
+        let pixels: Vec<u8> = (0..24).collect();
+        let img = Image {
+            header: Header {
+                stamp: Time::from_nanos(7),
+                frame_id: "camera_optical_frame".into(),
+            },
+            height: 2,
+            width: 4,
+            encoding: "rgb8".into(),
+            is_bigendian: 0,
+            step: 12,
+            data: &pixels,
+        };
+        let bytes = encode(&img);
+        // ... encoding "rgb8" (length 5), is_bigendian, step aligned to 4, data length, data.
+        assert_eq!(
+            &bytes[bytes.len() - 28..bytes.len() - 24],
+            &24u32.to_le_bytes()
+        );
+        assert_eq!(&bytes[bytes.len() - 24..], &pixels[..]);
+        let back: Image<'_> = decode_borrowed(&bytes).expect("decodes");
+        assert_eq!(back, img);
+        for cut in [0, 10, bytes.len() - 1] {
+            assert!(decode_borrowed::<Image<'_>>(&bytes[..cut]).is_err());
+        }
     }
 
     #[test]

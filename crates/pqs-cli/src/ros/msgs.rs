@@ -45,6 +45,34 @@ pub struct StringMsg {
     pub data: String,
 }
 
+/// `sensor_msgs/msg/Image` over borrowed pixel bytes (decoded in place, written without a
+/// copy).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Image<'a> {
+    /// Acquisition time and the optical frame.
+    pub header: Header,
+    /// Rows, pixels.
+    pub height: u32,
+    /// Columns, pixels.
+    pub width: u32,
+    /// Pixel encoding (`rgb8`, `16UC1`, `32FC1`, …).
+    pub encoding: String,
+    /// 1 when multi-byte pixels are big-endian.
+    pub is_bigendian: u8,
+    /// Row length, bytes.
+    pub step: u32,
+    /// `step × height` bytes (a CDR `uint8[]`: length, then the bytes).
+    #[serde(borrow, serialize_with = "serialize_bytes")]
+    pub data: &'a [u8],
+}
+
+/// The ROS type of [`Image`].
+pub const IMAGE_TYPE: &str = "sensor_msgs/msg/Image";
+
+fn serialize_bytes<S: serde::Serializer>(data: &&[u8], s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_bytes(data)
+}
+
 /// `std_msgs/msg/MultiArrayDimension`.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct MultiArrayDimension {

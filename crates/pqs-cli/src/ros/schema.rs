@@ -87,6 +87,16 @@ const DEFINITIONS: &[(&str, &str)] = &[
          uint32 binning_y\n\
          RegionOfInterest roi\n",
     ),
+    (
+        "sensor_msgs/Image",
+        "std_msgs/Header header\n\
+         uint32 height\n\
+         uint32 width\n\
+         string encoding\n\
+         uint8 is_bigendian\n\
+         uint32 step\n\
+         uint8[] data\n",
+    ),
     ("vision_msgs/Point2D", "float64 x\nfloat64 y\n"),
     (
         "vision_msgs/Pose2D",

@@ -1,8 +1,10 @@
 //! The simulator: a robot driving loops around the landmarks as in the paper's experiment
-//! (§7), recorded as a ROS 2 MCAP log with detections, odometry, camera info and ground truth.
+//! (§7), recorded as a ROS 2 MCAP log with detections, odometry, camera info and ground truth,
+//! and on request RGB-D images ([`render`]).
 
 pub mod motion;
 pub mod people;
+pub mod render;
 pub mod rng;
 pub mod sensors;
 
@@ -18,6 +20,7 @@ use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
 use crate::ros::msgs::*;
 use motion::{DriveOptions, LoopDriver, Pose2, Trajectory};
 use people::{People, PeopleOptions};
+use render::{ImageOptions, RenderedFrame, Renderer};
 use rng::SimRng;
 use sensors::{Odometer, SensorNoise};
 
@@ -51,6 +54,8 @@ pub struct SimOptions {
     pub people: PeopleOptions,
     /// Sensor noise.
     pub noise: SensorNoise,
+    /// Also render RGB-D images (`None`: detections only, as before).
+    pub images: Option<ImageOptions>,
 }
 
 impl Default for SimOptions {
@@ -66,6 +71,7 @@ impl Default for SimOptions {
             drive: DriveOptions::default(),
             people: PeopleOptions::default(),
             noise: SensorNoise::default(),
+            images: None,
         }
     }
 }
@@ -79,6 +85,8 @@ pub struct SimSummary {
     pub messages: u64,
     /// Frames by number of landmarks detected (0, 1, 2, 3+).
     pub objects: [u64; 4],
+    /// RGB-D image pairs rendered.
+    pub images: u64,
 }
 
 fn header(time_ns: u64, frame: &str) -> Header {
@@ -117,6 +125,59 @@ fn pose_msg(p: Pose2) -> Pose {
     }
 }
 
+/// The true visible boxes of a rendered frame as detections: the box of each landmark's
+/// pixels, its visible share (of the modal box) as the score, its true centre as the pose.
+fn true_boxes(
+    map: &roc_core::Map,
+    frame: &RenderedFrame,
+    modal: &[roc_core::camera::ModalBox],
+    hdr: &Header,
+) -> Detection2DArray {
+    let n = map.landmarks().len();
+    let detections = frame
+        .visible_boxes(n)
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, b)| {
+            let ([u0, v0, u1, v1], _) = b?;
+            let m = modal.iter().find(|m| m.landmark == i);
+            let [x, y, z] = m.map_or([0.0; 3], |m| m.center_optical);
+            Some(Detection2D {
+                header: hdr.clone(),
+                results: vec![ObjectHypothesisWithPose {
+                    hypothesis: ObjectHypothesis {
+                        class_id: map.landmarks()[i].id.clone(),
+                        score: m.map_or(0.0, |m| m.visible_fraction),
+                    },
+                    pose: PoseWithCovariance {
+                        pose: Pose {
+                            position: Point { x, y, z },
+                            ..Pose::default()
+                        },
+                        ..PoseWithCovariance::default()
+                    },
+                }],
+                bbox: BoundingBox2D {
+                    center: VisionPose2D {
+                        position: Point2D {
+                            x: 0.5 * (u0 + u1),
+                            y: 0.5 * (v0 + v1),
+                        },
+                        theta: 0.0,
+                    },
+                    size_x: u1 - u0,
+                    size_y: v1 - v0,
+                },
+                id: String::new(),
+            })
+        })
+        .collect();
+    Detection2DArray {
+        header: hdr.clone(),
+        detections,
+    }
+}
+
 /// Simulates `options.runs` runs on `qmap` and writes them to `writer` (which it finishes).
 /// `progress` is called with the share done in `[0, 1]`.
 pub fn simulate<W: Write + Seek>(
@@ -150,6 +211,22 @@ pub fn simulate<W: Write + Seek>(
     let ch_odom = writer.channel(ODOMETRY, ODOMETRY_TYPE)?;
     let ch_region = writer.channel(GROUND_TRUTH_REGION, STRING_TYPE)?;
     let ch_pose = writer.channel(GROUND_TRUTH_POSE, POSE_STAMPED_TYPE)?;
+    let image_channels = match options.images {
+        Some(_) => Some((
+            writer.channel(render::COLOR_TOPIC, IMAGE_TYPE)?,
+            writer.channel(render::DEPTH_TOPIC, IMAGE_TYPE)?,
+            writer.channel(render::TRUE_BOXES_TOPIC, DETECTIONS_TYPE)?,
+        )),
+        None => None,
+    };
+    let mut renderer = options
+        .images
+        .map(|o| (Renderer::new(o, options.noise), RenderedFrame::default()));
+    let image_every = options.images.map_or(1, |o| {
+        (options.detection_hz / o.rate_hz.max(1e-9))
+            .round()
+            .clamp(1.0, u64::MAX as f64) as u64
+    });
 
     let mut master = SimRng::new(options.seed);
     let runs = if options.trajectory.is_some() {
@@ -176,6 +253,10 @@ pub fn simulate<W: Write + Seek>(
         let mut drive_rng = master.fork(3 * u64::from(run));
         let mut people_rng = master.fork(3 * u64::from(run) + 1);
         let mut sensor_rng = master.fork(3 * u64::from(run) + 2);
+        // Images draw from their own stream, so the rest of the log is the same without them.
+        let mut image_rng = SimRng::new(
+            options.seed ^ 0x5EED_1A6E_0000_0000 ^ u64::from(run).wrapping_mul(0x9E37_79B9),
+        );
         let mut driver = LoopDriver::new(map, options.drive, &mut drive_rng);
         let center = driver.center();
         let mut people = People::new(options.people, center, 7.0);
@@ -261,6 +342,39 @@ pub fn simulate<W: Write + Seek>(
                 },
             )?;
             summary.messages += 1;
+            if let (Some((renderer, frame_px)), Some((ch_color, ch_depth, ch_boxes))) =
+                (renderer.as_mut(), image_channels)
+                && frame % image_every == 0
+            {
+                renderer.render(
+                    map,
+                    &k,
+                    &world_from_cam,
+                    &occluders,
+                    &mut image_rng,
+                    frame_px,
+                );
+                let depth = frame_px.depth_bytes();
+                let image = |encoding: &str, step: u32, data| Image {
+                    header: header(time_ns, OPTICAL_FRAME),
+                    height: k.height,
+                    width: k.width,
+                    encoding: encoding.into(),
+                    is_bigendian: 0,
+                    step,
+                    data,
+                };
+                writer.write(
+                    ch_color,
+                    time_ns,
+                    &image("rgb8", 3 * k.width, &frame_px.rgb),
+                )?;
+                writer.write(ch_depth, time_ns, &image("16UC1", 2 * k.width, &depth))?;
+                let truth = true_boxes(map, frame_px, &boxes, &header(time_ns, OPTICAL_FRAME));
+                writer.write(ch_boxes, time_ns, &truth)?;
+                summary.messages += 3;
+                summary.images += 1;
+            }
             summary.frames += 1;
             if summary.frames % 256 == 0 && total > 0 {
                 progress(summary.frames as f64 / total as f64);
