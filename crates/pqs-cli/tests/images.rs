@@ -203,3 +203,114 @@ fn images_segment_like_the_truth_and_localise_like_detections() {
         );
     }
 }
+
+/// A log of hand-made image messages: one good pair (depth in `32FC1` metres), then bad ones.
+#[test]
+fn bad_images_are_counted_skips_and_32fc1_depth_works() {
+    use nalgebra::{Isometry2, Vector2};
+    use pqs_cli::log::{MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+    use pqs_cli::ros::msgs::{Header, IMAGE_TYPE, Time};
+    use pqs_cli::sim::render::{RenderedFrame, Renderer};
+    use pqs_cli::sim::rng::SimRng;
+    use pqs_cli::sim::sensors::SensorNoise;
+
+    let map = Map::from_toml(THREE_BOXES_TOML).expect("map");
+    let k = Intrinsics::from_camera(&map.camera);
+    let mut frame = RenderedFrame::default();
+    // 3 m south of the red box, looking north.
+    let pose = Isometry2::new(Vector2::new(0.0, -3.0), std::f64::consts::FRAC_PI_2);
+    Renderer::new(ImageOptions::default(), SensorNoise::default()).render(
+        &map,
+        &k,
+        &pose,
+        &[],
+        &mut SimRng::new(1),
+        &mut frame,
+    );
+    let metres: Vec<u8> = frame
+        .depth_mm
+        .iter()
+        .flat_map(|&mm| (f32::from(mm) / 1000.0).to_le_bytes())
+        .collect();
+    let mut w = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    w.attach(MAP_ATTACHMENT, MAP_MEDIA_TYPE, 0, map.source().as_bytes())
+        .expect("map");
+    let ch_c = w
+        .channel("/camera/color/image_raw", IMAGE_TYPE)
+        .expect("ch");
+    let ch_d = w
+        .channel("/camera/depth/image_rect", IMAGE_TYPE)
+        .expect("ch");
+    let img = |t: u64, width: u32, height: u32, enc: &str, step: u32, data| Image {
+        header: Header {
+            stamp: Time::from_nanos(t),
+            frame_id: "camera".into(),
+        },
+        height,
+        width,
+        encoding: enc.into(),
+        is_bigendian: 0,
+        step,
+        data,
+    };
+    let (cw, ch) = (k.width, k.height);
+    let t0 = 1_000_000_000;
+    // 1: a good pair.
+    w.write(ch_c, t0, &img(t0, cw, ch, "rgb8", 3 * cw, &frame.rgb))
+        .expect("w");
+    w.write(ch_d, t0, &img(t0, cw, ch, "32FC1", 4 * cw, &metres))
+        .expect("w");
+    // 2: colour data shorter than step × height; 3: unknown encoding; 4: empty.
+    let t = t0 + 100_000_000;
+    w.write(ch_c, t, &img(t, cw, ch, "rgb8", 3 * cw, &frame.rgb[..1000]))
+        .expect("w");
+    w.write(
+        ch_c,
+        t,
+        &img(
+            t,
+            cw,
+            ch,
+            "yuv422",
+            2 * cw,
+            &frame.rgb[..(2 * cw * ch) as usize],
+        ),
+    )
+    .expect("w");
+    w.write(ch_c, t, &img(t, 0, 0, "rgb8", 0, &[])).expect("w");
+    // 5: a depth encoding PQS does not read.
+    w.write(ch_d, t, &img(t, cw, ch / 2, "64FC1", 8 * cw, &metres))
+        .expect("w");
+    // 6: a colour image and a depth image of another size (not registered).
+    let t = t0 + 200_000_000;
+    w.write(ch_c, t, &img(t, cw, ch, "rgb8", 3 * cw, &frame.rgb))
+        .expect("w");
+    w.write(ch_d, t, &img(t, 2, 2, "16UC1", 4, &[0; 8]))
+        .expect("w");
+    let bytes = w.finish().expect("finish").into_inner();
+
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    let mut frames = Vec::new();
+    while let Some(record) = reader.next_record() {
+        if let Some(f) = replay.feed(&record.expect("record")).expect("feed") {
+            frames.push(f);
+        }
+    }
+    replay.finish().expect("an image log is a log");
+    assert_eq!(replay.source(), Some(Source::Images));
+    let p = replay.problems();
+    assert_eq!(p.bad_images, 5, "{p:?}");
+    assert_eq!(frames.len(), 1, "only the good pair makes a frame");
+    assert!(frames[0].objects >= 1);
+    assert!(
+        frames[0].observation.landmarks_seen >= 1,
+        "{:?}",
+        frames[0].observation
+    );
+    assert!(
+        p.examples.iter().any(|e| e.contains("yuv422")),
+        "{:?}",
+        p.examples
+    );
+}
