@@ -31,6 +31,9 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
 .venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
 .venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600
 
+step "python: the pqs wheel (maturin build --release, a fresh venv, pytest, stubtest)"
+PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
+
 step "benchmarks compile"
 cargo bench --workspace --no-run --quiet
 

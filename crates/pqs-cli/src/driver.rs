@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use pqs_filter::evaluation::Report;
 use pqs_filter::{LearnedModels, Mode};
 use roc_core::QualitativeMap;
 
@@ -113,6 +114,14 @@ pub fn load_models(path: &Path) -> Result<LearnedModels> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read models {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}: not a models file", path.display()))
+}
+
+/// The report JSON of `pqs replay --report`: the tables, the log's name and the problems.
+pub fn report_json(replay: &Replay, report: &Report, log: &str) -> serde_json::Value {
+    let mut json = report.to_json();
+    json["log"] = serde_json::json!(log);
+    json["problems"] = problems_json(replay);
+    json
 }
 
 /// The problems as JSON for the report.

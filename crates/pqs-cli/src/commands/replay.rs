@@ -5,7 +5,7 @@ use std::io::{BufWriter, Write};
 
 use anyhow::{Context, Result};
 use pqs_cli::LogError;
-pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, problems_json};
+pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::log::topics::*;
 use pqs_cli::log::{LogRecord, LogWriter};
 use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
@@ -275,9 +275,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         println!("{}", source_text(&replay));
         print_tables(&report, args.confusion.then_some(chosen));
         if let Some(path) = &args.report {
-            let mut json = report.to_json();
-            json["log"] = serde_json::json!(args.log.display().to_string());
-            json["problems"] = problems_json(&replay);
+            let mut json = report_json(&replay, &report, &args.log.display().to_string());
             json["problems"]["bad_images"] = serde_json::json!(replay.problems().bad_images);
             json["source"] = serde_json::json!(replay.source().map(Source::name));
             let text = serde_json::to_string_pretty(&json).context("JSON")?;

@@ -1,0 +1,35 @@
+"""PQS from Python: qualitative self-localisation on an occlusion map.
+
+The computation is the Rust library's (``pqs._pqs``); this package re-exports it.
+
+- :class:`Map` -- a map file and its derived regions (``pqs map``).
+- :class:`Filter` -- perception, PP and one filter mode, a frame at a time.
+- :func:`replay` -- a ROS 2 MCAP log through every step (``pqs replay``).
+- :func:`simulate` -- record a log of the paper's robot (``pqs simulate``).
+"""
+
+from ._pqs import (
+    Filter,
+    LogError,
+    Map,
+    MapError,
+    ModelError,
+    Region,
+    Replay,
+    __version__,
+    replay,
+    simulate,
+)
+
+__all__ = [
+    "Filter",
+    "LogError",
+    "Map",
+    "MapError",
+    "ModelError",
+    "Region",
+    "Replay",
+    "__version__",
+    "replay",
+    "simulate",
+]

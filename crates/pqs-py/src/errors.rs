@@ -1,0 +1,51 @@
+//! Rust errors as Python exceptions, with the message the CLI prints after `error: `.
+
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::{PyErr, create_exception};
+
+create_exception!(
+    pqs,
+    MapError,
+    PyValueError,
+    "A map that does not parse, breaks a rule of maps, or whose regions cannot be derived."
+);
+create_exception!(
+    pqs,
+    LogError,
+    PyOSError,
+    "A log that cannot be read or replayed: missing, truncated, corrupt, without detections."
+);
+create_exception!(
+    pqs,
+    ModelError,
+    PyValueError,
+    "Learned models that are missing, malformed or fitted on another map."
+);
+
+/// The exception class of an error: the first cause in its chain that says what it is.
+pub fn to_py(e: anyhow::Error) -> PyErr {
+    let msg = pqs_cli::driver::error_text(&e);
+    for cause in e.chain() {
+        if let Some(le) = cause.downcast_ref::<pqs_cli::LogError>() {
+            return match le {
+                pqs_cli::LogError::Models(_) => ModelError::new_err(msg),
+                pqs_cli::LogError::Map(_) => MapError::new_err(msg),
+                _ => LogError::new_err(msg),
+            };
+        }
+        if cause.is::<roc_core::MapError>() || cause.is::<roc_core::DeriveError>() {
+            return MapError::new_err(msg);
+        }
+        if cause.is::<pqs_filter::ModelError>() || cause.is::<serde_json::Error>() {
+            return ModelError::new_err(msg);
+        }
+        if let Some(io) = cause.downcast_ref::<std::io::Error>() {
+            return if io.kind() == std::io::ErrorKind::NotFound {
+                PyFileNotFoundError::new_err(msg)
+            } else {
+                PyOSError::new_err(msg)
+            };
+        }
+    }
+    PyValueError::new_err(msg)
+}

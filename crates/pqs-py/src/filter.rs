@@ -1,0 +1,322 @@
+//! `pqs.Filter`: perception, PP and one mode's estimator, a frame at a time.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2, ToPyArray};
+use pqs_cli::driver::load_models;
+use pqs_cli::replay::Tracker;
+use pqs_filter::perception::Perceiver;
+use pqs_filter::pp::{Evidence, perceptual_procedure};
+use pqs_filter::{EvidenceModel, FilterOptions, Mode, MotionModel, Observation};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use roc_core::camera::Intrinsics;
+use roc_core::{Predicate, QualitativeMap};
+
+use crate::convert;
+use crate::errors::to_py;
+use crate::map::PyMap;
+
+/// A localiser over a map's regions: `update` with a frame's detections, `predict` between
+/// frames.
+#[pyclass(module = "pqs", name = "Filter")]
+pub struct PyFilter {
+    qmap: Arc<QualitativeMap>,
+    mode: Mode,
+    options: FilterOptions,
+    tracker: Tracker,
+    perceiver: Perceiver,
+    rules: Vec<Vec<Predicate>>,
+    pp: Option<Evidence>,
+}
+
+/// Code of a relation part in the arrays of `rule_codes` and `perceive`: slot `3·pair` is the
+/// occlusion relation, `3·pair + 1` Left/Right, `3·pair + 2` Closer/Further.
+fn slot(p: &Predicate) -> (usize, i16) {
+    match *p {
+        Predicate::Occlusion { pair, relation } => (3 * pair, i16::from(relation.code())),
+        Predicate::Side { pair, side } => (3 * pair + 1, side as i16),
+        Predicate::Depth { pair, depth } => (3 * pair + 2, depth as i16),
+    }
+}
+
+fn options_with(mode: Mode, params: Option<&Bound<'_, PyDict>>) -> PyResult<FilterOptions> {
+    let mut o = mode.options();
+    let Some(params) = params else {
+        return Ok(o);
+    };
+    for (k, v) in params.iter() {
+        let key: String = k.extract()?;
+        match key.as_str() {
+            "sigma" => o.sigma = v.extract()?,
+            "second_ring" => o.second_ring = v.extract()?,
+            "nominal_step" => o.nominal_step = v.extract()?,
+            "recovery" => o.recovery = v.extract()?,
+            "p_correct" => o.p_correct = v.extract()?,
+            "confusion_decay" => o.confusion_decay = v.extract()?,
+            "evidence" => {
+                o.evidence = match v.extract::<String>()?.as_str() {
+                    "argmax" => EvidenceModel::Argmax,
+                    "soft" => EvidenceModel::Soft,
+                    other => {
+                        return Err(PyValueError::new_err(format!(
+                            "unknown evidence {other:?}: use argmax or soft"
+                        )));
+                    }
+                }
+            }
+            "motion" => {
+                o.motion = match v.extract::<String>()?.as_str() {
+                    "nominal" => MotionModel::Nominal,
+                    "odometry" => MotionModel::Odometry,
+                    other => {
+                        return Err(PyValueError::new_err(format!(
+                            "unknown motion {other:?}: use nominal or odometry"
+                        )));
+                    }
+                }
+            }
+            other => {
+                return Err(PyTypeError::new_err(format!(
+                    "Filter() got an unexpected parameter {other:?}: use sigma, second_ring, nominal_step, recovery, p_correct, confusion_decay, evidence, motion"
+                )));
+            }
+        }
+    }
+    Ok(o)
+}
+
+impl PyFilter {
+    fn id(&self, r: usize) -> String {
+        self.qmap
+            .regions()
+            .get(r)
+            .map_or_else(String::new, |r| r.id.clone())
+    }
+
+    fn region_filter(&self) -> PyResult<&pqs_filter::Filter> {
+        match &self.tracker {
+            Tracker::Regions(f) => Ok(f),
+            Tracker::Particles(_) => Err(PyValueError::new_err(format!(
+                "mode {} is the particle tracker: it has no transition or image model",
+                self.mode.name()
+            ))),
+        }
+    }
+
+    fn observation(
+        &mut self,
+        detections: &Bound<'_, PyAny>,
+        camera: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Observation> {
+        let detections = convert::detections(self.qmap.map(), detections)?;
+        if let Some(c) = camera {
+            self.perceiver.set_intrinsics(convert::intrinsics(c)?);
+        }
+        Ok(self.perceiver.perceive(&detections))
+    }
+}
+
+#[pymethods]
+impl PyFilter {
+    /// A filter of `mode` (paper/pqs, soft, odometry, recovery, learned, metric, best) over
+    /// `map`'s mapped regions, from the uniform prior. `models` is a file from `pqs fit`
+    /// (needed by learned, used by best); `params` override the mode's options: `sigma`,
+    /// `second_ring`, `nominal_step`, `recovery`, `p_correct`, `confusion_decay`, `evidence`
+    /// (argmax/soft), `motion` (nominal/odometry).
+    #[new]
+    #[pyo3(signature = (map, mode = "paper", models = None, **params))]
+    fn new(
+        map: &PyMap,
+        mode: &str,
+        models: Option<PathBuf>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyFilter> {
+        let m = Mode::from_name(mode).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "unknown mode {mode:?}: use one of pqs, paper, soft, odometry, recovery, learned, metric, best"
+            ))
+        })?;
+        let options = options_with(m, params)?;
+        let models = models
+            .as_deref()
+            .map(load_models)
+            .transpose()
+            .map_err(to_py)?;
+        let qmap = Arc::clone(&map.qmap);
+        let tracker =
+            Tracker::for_mode(&qmap, m, options, models.as_ref()).map_err(|e| to_py(e.into()))?;
+        let perceiver = Perceiver::new(qmap.map(), Intrinsics::from_camera(&qmap.map().camera));
+        let rules = qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| r.predicates())
+            .collect();
+        Ok(PyFilter {
+            qmap,
+            mode: m,
+            options,
+            tracker,
+            perceiver,
+            rules,
+            pp: None,
+        })
+    }
+
+    /// The mode's name as reports give it (`pqs` for paper mode).
+    #[getter]
+    fn mode(&self) -> &'static str {
+        self.mode.name()
+    }
+
+    /// Ids of the regions, in belief order.
+    #[getter]
+    fn region_ids(&self) -> Vec<String> {
+        self.qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| r.id.clone())
+            .collect()
+    }
+
+    /// Measurement update with one frame's detections (list of dicts, or an (n, 5)/(n, 8)
+    /// array); `camera` (dict `fx, fy, cx, cy, width, height`) replaces the intrinsics from
+    /// then on. Returns the most probable region's id.
+    #[pyo3(signature = (detections, camera = None))]
+    fn update(
+        &mut self,
+        detections: &Bound<'_, PyAny>,
+        camera: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<String> {
+        let observation = self.observation(detections, camera)?;
+        let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), &observation);
+        let best = self.tracker.update(&observation, &evidence);
+        self.pp = evidence;
+        Ok(self.id(best))
+    }
+
+    /// Prediction to the next frame; `odometry` is the distance travelled since the last
+    /// frame (m), or `(distance, turn)` with the heading change (rad), or None (nominal).
+    #[pyo3(signature = (odometry = None))]
+    fn predict(&mut self, odometry: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let motion = match odometry {
+            None => None,
+            Some(o) if o.is_none() => None,
+            Some(o) => Some(match o.extract::<f64>() {
+                Ok(d) => (d, 0.0),
+                Err(_) => o.extract::<(f64, f64)>().map_err(|_| {
+                    PyTypeError::new_err("odometry must be a distance or (distance, turn)")
+                })?,
+            }),
+        };
+        self.tracker.predict(motion);
+        Ok(())
+    }
+
+    /// The belief over the regions (float64, sums to 1).
+    #[getter]
+    fn belief<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.tracker.belief().to_pyarray(py)
+    }
+
+    /// The most probable region's id.
+    fn best(&self) -> String {
+        self.id(self.tracker.best())
+    }
+
+    /// PP's answer at the last update (the lowest region of its tie set), or None.
+    #[getter]
+    fn pp(&self) -> Option<String> {
+        self.pp
+            .as_ref()
+            .and_then(Evidence::answer)
+            .map(|r| self.id(r))
+    }
+
+    /// PP's tie set at the last update (region ids; empty without evidence).
+    #[getter]
+    fn evidence(&self) -> Vec<String> {
+        self.pp.as_ref().map_or_else(Vec::new, |e| {
+            e.regions.iter().map(|&r| self.id(r)).collect()
+        })
+    }
+
+    /// Back to the prior; perception forgets its total-occlusion memory.
+    fn reset(&mut self) {
+        self.tracker.reset();
+        self.perceiver.clear_memory();
+        self.pp = None;
+    }
+
+    /// The transition matrix of one nominal step (row i: from region i), for a filter over
+    /// regions.
+    fn transition_matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.region_filter()?;
+        let rows = f.transitions().dense(self.options.nominal_step);
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// The image model: row e is P(E = e | S = i) over the regions i, for a filter over
+    /// regions (a tie set's likelihood is the mean of its rows).
+    fn image_model<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let f = self.region_filter()?;
+        let rows: Vec<Vec<f64>> = (0..f.belief().len())
+            .map(|e| f.evidence_likelihood(&[e]))
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// The regions' rules as codes, an (N, 3·pairs) int16 array: slot 3p is pair p's
+    /// occlusion relation, 3p+1 its Left/Right, 3p+2 its Closer/Further; -1 where the rule
+    /// states nothing.
+    fn rule_codes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i16>> {
+        let slots = 3 * self.qmap.map().pairs().len();
+        let mut a = Array2::from_elem((self.rules.len(), slots), -1i16);
+        for (i, rule) in self.rules.iter().enumerate() {
+            for p in rule {
+                let (s, c) = slot(p);
+                a[[i, s]] = c;
+            }
+        }
+        a.to_pyarray(py)
+    }
+
+    /// Perception alone: the relations one frame's detections show, coded as in
+    /// `rule_codes` (-2 where the frame cannot tell). Advances this filter's perception
+    /// memory but not its belief.
+    #[pyo3(signature = (detections, camera = None))]
+    fn perceive<'py>(
+        &mut self,
+        py: Python<'py>,
+        detections: &Bound<'_, PyAny>,
+        camera: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<i16>>> {
+        let observation = self.observation(detections, camera)?;
+        let mut codes = vec![-2i16; 3 * observation.pairs.len()];
+        for (p, seen) in observation.pairs.iter().enumerate() {
+            let Some(seen) = seen else { continue };
+            if let Some(o) = seen.occlusion {
+                codes[3 * p] = i16::from(o.code());
+            }
+            if let Some(s) = seen.side {
+                codes[3 * p + 1] = s as i16;
+            }
+            if let Some(d) = seen.depth {
+                codes[3 * p + 2] = d as i16;
+            }
+        }
+        Ok(PyArray1::from_vec(py, codes))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Filter(mode={:?}, regions={}, best={:?})",
+            self.mode.name(),
+            self.tracker.belief().len(),
+            self.best()
+        )
+    }
+}

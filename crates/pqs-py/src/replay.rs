@@ -1,0 +1,186 @@
+//! `pqs.replay`: a log through perception, PP and the filters, per-frame results as arrays.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use indicatif::ProgressBar;
+use numpy::{PyArray1, ToPyArray};
+use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use roc_core::DeriveOptions;
+
+use crate::convert::json_to_py;
+use crate::errors::to_py;
+use crate::map::PyMap;
+
+/// The per-frame results of a replay, and its report.
+#[pyclass(module = "pqs", name = "Replay", frozen)]
+pub struct PyReplay {
+    /// Frame times, s since the epoch (float64).
+    #[pyo3(get)]
+    time: Py<PyArray1<f64>>,
+    /// Run of each frame (a new run after a gap in the detections), int64.
+    #[pyo3(get)]
+    run: Py<PyArray1<i64>>,
+    /// The true region scored against, an index into `regions` (-1: unknown), int64.
+    #[pyo3(get)]
+    truth: Py<PyArray1<i64>>,
+    /// The ground truth as published (`R3`, `N17`, … or empty), one str per frame.
+    #[pyo3(get)]
+    truth_id: Vec<String>,
+    /// PP's answer, an index into `regions` (-1: no evidence), int64.
+    #[pyo3(get)]
+    pp: Py<PyArray1<i64>>,
+    /// Each mode's most probable region per frame (index into `regions`), by mode name.
+    #[pyo3(get)]
+    outputs: Py<PyDict>,
+    /// Landmarks detected per frame, uint8.
+    #[pyo3(get)]
+    objects: Py<PyArray1<u8>>,
+    /// The modes run, in output order (paper mode first).
+    #[pyo3(get)]
+    modes: Vec<String>,
+    /// The mapped regions' ids: what the index arrays index.
+    #[pyo3(get)]
+    regions: Vec<String>,
+    /// The report JSON (`pqs replay --report`) as a dict.
+    #[pyo3(get)]
+    report: Py<PyAny>,
+}
+
+#[pymethods]
+impl PyReplay {
+    /// The number of frames.
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.time.bind(py).len().unwrap_or(0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!(
+            "Replay(frames={}, modes={:?})",
+            self.__len__(py),
+            self.modes
+        )
+    }
+}
+
+#[derive(Default)]
+struct Columns {
+    time: Vec<f64>,
+    run: Vec<i64>,
+    truth: Vec<i64>,
+    truth_id: Vec<String>,
+    pp: Vec<i64>,
+    outputs: Vec<Vec<i64>>,
+    objects: Vec<u8>,
+}
+
+fn index(r: Option<usize>) -> i64 {
+    r.map_or(-1, |r| r as i64)
+}
+
+/// Replays `path` as `pqs replay` does; `mode` is its `--filter` value; `map` (a `Map` or a
+/// map file) replaces the map stored in the log; `models` is a file from `pqs fit`.
+/// A damaged log raises `LogError` with the CLI's message.
+#[pyfunction]
+#[pyo3(signature = (path, map = None, mode = "best", models = None, resolution = 0.05, progress = false))]
+pub fn replay(
+    py: Python<'_>,
+    path: PathBuf,
+    map: Option<&Bound<'_, PyAny>>,
+    mode: &str,
+    models: Option<PathBuf>,
+    resolution: f64,
+    progress: bool,
+) -> PyResult<PyReplay> {
+    let (map, resolution) = match map {
+        None => (None, resolution),
+        Some(m) => match m.cast::<PyMap>() {
+            Ok(m) => {
+                let q = &m.get().qmap;
+                (Some(q.map().clone()), q.options().resolution)
+            }
+            Err(_) => {
+                let p: PathBuf = m.extract()?;
+                let loaded = py
+                    .detach(|| pqs_cli::map_load::load_map(&p))
+                    .map_err(to_py)?;
+                (Some(loaded), resolution)
+            }
+        },
+    };
+    let mode = mode.to_owned();
+    let log_name = path.display().to_string();
+    let (replay, cols) = py
+        .detach(move || -> anyhow::Result<(Replay, Columns)> {
+            let models = models.as_deref().map(load_models).transpose()?;
+            let modes = modes_of(&mode, models.is_some())?;
+            let (file, size) = open_log(&path)?;
+            let mut replay = Replay::new(ReplayOptions {
+                map,
+                modes: modes.clone(),
+                derive: DeriveOptions { resolution },
+                models,
+                ..ReplayOptions::default()
+            })
+            .with_context(|| path.display().to_string())?;
+            let bar = if progress {
+                let b = byte_progress(size);
+                b.set_message("replay");
+                b
+            } else {
+                ProgressBar::hidden()
+            };
+            let mut cols = Columns {
+                outputs: vec![Vec::new(); modes.len()],
+                ..Columns::default()
+            };
+            let fault = drive(file, &mut replay, &bar, |_, _, frame| {
+                if let Some(f) = frame {
+                    cols.time.push(f.time_ns as f64 * 1e-9);
+                    cols.run.push(i64::from(f.run));
+                    cols.truth.push(index(f.truth));
+                    cols.truth_id.push(f.truth_id.clone());
+                    cols.pp.push(index(f.pp));
+                    for (c, &o) in cols.outputs.iter_mut().zip(&f.outputs) {
+                        c.push(o as i64);
+                    }
+                    cols.objects.push(f.objects);
+                }
+                Ok(())
+            })?;
+            bar.finish_and_clear();
+            if let Some(e) = fault {
+                // As `pqs replay` says it: the log's name, then what went wrong (a damaged
+                // log too, whose frames before the fault the CLI still tabulates).
+                return Err(anyhow::Error::new(e).context(path.display().to_string()));
+            }
+            Ok((replay, cols))
+        })
+        .map_err(to_py)?;
+    let report = match replay.report() {
+        Some(r) => json_to_py(py, &report_json(&replay, &r, &log_name))?.unbind(),
+        None => py.None(),
+    };
+    let outputs = PyDict::new(py);
+    for (m, c) in replay.modes().iter().zip(&cols.outputs) {
+        outputs.set_item(m.name(), c.to_pyarray(py))?;
+    }
+    let regions = replay.qmap().map_or_else(Vec::new, |q| {
+        q.mapped_regions().iter().map(|r| r.id.clone()).collect()
+    });
+    Ok(PyReplay {
+        time: cols.time.to_pyarray(py).unbind(),
+        run: cols.run.to_pyarray(py).unbind(),
+        truth: cols.truth.to_pyarray(py).unbind(),
+        truth_id: cols.truth_id,
+        pp: cols.pp.to_pyarray(py).unbind(),
+        outputs: outputs.unbind(),
+        objects: cols.objects.to_pyarray(py).unbind(),
+        modes: replay.modes().iter().map(|m| m.name().to_owned()).collect(),
+        regions,
+        report,
+    })
+}

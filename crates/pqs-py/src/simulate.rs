@@ -1,0 +1,68 @@
+//! `pqs.simulate`: record a log of the paper's robot on a map.
+
+use std::path::PathBuf;
+
+use indicatif::ProgressBar;
+use pqs_cli::driver::{SimFlags, frame_progress, sim_options, simulate_with};
+use pqs_cli::output::AtomicFile;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::to_py;
+use crate::map::PyMap;
+
+/// Simulates the robot on `map` as `pqs simulate` does and writes the MCAP log to `path`;
+/// the same seed writes the same bytes. Returns a summary: `frames`, `messages`, `objects`
+/// (frames with 0/1/2/3+ landmarks), `bytes`.
+#[pyfunction]
+#[pyo3(signature = (map, path, seed = 1, runs = 1, duration = 60.0, people_per_minute = 2.0, loop_radius = None, veer_deg = None, miss_rate = None, min_visible = None, trajectory = None, progress = false))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    map: &PyMap,
+    path: PathBuf,
+    seed: u64,
+    runs: u32,
+    duration: f64,
+    people_per_minute: f64,
+    loop_radius: Option<(f64, f64)>,
+    veer_deg: Option<f64>,
+    miss_rate: Option<f64>,
+    min_visible: Option<f64>,
+    trajectory: Option<PathBuf>,
+    progress: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let flags = SimFlags {
+        seed,
+        runs,
+        duration,
+        trajectory,
+        people_per_minute,
+        loop_radius: loop_radius.map(|(a, b)| [a, b]),
+        veer_deg,
+        miss_rate,
+        min_visible,
+    };
+    let qmap = &map.qmap;
+    let (summary, bytes) = py
+        .detach(|| -> anyhow::Result<_> {
+            let options = sim_options(&flags)?;
+            let mut out = AtomicFile::create(&path)?;
+            let bar = if progress {
+                frame_progress()
+            } else {
+                ProgressBar::hidden()
+            };
+            let (_, summary) = simulate_with(qmap, &options, out.file(), bar)?;
+            out.commit()?;
+            let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+            Ok((summary, bytes))
+        })
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("frames", summary.frames)?;
+    d.set_item("messages", summary.messages)?;
+    d.set_item("objects", summary.objects)?;
+    d.set_item("bytes", bytes)?;
+    Ok(d)
+}

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The `pqs` wheel as a user gets it: `maturin build --release`, a fresh virtual environment
+# with the wheel installed, pytest (tests/python) and mypy's stubtest against the stubs.
+# PQS_BIN names the `pqs` binary the tests compare with (default target/debug/pqs).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+root=$PWD
+venv=$root/.venv
+[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
+[ -x "$venv/bin/maturin" ] || "$venv/bin/pip" install -q "maturin>=1.9.4,<2"
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+(cd crates/pqs-py && "$venv/bin/maturin" build --release --quiet -o "$work/wheels")
+python3 -m venv "$work/venv"
+"$work/venv/bin/pip" install -q "$work"/wheels/pqs-*.whl pytest hypothesis mypy
+export PQS_BIN=${PQS_BIN:-$root/target/debug/pqs}
+"$work/venv/bin/python" -m pytest -q -p no:cacheprovider tests/python
+"$work/venv/bin/python" -m mypy.stubtest pqs
