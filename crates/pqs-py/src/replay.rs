@@ -1,6 +1,7 @@
 //! `pqs.replay`: a log through perception, PP and the filters, per-frame results as arrays.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use indicatif::ProgressBar;
@@ -81,8 +82,9 @@ fn index(r: Option<usize>) -> i64 {
     r.map_or(-1, |r| r as i64)
 }
 
-/// Replays `path` as `pqs replay` does; `mode` is its `--filter` value; `map` (a `Map` or a
-/// map file) replaces the map stored in the log; `models` is a file from `pqs fit`.
+/// Replays `path` as `pqs replay` does; `mode` is its `--filter` value; `map` (a `Map`, used
+/// as derived, or a map file) replaces the map stored in the log; `models` is a file from
+/// `pqs fit`; `resolution` is that of deriving a map read from a file or the log.
 /// A damaged log raises `LogError` with the CLI's message.
 #[pyfunction]
 #[pyo3(signature = (path, map = None, mode = "best", models = None, resolution = 0.05, progress = false))]
@@ -95,19 +97,17 @@ pub fn replay(
     resolution: f64,
     progress: bool,
 ) -> PyResult<PyReplay> {
-    let (map, resolution) = match map {
-        None => (None, resolution),
+    // A `Map` is used as derived; a path is read (and derived at `resolution`).
+    let (map, qmap) = match map {
+        None => (None, None),
         Some(m) => match m.cast::<PyMap>() {
-            Ok(m) => {
-                let q = &m.get().qmap;
-                (Some(q.map().clone()), q.options().resolution)
-            }
+            Ok(m) => (None, Some(Arc::clone(&m.get().qmap))),
             Err(_) => {
                 let p: PathBuf = m.extract()?;
                 let loaded = py
                     .detach(|| pqs_cli::map_load::load_map(&p))
                     .map_err(to_py)?;
-                (Some(loaded), resolution)
+                (Some(loaded), None)
             }
         },
     };
@@ -120,6 +120,7 @@ pub fn replay(
             let (file, size) = open_log(&path)?;
             let mut replay = Replay::new(ReplayOptions {
                 map,
+                qmap,
                 modes: modes.clone(),
                 derive: DeriveOptions { resolution },
                 models,
