@@ -2,7 +2,8 @@
 //!
 //! Written here rather than with `imageproc::region_labelling::connected_components`, which
 //! labels every pixel into a `u32` image: a mask of a box is a few hundred horizontal runs, and
-//! union–find over runs gives each component's area and bounding box without a label image.
+//! union–find over runs gives each component's area and bounding box without a label image
+//! (`tests/imageproc_reference.rs` checks the components against imageproc's).
 
 /// One horizontal run of set pixels: row, first column, one past the last column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
