@@ -62,6 +62,8 @@ fn segmented_boxes_match_the_truth(qmap: &QualitativeMap, bytes: &[u8]) {
     let mut size = (0, 0);
     let (mut frames, mut good_frames, mut pairs, mut good_pairs) = (0u32, 0u32, 0u32, 0u32);
     let mut worst = 1.0f64;
+    // |segmented − true| centre depth, m, of the boxes that match.
+    let mut depth_errors: Vec<f64> = Vec::new();
     while let Some(record) = reader.next_record() {
         let LogRecord::Message { channel, data, .. } = record.expect("record") else {
             continue;
@@ -101,15 +103,21 @@ fn segmented_boxes_match_the_truth(qmap: &QualitativeMap, bytes: &[u8]) {
                 b.center.position.x + 0.5 * b.size_x,
                 b.center.position.y + 0.5 * b.size_y,
             ];
-            let got = segments
+            let found = segments
                 .iter()
-                .find(|s| seg.targets()[s.target].landmark == r.hypothesis.class_id)
-                .map_or(0.0, |s| {
-                    iou(
-                        want,
-                        [s.bbox.u_min, s.bbox.v_min, s.bbox.u_max, s.bbox.v_max],
-                    )
-                });
+                .find(|s| seg.targets()[s.target].landmark == r.hypothesis.class_id);
+            let true_z = r.pose.pose.position.z;
+            if let Some(c) = found.and_then(|s| s.center_optical)
+                && true_z > 0.0
+            {
+                depth_errors.push((c[2] - true_z).abs());
+            }
+            let got = found.map_or(0.0, |s| {
+                iou(
+                    want,
+                    [s.bbox.u_min, s.bbox.v_min, s.bbox.u_max, s.bbox.v_max],
+                )
+            });
             worst = worst.min(got);
             if got < 0.9 && pairs - good_pairs < 4 {
                 println!(
@@ -141,6 +149,15 @@ fn segmented_boxes_match_the_truth(qmap: &QualitativeMap, bytes: &[u8]) {
         100.0 * share,
         100.0 * f64::from(good_pairs) / f64::from(pairs.max(1))
     );
+    depth_errors.sort_by(f64::total_cmp);
+    let q = |p: f64| depth_errors[((depth_errors.len() - 1) as f64 * p) as usize];
+    println!(
+        "centre depth from the depth image: |error| median {:.3} m, 90 % {:.3} m over {} boxes",
+        q(0.5),
+        q(0.9),
+        depth_errors.len()
+    );
+    assert!(q(0.5) < 0.1, "median centre depth error {:.3} m", q(0.5));
     assert!(
         frames >= 300,
         "{frames} frames with a half-visible landmark"
