@@ -331,3 +331,70 @@ fn bad_images_are_counted_skips_and_32fc1_depth_works() {
         p.examples
     );
 }
+
+#[test]
+fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
+    let qmap =
+        QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap");
+    let run = |seed: u64| {
+        let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+        let options = SimOptions {
+            seed,
+            duration: 1.0,
+            images: Some(ImageOptions::default()),
+            ..SimOptions::default()
+        };
+        simulate(&qmap, &options, writer, |_| {})
+            .expect("simulate")
+            .0
+            .into_inner()
+    };
+    let a = run(4);
+    assert_eq!(a, run(4));
+    assert_ne!(a, run(5));
+
+    // The same log without its depth topic: frames from colour alone, boxes but no depth.
+    let map = qmap.map();
+    let mut w = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    w.attach(
+        pqs_cli::log::MAP_ATTACHMENT,
+        pqs_cli::log::MAP_MEDIA_TYPE,
+        0,
+        map.source().as_bytes(),
+    )
+    .expect("map");
+    let ch = w
+        .channel(COLOR_TOPIC, pqs_cli::ros::msgs::IMAGE_TYPE)
+        .expect("channel");
+    let mut reader = LogReader::new(a.as_slice());
+    let mut written = 0;
+    while let Some(record) = reader.next_record() {
+        if let LogRecord::Message {
+            channel,
+            log_time,
+            data,
+            ..
+        } = record.expect("record")
+            && channel.topic == COLOR_TOPIC
+        {
+            let m: Image<'_> = decode_borrowed(data).expect("image");
+            w.write(ch, log_time, &m).expect("write");
+            written += 1;
+        }
+    }
+    let bytes = w.finish().expect("finish").into_inner();
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    let mut frames = 0;
+    while let Some(record) = reader.next_record() {
+        if let Some(f) = replay.feed(&record.expect("record")).expect("feed") {
+            frames += 1;
+            assert!(f.observation.landmarks_seen > 0 || f.objects == 0);
+        }
+    }
+    replay.finish().expect("images");
+    assert_eq!(replay.source(), Some(Source::Images));
+    assert_eq!(replay.image_topics(), (Some(COLOR_TOPIC), None));
+    assert_eq!(frames, written);
+    assert_eq!(replay.problems().messages(), 0);
+}
