@@ -34,6 +34,9 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
 step "python: the pqs wheel (maturin build --release, a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
 
+step "fuzz targets compile (stable cargo check; scripts/fuzz.sh runs them with nightly)"
+cargo check -q --manifest-path fuzz/Cargo.toml --bins
+
 step "benchmarks compile"
 cargo bench --workspace --no-run --quiet
 

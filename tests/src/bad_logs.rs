@@ -65,7 +65,7 @@ fn last(bytes: &[u8], op: u8) -> RecordSpan {
         .unwrap_or_else(|| panic!("the log has no record {op:#04x}"))
 }
 
-fn chunk_compression_at(bytes: &[u8], chunk: RecordSpan) -> usize {
+fn chunk_compression_at(chunk: RecordSpan) -> usize {
     // start u64, end u64, uncompressed size u64, uncompressed crc u32, then the string.
     chunk.body + 28 + 4
 }
@@ -118,7 +118,7 @@ pub fn damage(good: &[u8], kind: &str) -> Vec<u8> {
         }
         "bad-compression-name" => {
             let c = nth(good, OP_CHUNK, 1);
-            let at = chunk_compression_at(good, c);
+            let at = chunk_compression_at(c);
             assert_eq!(&b[at..at + 4], b"zstd", "chunks are zstd");
             b[at..at + 4].copy_from_slice(b"zsdt");
             b
@@ -178,6 +178,27 @@ pub fn rewrite(
         .library("pqs-tests")
         .create(Cursor::new(Vec::new()))
         .expect("writer");
+    // The map first, as `pqs simulate` writes it: replay needs it before the first frame.
+    if keep_map {
+        let summary = mcap::Summary::read(good)
+            .expect("summary")
+            .expect("a summary");
+        for index in &summary.attachment_indexes {
+            let a = mcap::read::attachment(good, index).expect("attachment");
+            let data = match map_text {
+                Some(t) => Cow::Owned(t.as_bytes().to_vec()),
+                None => a.data.clone(),
+            };
+            out.attach(&mcap::Attachment {
+                log_time: a.log_time,
+                create_time: a.create_time,
+                name: a.name.clone(),
+                media_type: a.media_type.clone(),
+                data,
+            })
+            .expect("attach");
+        }
+    }
     let mut channels: BTreeMap<u16, u16> = BTreeMap::new();
     for message in mcap::MessageStream::new(good).expect("good log") {
         let message = message.expect("good message");
@@ -224,26 +245,6 @@ pub fn rewrite(
             data,
         )
         .expect("write");
-    }
-    if keep_map {
-        let summary = mcap::Summary::read(good)
-            .expect("summary")
-            .expect("a summary");
-        for index in &summary.attachment_indexes {
-            let a = mcap::read::attachment(good, index).expect("attachment");
-            let data = match map_text {
-                Some(t) => Cow::Owned(t.as_bytes().to_vec()),
-                None => a.data.clone(),
-            };
-            out.attach(&mcap::Attachment {
-                log_time: a.log_time,
-                create_time: a.create_time,
-                name: a.name.clone(),
-                media_type: a.media_type.clone(),
-                data,
-            })
-            .expect("attach");
-        }
     }
     out.finish().expect("finish");
     out.into_inner().into_inner()

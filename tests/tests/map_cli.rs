@@ -174,3 +174,21 @@ fn two_box_map_has_figure_3_regions() {
         );
     }
 }
+
+#[test]
+fn viewpoint_outside_bounds_or_inside_footprint_has_an_answer() {
+    let o = pqs(&[
+        "map",
+        "locate",
+        "maps/two_boxes.toml",
+        "--at",
+        "-1000,1000",
+        "--at",
+        "0,0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v[0]["reason"], "outside");
+    assert_eq!(v[1]["reason"], "inside");
+}

@@ -4,6 +4,11 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+/// The values `--filter` takes (a usage error otherwise, exit code 2).
+const FILTER_NAMES: [&str; 9] = [
+    "pqs", "paper", "soft", "odometry", "recovery", "learned", "metric", "best", "all",
+];
+
 /// Localise a robot on a qualitative map of occlusions (Santos et al., JETAI 2016).
 #[derive(Debug, Parser)]
 #[command(name = "pqs", version, about, long_about = None)]
@@ -121,8 +126,8 @@ pub struct ReplayArgs {
     /// Topics.
     pub topics: TopicArgs,
     /// Filter mode compared with PP and paper-mode PQS, and published in `-o`:
-    /// pqs (= paper), soft, odometry, recovery, learned (needs --models), best, or all.
-    #[arg(long, default_value = "best")]
+    /// pqs (= paper), soft, odometry, recovery, learned (needs --models), metric, best, or all.
+    #[arg(long, default_value = "best", value_parser = FILTER_NAMES)]
     pub filter: String,
     /// Write one CSV row per frame.
     #[arg(long)]

@@ -37,7 +37,7 @@ pub fn modes_of(filter: &str, have_models: bool) -> Result<Vec<Mode>> {
     }
     let Some(mode) = Mode::from_name(filter) else {
         bail!(
-            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, best, all"
+            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, metric, best, all"
         );
     };
     let mut modes = vec![Mode::Paper];
@@ -105,7 +105,14 @@ pub fn drive<R: Read>(
 /// Opens a log for streaming; its size is for the progress bar (0 if unknown).
 pub fn open_log(path: &Path) -> Result<(File, u64)> {
     let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let metadata = file.metadata().ok();
+    if metadata.as_ref().is_some_and(|m| m.is_dir()) {
+        bail!(
+            "cannot open {}: it is a directory, not a log",
+            path.display()
+        );
+    }
+    let size = metadata.map(|m| m.len()).unwrap_or(0);
     Ok((file, size))
 }
 

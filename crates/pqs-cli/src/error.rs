@@ -19,7 +19,13 @@ pub enum LogError {
         /// Bytes read.
         offset: u64,
     },
-    /// A record that does not parse, a bad CRC, a bad magic.
+    /// The file is not an MCAP file at all (empty, or another kind of file).
+    #[error("not an MCAP file: {reason}")]
+    NotMcap {
+        /// Why: empty, or which bytes it starts with.
+        reason: String,
+    },
+    /// A record that does not parse, a bad CRC, a bad magic at the end.
     #[error("the MCAP file is corrupt near byte {offset}: {message}")]
     Corrupt {
         /// Bytes read when the fault was found.

@@ -25,11 +25,9 @@ impl AtomicFile {
         let name = target
             .file_name()
             .with_context(|| format!("{} is not a file name", target.display()))?;
-        let temporary = dir.join(format!(
-            ".{}.tmp{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
+        let prefix = format!(".{}.tmp", name.to_string_lossy());
+        remove_stale_temporaries(dir, &prefix);
+        let temporary = dir.join(format!("{prefix}{}", std::process::id()));
         let file = File::create(&temporary)
             .with_context(|| format!("cannot write {}", target.display()))?;
         Ok(AtomicFile {
@@ -62,6 +60,31 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
+/// Removes `<prefix><pid>` files of processes that no longer run: what a run killed before it
+/// could clean up (SIGKILL, power loss) left behind. Best effort; where `/proc` is missing,
+/// nothing is removed.
+fn remove_stale_temporaries(dir: &Path, prefix: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(prefix))
+            .and_then(|p| p.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(entry.path());
         }
     }
 }

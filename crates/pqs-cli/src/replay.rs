@@ -602,6 +602,17 @@ impl Replay {
             return Role::Other;
         }
         self.chosen[slot] = Some(channel.id);
+        if channel.schema_encoding != "ros2msg" {
+            // The layout is checked from ros2msg text; other schema encodings (ros2idl,
+            // jsonschema, …) cannot be checked, so their bytes are not trusted.
+            return self.bad_schema(
+                channel,
+                format!(
+                    "schema encoding {:?}: PQS reads ros2msg schemas, as rosbag2 writes them",
+                    channel.schema_encoding
+                ),
+            );
+        }
         if let Role::Detections(_) = role {
             let text = String::from_utf8_lossy(&channel.schema_data);
             match schema::detection_layout(&text) {

@@ -93,3 +93,104 @@ fn a_step_on_a_large_graph_stays_normalised() {
     assert_eq!(f.best(), 5050);
     assert!((f.belief().iter().sum::<f64>() - 1.0).abs() < 1e-9);
 }
+
+/// xorshift64*: a fast, seeded source for the long adversarial run below.
+struct Xorshift(u64);
+
+impl Xorshift {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn weird(&mut self) -> f64 {
+        const SPECIAL: [f64; 8] = [
+            0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -1.0,
+            1e308,
+            1e-320,
+            f64::MIN_POSITIVE,
+        ];
+        let r = self.next();
+        if r.is_multiple_of(4) {
+            SPECIAL[(r >> 8) as usize % SPECIAL.len()]
+        } else {
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+}
+
+#[test]
+fn ten_million_adversarial_steps_keep_the_belief_finite_and_normalised() {
+    const STEPS: u64 = 10_000_000;
+    let q = QualitativeMap::derive(random_boxes_map(3, 1)).expect("derive");
+    // The region filters (the metric modes are particle trackers, fuzzed through replay).
+    let modes: Vec<Mode> = Mode::ALL.into_iter().filter(|m| !m.is_metric()).collect();
+    let mut filters: Vec<Filter> = modes.iter().map(|m| Filter::new(&q, m.options())).collect();
+    let n = filters[0].belief().len();
+    let mut rng = Xorshift(0x9e37_79b9_7f4a_7c15);
+    let mut likelihood = vec![0.0; n];
+    let (sides, depths) = (
+        [Side::Left, Side::Right, Side::NonLeftRight],
+        [Depth::Closer, Depth::Further, Depth::NonCloserFurther],
+    );
+    for step in 0..STEPS {
+        let f = &mut filters[(step % modes.len() as u64) as usize];
+        let r = rng.next();
+        match r % 16 {
+            0..=4 => {
+                // Mostly sane likelihoods with the odd NaN, ∞, negative or all-zero vector.
+                let zero = rng.next().is_multiple_of(50);
+                for l in &mut likelihood {
+                    *l = if zero { 0.0 } else { rng.weird() };
+                }
+                f.update_likelihood(&likelihood);
+            }
+            5..=9 => {
+                let d = (r >> 8) % 3;
+                f.predict(if d == 0 {
+                    None
+                } else {
+                    Some(rng.weird() * 3.0)
+                });
+            }
+            10..=14 => {
+                let pairs = (0..3)
+                    .map(|_| {
+                        let c = rng.next();
+                        (!c.is_multiple_of(5)).then(|| PairObservation {
+                            occlusion: Occlusion::from_code(((c >> 8) % 14) as u8),
+                            side: Some(sides[((c >> 16) % 3) as usize]),
+                            depth: Some(depths[((c >> 24) % 3) as usize]),
+                        })
+                    })
+                    .collect();
+                let obs = Observation {
+                    pairs,
+                    landmarks_seen: ((r >> 8) % 4) as usize,
+                    seen_mask: (r >> 16) % 8,
+                };
+                f.update(&obs);
+            }
+            _ => {
+                if (r >> 8).is_multiple_of(4096) {
+                    f.reset();
+                } else {
+                    f.predict(Some(0.01));
+                }
+            }
+        }
+        let belief = f.belief();
+        let mut sum = 0.0;
+        for &b in belief {
+            assert!(b.is_finite() && b >= 0.0, "step {step}: {belief:?}");
+            sum += b;
+        }
+        assert!((sum - 1.0).abs() < 1e-9, "step {step}: sums to {sum}");
+    }
+}

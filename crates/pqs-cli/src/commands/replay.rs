@@ -3,7 +3,7 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use pqs_cli::LogError;
 pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::log::topics::*;
@@ -303,9 +303,16 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         f.commit()?;
     }
     match fault {
+        // Tables of nothing, exit 0, would pass for a result: say the log gave no frame.
+        None if replay.frames() == 0 && replay.problems().messages() > 0 => bail!(
+            "{}: no usable detection message ({} skipped, see the warnings above)",
+            args.log.display(),
+            replay.problems().messages()
+        ),
         None => Ok(()),
         Some(
             e @ (LogError::MissingTopic { .. }
+            | LogError::NotMcap { .. }
             | LogError::NoMap(_)
             | LogError::Map(_)
             | LogError::Models(_)),

@@ -190,6 +190,10 @@ pub struct LogReader<R> {
     record: Vec<u8>,
     opcode: u8,
     bytes_read: u64,
+    /// The file's first bytes (up to 8), shown when they are not the MCAP magic.
+    first_bytes: Vec<u8>,
+    /// A record has been read: the start magic was right.
+    started: bool,
     done: bool,
 }
 
@@ -212,6 +216,8 @@ impl<R: Read> LogReader<R> {
     pub fn new(source: R) -> Self {
         let options = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LIMIT);
         LogReader {
             source,
@@ -220,6 +226,8 @@ impl<R: Read> LogReader<R> {
             record: Vec::new(),
             opcode: 0,
             bytes_read: 0,
+            first_bytes: Vec::new(),
+            started: false,
             done: false,
         }
     }
@@ -234,10 +242,34 @@ impl<R: Read> LogReader<R> {
         self.books.channels.values()
     }
 
+    /// The error of a reader fault: a bad magic before the first 8 bytes were taken means the
+    /// file is of another kind, not a damaged log.
+    fn fault(&self, e: &mcap::McapError) -> LogError {
+        if matches!(e, mcap::McapError::BadMagic) && !self.started {
+            let shown: String = self
+                .first_bytes
+                .iter()
+                .take(8)
+                .map(|b| format!("{b:02x}"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            return LogError::NotMcap {
+                reason: format!(
+                    "it starts with bytes {shown}, not the MCAP magic 89 4d 43 41 50 30 0d 0a"
+                ),
+            };
+        }
+        corrupt(e, self.bytes_read)
+    }
+
     fn fill(&mut self, n: usize) -> Result<(), LogError> {
         let buf = self.reader.insert(n);
         match read_some(&mut self.source, buf) {
             Ok(read) => {
+                if self.first_bytes.len() < 8 {
+                    let take = read.min(8 - self.first_bytes.len());
+                    self.first_bytes.extend_from_slice(&buf[..take]);
+                }
                 self.bytes_read += read as u64;
                 self.reader.notify_read(read);
                 Ok(())
@@ -264,7 +296,7 @@ impl<R: Read> LogReader<R> {
                 }
                 Some(Err(e)) => {
                     self.done = true;
-                    return Err(corrupt(&e, self.bytes_read));
+                    return Err(self.fault(&e));
                 }
                 Some(Ok(LinearReadEvent::ReadRequest(n))) => {
                     if let Err(e) = self.fill(n) {
@@ -273,6 +305,7 @@ impl<R: Read> LogReader<R> {
                     }
                 }
                 Some(Ok(LinearReadEvent::Record { data, opcode })) => {
+                    self.started = true;
                     match self.books.interpret(opcode, data, self.bytes_read) {
                         Ok(Some(record)) => {
                             if !f(record, self.bytes_read) {
@@ -303,13 +336,14 @@ impl<R: Read> LogReader<R> {
                 }
                 Some(Err(e)) => {
                     self.done = true;
-                    return Err(corrupt(&e, self.bytes_read));
+                    return Err(self.fault(&e));
                 }
                 Some(Ok(event)) => event,
             };
             match event {
                 LinearReadEvent::ReadRequest(n) => self.fill(n)?,
                 LinearReadEvent::Record { data, opcode } => {
+                    self.started = true;
                     if matches!(
                         opcode,
                         op::MESSAGE | op::SCHEMA | op::CHANNEL | op::ATTACHMENT | op::METADATA
@@ -377,6 +411,9 @@ impl<R: Read> LogReader<R> {
 
 fn corrupt(e: &mcap::McapError, offset: u64) -> LogError {
     match e {
+        mcap::McapError::UnexpectedEof if offset == 0 => LogError::NotMcap {
+            reason: "the file is empty".to_owned(),
+        },
         mcap::McapError::UnexpectedEof => LogError::Truncated { offset },
         other => LogError::Corrupt {
             offset,
