@@ -45,14 +45,23 @@ def frames(m, n):
     return out
 
 
-def per_step(fn, steps, runs):
-    """Median over `runs` of the time of one step, s."""
-    times = []
-    for _ in range(runs):
+def per_step(fns, steps, runs, block=0.2):
+    """Per function, the median over `runs` of the time of one step, s. The functions take
+    turns within each run, and each is repeated to fill about `block` seconds, so a busy
+    machine slows them alike."""
+    repeats = []
+    for fn in fns:
         t0 = time.perf_counter()
         fn()
-        times.append((time.perf_counter() - t0) / steps)
-    return statistics.median(times)
+        repeats.append(max(1, round(block / (time.perf_counter() - t0))))
+    times = [[] for _ in fns]
+    for _ in range(runs):
+        for fn, k, t in zip(fns, repeats, times):
+            t0 = time.perf_counter()
+            for _ in range(k):
+                fn()
+            t.append((time.perf_counter() - t0) / (k * steps))
+    return [statistics.median(t) for t in times]
 
 
 def bench_filter(runs, n=2000):
@@ -87,15 +96,13 @@ def bench_filter(runs, n=2000):
             ref.predict()
         numpy_given_codes.belief = ref.belief
 
-    t_rust = per_step(rust, n, runs)
-    t_full = per_step(numpy_full, n, runs)
-    t_codes = per_step(numpy_given_codes, n, runs)
+    t_rust, t_full, t_codes = per_step([rust, numpy_full, numpy_given_codes], n, runs)
     diff = max(
         float(np.abs(f.belief - numpy_full.belief).max()),
         float(np.abs(f.belief - numpy_given_codes.belief).max()),
     )
     assert diff < 1e-9, f"beliefs differ by {diff}"
-    print(f"filter/three-boxes: {n} frames ({seen} with a pair seen), {runs} runs, medians")
+    print(f"filter/three-boxes: {n} frames ({seen} with a pair seen), {runs} runs, interleaved, medians")
     print(f"  pqs.Filter update+predict:                  {t_rust * 1e6:8.2f} µs/step")
     print(f"  Python/NumPy update+predict (same step):    {t_full * 1e6:8.2f} µs/step"
           f"   ratio {t_full / t_rust:.1f}x")

@@ -12,7 +12,7 @@ use pqs_filter::pp::{Evidence, perceptual_procedure};
 use pqs_filter::{EvidenceModel, FilterOptions, Mode, MotionModel, Observation};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 use roc_core::camera::Intrinsics;
 use roc_core::{Predicate, QualitativeMap};
 
@@ -31,6 +31,8 @@ pub struct PyFilter {
     perceiver: Perceiver,
     rules: Vec<Vec<Predicate>>,
     pp: Option<Evidence>,
+    /// The mapped regions' ids as Python strings, made once (`update` returns one per call).
+    ids: Vec<Py<PyString>>,
 }
 
 /// Code of a relation part in the arrays of `rule_codes` and `perceive`: slot `3·pair` is the
@@ -130,6 +132,7 @@ impl PyFilter {
     #[new]
     #[pyo3(signature = (map, mode = "paper", models = None, **params))]
     fn new(
+        py: Python<'_>,
         map: &PyMap,
         mode: &str,
         models: Option<PathBuf>,
@@ -155,7 +158,13 @@ impl PyFilter {
             .iter()
             .map(|r| r.predicates())
             .collect();
+        let ids = qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| PyString::new(py, &r.id).unbind())
+            .collect();
         Ok(PyFilter {
+            ids,
             qmap,
             mode: m,
             options,
@@ -188,14 +197,18 @@ impl PyFilter {
     #[pyo3(signature = (detections, camera = None))]
     fn update(
         &mut self,
+        py: Python<'_>,
         detections: &Bound<'_, PyAny>,
         camera: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<String> {
+    ) -> PyResult<Py<PyString>> {
         let observation = self.observation(detections, camera)?;
         let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), &observation);
         let best = self.tracker.update(&observation, &evidence);
         self.pp = evidence;
-        Ok(self.id(best))
+        match self.ids.get(best) {
+            Some(id) => Ok(id.clone_ref(py)),
+            None => Ok(PyString::new(py, "").unbind()),
+        }
     }
 
     /// Prediction to the next frame; `odometry` is the distance travelled since the last
