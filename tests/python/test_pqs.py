@@ -304,6 +304,8 @@ def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
     summary = pqs.simulate(three_boxes, py_log, seed=5, duration=4.0, runs=2)
     run_cli("simulate", MAP, "-o", cli_log, "--seed", 5, "--duration", 4, "--runs", 2)
     assert py_log.read_bytes() == cli_log.read_bytes()
+    pqs.simulate(str(MAP), tmp_path / "from_path.mcap", seed=5, duration=4.0, runs=2)
+    assert (tmp_path / "from_path.mcap").read_bytes() == cli_log.read_bytes()
     assert summary["bytes"] == py_log.stat().st_size and sum(summary["objects"]) == summary["frames"]
     with pytest.raises(ValueError) as e:
         pqs.simulate(three_boxes, tmp_path / "x.mcap", duration=-1)

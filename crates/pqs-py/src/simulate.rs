@@ -1,9 +1,11 @@
 //! `pqs.simulate`: record a log of the paper's robot on a map.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use indicatif::ProgressBar;
 use pqs_cli::driver::{SimFlags, frame_progress, sim_options, simulate_with};
+use pqs_cli::map_load::load_qualitative_map;
 use pqs_cli::output::AtomicFile;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -11,7 +13,8 @@ use pyo3::types::PyDict;
 use crate::errors::to_py;
 use crate::map::PyMap;
 
-/// Simulates the robot on `map` as `pqs simulate` does and writes the MCAP log to `path`;
+/// Simulates the robot on `map` (a `Map`, or a map file derived at 0.05 m as the CLI's
+/// default) as `pqs simulate` does and writes the MCAP log to `path`;
 /// the same seed writes the same bytes. Returns a summary: `frames`, `messages`, `objects`
 /// (frames with 0/1/2/3+ landmarks), `bytes`.
 #[pyfunction]
@@ -19,7 +22,7 @@ use crate::map::PyMap;
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
-    map: &PyMap,
+    map: &Bound<'py, PyAny>,
     path: PathBuf,
     seed: u64,
     runs: u32,
@@ -43,7 +46,17 @@ pub fn simulate<'py>(
         miss_rate,
         min_visible,
     };
-    let qmap = &map.qmap;
+    let qmap = match map.cast::<PyMap>() {
+        Ok(m) => Arc::clone(&m.get().qmap),
+        Err(_) => {
+            let p: PathBuf = map.extract()?;
+            let q = py
+                .detach(|| load_qualitative_map(&p, 0.05))
+                .map_err(to_py)?;
+            Arc::new(q)
+        }
+    };
+    let qmap = &qmap;
     let (summary, bytes) = py
         .detach(|| -> anyhow::Result<_> {
             let options = sim_options(&flags)?;

@@ -157,7 +157,7 @@ def replay(
     progress: bool = False,
 ) -> Replay: ...
 def simulate(
-    map: Map,
+    map: Union[Map, _Path],
     path: _Path,
     seed: int = 1,
     runs: int = 1,
