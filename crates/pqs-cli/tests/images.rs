@@ -398,3 +398,66 @@ fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
     assert_eq!(frames, written);
     assert_eq!(replay.problems().messages(), 0);
 }
+
+/// Segmentation time per rendered 640×480 pair (release: `cargo test --release -p pqs-cli
+/// --test images -- --ignored --nocapture`).
+#[test]
+#[ignore = "timing; run in release"]
+fn segmentation_speed_on_rendered_frames() {
+    let (qmap, bytes) = simulated();
+    let map = qmap.map();
+    let mut seg = Segmenter::for_map(
+        map,
+        Intrinsics::from_camera(&map.camera),
+        SegmentOptions::default(),
+    );
+    let mut pairs: Vec<(Vec<u8>, Vec<u8>)> = Vec::new();
+    let mut color = Vec::new();
+    let mut reader = LogReader::new(bytes.as_slice());
+    while let Some(record) = reader.next_record() {
+        if let LogRecord::Message { channel, data, .. } = record.expect("record") {
+            if channel.topic == COLOR_TOPIC {
+                let m: Image<'_> = decode_borrowed(data).expect("image");
+                color = m.data.to_vec();
+            } else if channel.topic == DEPTH_TOPIC {
+                let m: Image<'_> = decode_borrowed(data).expect("image");
+                pairs.push((std::mem::take(&mut color), m.data.to_vec()));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    // Per frame the fastest of 5 runs: the machine is shared, preemption is not the cost.
+    let mut by_area: Vec<(f64, f64)> = Vec::new();
+    for (c, d) in &pairs {
+        let mut best = f64::INFINITY;
+        for _ in 0..5 {
+            let start = std::time::Instant::now();
+            let c = ColorImage::from_ros(c, 640, 480, 1920, "rgb8").expect("colour");
+            let d = DepthImage::from_ros(d, 640, 480, 1280, "16UC1", 0).expect("depth");
+            seg.detections(&c, Some(&d), &mut out).expect("segments");
+            best = best.min(start.elapsed().as_secs_f64());
+        }
+        let area: f64 = out
+            .iter()
+            .map(|d| (d.bbox.u_max - d.bbox.u_min) * (d.bbox.v_max - d.bbox.v_min))
+            .sum();
+        by_area.push((best, area));
+    }
+    let mut times: Vec<f64> = by_area.iter().map(|(t, _)| *t).collect();
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    println!(
+        "segmentation of {} rendered pairs (fastest of 5 each): median {:.3} ms ({:.0} frames/s), 95 % {:.3} ms, max {:.3} ms",
+        pairs.len(),
+        median * 1e3,
+        1.0 / median,
+        times[times.len() * 95 / 100] * 1e3,
+        times[times.len() - 1] * 1e3
+    );
+    by_area.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (t, area) in by_area.iter().take(3) {
+        println!("  slowest: {:.3} ms, boxes cover {area:.0} px", t * 1e3);
+    }
+    let big = by_area.iter().filter(|(_, a)| *a > 100_000.0).count();
+    println!("  frames with boxes over 100,000 px: {big}");
+}

@@ -33,6 +33,28 @@ fn bench(c: &mut Criterion) {
             black_box(out.len())
         })
     });
+    // The worst case on the robot's loop: driving past a box that fills the frame.
+    let close = pqs_vision::synthetic::paint(
+        640,
+        480,
+        &[pqs_vision::synthetic::PaintedBox {
+            rgb: THREE_BOXES_COLOURS[0],
+            x0: 0,
+            y0: 0,
+            x1: 640,
+            y1: 480,
+            depth_m: 0.9,
+        }],
+    );
+    group.bench_function("close-box/640x480", |b| {
+        b.iter(|| {
+            let color = close.color().expect("valid frame");
+            let depth = close.depth().expect("valid frame");
+            seg.detections(&color, Some(&depth), &mut out)
+                .expect("segments");
+            black_box(out.len())
+        })
+    });
     group.finish();
 
     // Why the hand-written morphology and labelling: the same work on the three full-frame

@@ -234,16 +234,26 @@ impl Segmenter {
                 ColorEncoding::Rgba8 => classify_row::<4, 0, 2>(row, &self.lut, labels),
                 ColorEncoding::Bgra8 => classify_row::<4, 2, 0>(row, &self.lut, labels),
             }
-            for (x, &l) in labels.iter().enumerate() {
-                if l != 0 {
-                    let t = usize::from(l - 1);
-                    let b = &mut boxes[t];
-                    b[0] = b[0].min(x);
-                    b[1] = b[1].min(y);
-                    b[2] = b[2].max(x + 1);
-                    b[3] = b[3].max(y + 1);
-                    counts[t] += 1;
+            // Box and count per run of one label (a box close up fills whole rows: one
+            // update per run, not per pixel).
+            let mut x = 0;
+            while x < w {
+                let l = labels[x];
+                if l == 0 {
+                    x += 1;
+                    continue;
                 }
+                let start = x;
+                while x < w && labels[x] == l {
+                    x += 1;
+                }
+                let t = usize::from(l - 1);
+                let b = &mut boxes[t];
+                b[0] = b[0].min(start);
+                b[1] = b[1].min(y);
+                b[2] = b[2].max(x);
+                b[3] = b[3].max(y + 1);
+                counts[t] += (x - start) as u32;
             }
         }
         self.segments.clear();
