@@ -125,6 +125,13 @@ def test_map_errors_are_the_clis(tmp_path):
         pqs.Map.from_toml("not toml [")
 
 
+def test_missing_log(tmp_path):
+    missing = tmp_path / "missing.mcap"
+    with pytest.raises(FileNotFoundError) as e:
+        pqs.replay(missing)
+    assert str(e.value) == cli_error(run_cli("replay", missing, check=False))
+
+
 def test_damaged_log_is_a_log_error(short_log, tmp_path):
     data = short_log.read_bytes()
     cut = tmp_path / "cut.mcap"
