@@ -30,3 +30,34 @@ with open(log, "rb") as f:
         name = f"{channel.topic.strip('/').replace('/', '_')}-{n}"
         (out / name).write_bytes(bytes([kind]) + message.data)
 print(f"{sum(taken.values())} CDR seeds in {out}")
+
+# replay_log: the same log rewritten with uncompressed chunks (a fuzzer mutating zstd bytes
+# only ever reaches the decompressor), short (0.5 s), map attached first as pqs writes it.
+if len(sys.argv) > 3:
+    from mcap.writer import CompressionType, Writer
+
+    plain = pathlib.Path(sys.argv[3])
+    with open(log, "rb") as f, open(plain, "wb") as out:
+        reader = make_reader(f)
+        writer = Writer(out, compression=CompressionType.NONE, chunk_size=4096)
+        writer.start(profile="ros2", library="pqs-fuzz-seeds")
+        for a in reader.iter_attachments():
+            writer.add_attachment(a.create_time, a.log_time, a.name, a.media_type, a.data)
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        start = None
+        for schema, channel, message in reader.iter_messages():
+            start = message.log_time if start is None else start
+            if message.log_time - start > 500_000_000:
+                break
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id], channel.metadata
+                )
+            writer.add_message(
+                channels[channel.id], message.log_time, message.data, message.publish_time, message.sequence
+            )
+        writer.finish()
+    print(f"uncompressed seed log {plain}: {plain.stat().st_size} bytes")

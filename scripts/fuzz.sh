@@ -19,7 +19,7 @@ target/release/pqs simulate maps/three_boxes.toml -o "$seeds/replay_log/sim-1s.m
 target/release/pqs simulate maps/three_boxes.toml -o "$seeds/replay_log/sim-3s-people.mcap" --duration 3 --seed 2 --people-per-minute 30 >/dev/null
 if [ ! -x .venv/bin/python ]; then python3 -m venv .venv; fi
 .venv/bin/python -c "import mcap" 2>/dev/null || .venv/bin/pip install -q mcap
-.venv/bin/python fuzz/seeds.py "$seeds/replay_log/sim-3s-people.mcap" "$seeds/cdr_messages"
+.venv/bin/python fuzz/seeds.py "$seeds/replay_log/sim-3s-people.mcap" "$seeds/cdr_messages" "$seeds/replay_log/plain-0.5s.mcap"
 
 cd fuzz
 for t in "${targets[@]}"; do

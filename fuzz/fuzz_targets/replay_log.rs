@@ -1,5 +1,5 @@
 //! Any bytes as an MCAP log through the whole replay path (reader, roles, CDR, perception,
-//! PP, every filter mode, evaluation), on the embedded three-box map derived once: damage ends
+//! PP, the region filters, evaluation), on the embedded three-box map derived once: damage ends
 //! the walk with an error, never a panic, and the beliefs stay finite and sum to 1.
 #![no_main]
 
@@ -23,13 +23,10 @@ fn qmap() -> Arc<QualitativeMap> {
 fuzz_target!(|data: &[u8]| {
     let options = ReplayOptions {
         qmap: Some(qmap()),
-        modes: vec![
-            Mode::Paper,
-            Mode::Soft,
-            Mode::Recovery,
-            Mode::Metric,
-            Mode::Best,
-        ],
+        // The region filters: the particle trackers cost ~100 ms an input under ASan, which
+        // starves the search (9 inputs/s); the 10^7-step filter test and the replay tests
+        // cover them.
+        modes: vec![Mode::Paper, Mode::Soft, Mode::Odometry, Mode::Recovery],
         ..ReplayOptions::default()
     };
     let Ok(mut replay) = Replay::new(options) else {

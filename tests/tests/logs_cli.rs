@@ -152,9 +152,7 @@ fn replay_with_given_map_and_every_filter_mode() {
     for mode in ["soft", "odometry", "recovery", "best", "Table 1."] {
         assert!(out.contains(mode), "{mode} missing");
     }
-    let bad = pqs(&["replay", log.to_str().expect("path"), "--filter", "magic"]);
-    assert_eq!(bad.status.code(), Some(1));
-    assert!(stderr(&bad).contains("unknown --filter"));
+    // An unknown --filter value: tests/bad/cases.toml (replay-unknown-filter-mode).
 }
 
 #[test]
@@ -203,42 +201,7 @@ fn fit_saves_models_that_replay_uses() {
     assert!(stderr(&o).contains("fitted on map"), "{}", stderr(&o));
 }
 
-#[test]
-fn rosbag2_logs_without_detections_list_their_topics() {
-    let fixtures = root().join("../shared/fixtures");
-    for (name, topics) in [
-        (
-            "rosbag2-talker.mcap",
-            ["/topic (std_msgs/msg/String)", "/rosout"],
-        ),
-        (
-            "rosbag2-cdr_test.mcap",
-            ["/test_topic (test_msgs/msg/BasicTypes)", "/array_topic"],
-        ),
-    ] {
-        let path = fixtures.join(name);
-        if !path.exists() {
-            eprintln!("skipping: {} not present", path.display());
-            continue;
-        }
-        let o = pqs(&[
-            "replay",
-            path.to_str().expect("path"),
-            "--map",
-            "maps/three_boxes.toml",
-        ]);
-        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
-        let err = stderr(&o);
-        assert!(
-            err.contains("no vision_msgs/msg/Detection2DArray topic"),
-            "{err}"
-        );
-        for t in topics {
-            assert!(err.contains(t), "{name}: {t} not listed in {err}");
-        }
-        assert_eq!(err.lines().count(), 1, "one line: {err}");
-    }
-}
+// rosbag2 recordings (../shared/fixtures): tests/bad/cases.toml (log-rosbag2-*).
 
 #[test]
 fn truncated_log_reports_frames_then_the_offset() {
@@ -283,16 +246,7 @@ fn corrupt_chunk_is_an_error_with_an_offset_not_a_panic() {
     let err = stderr(&o);
     assert!(err.contains("byte"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-
-    let not_mcap = dir.join("not.mcap");
-    std::fs::write(&not_mcap, b"this is not an MCAP file at all").expect("write");
-    let o = pqs(&["replay", not_mcap.to_str().expect("path")]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("corrupt"), "{}", stderr(&o));
-
-    let missing = pqs(&["replay", "no/such/log.mcap"]);
-    assert_eq!(missing.status.code(), Some(1));
-    assert!(stderr(&missing).contains("no/such/log.mcap"));
+    // Files that are not MCAP, or missing: tests/bad/cases.toml.
 }
 
 #[test]

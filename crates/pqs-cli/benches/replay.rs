@@ -41,6 +41,7 @@ fn bench_replay(c: &mut Criterion) {
     let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target");
     let _ = std::fs::write(target.join("bench-replay-10000.mcap"), &bytes);
     let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
+    let qmap = std::sync::Arc::new(QualitativeMap::derive(map).expect("regions"));
 
     for (group_name, modes, samples) in [
         ("replay", vec![Mode::Paper], 20),
@@ -53,18 +54,21 @@ fn bench_replay(c: &mut Criterion) {
             b.iter_batched(
                 || {
                     Replay::new(ReplayOptions {
-                        map: Some(map.clone()),
+                        qmap: Some(qmap.clone()),
                         modes: modes.clone(),
                         ..ReplayOptions::default()
                     })
                     .expect("replay")
                 },
                 |mut replay| {
+                    // As `pqs replay` reads: records visited in the reader's buffer, no copy.
                     let mut reader = LogReader::new(bytes.as_slice());
-                    while let Some(record) = reader.next_record() {
-                        let record = record.expect("record");
-                        black_box(replay.feed(&record).expect("feed"));
-                    }
+                    reader
+                        .visit(|record, _| {
+                            black_box(replay.feed(&record).expect("feed"));
+                            true
+                        })
+                        .expect("whole log");
                     assert_eq!(replay.frames(), FRAMES);
                     replay
                 },
@@ -81,14 +85,17 @@ fn bench_replay(c: &mut Criterion) {
         b.iter(|| {
             let mut reader = LogReader::new(bytes.as_slice());
             let mut n = 0u64;
-            while let Some(record) = reader.next_record() {
-                if let LogRecord::Message { channel, data, .. } = record.expect("record")
-                    && channel.topic == "/camera/detections"
-                {
-                    let m: Detection2DArray = decode(data).expect("decode");
-                    n += black_box(m.detections.len()) as u64 + 1;
-                }
-            }
+            reader
+                .visit(|record, _| {
+                    if let LogRecord::Message { channel, data, .. } = record
+                        && channel.topic == "/camera/detections"
+                    {
+                        let m: Detection2DArray = decode(data).expect("decode");
+                        n += black_box(m.detections.len()) as u64 + 1;
+                    }
+                    true
+                })
+                .expect("whole log");
             n
         })
     });
