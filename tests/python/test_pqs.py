@@ -142,6 +142,9 @@ def test_damaged_log_is_a_log_error(short_log, tmp_path):
     proc = run_cli("replay", cut, check=False)
     assert proc.returncode == 3
     assert str(e.value) == cli_error(proc)
+    # The frames before the fault come with the error, as the CLI still tabulates them.
+    partial = e.value.replay
+    assert 0 < len(partial) < 600 and partial.report["frames"] == len(partial)
 
 
 def test_model_errors(three_boxes, short_log, tmp_path):

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use indicatif::ProgressBar;
 use numpy::{PyArray1, ToPyArray};
+use pqs_cli::LogError;
 use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::replay::{Replay, ReplayOptions};
 use pyo3::prelude::*;
@@ -78,6 +79,9 @@ struct Columns {
     objects: Vec<u8>,
 }
 
+/// A fault of the log: whether it is damage (frames before it are good), and the error.
+type Fault = (bool, anyhow::Error);
+
 fn index(r: Option<usize>) -> i64 {
     r.map_or(-1, |r| r as i64)
 }
@@ -85,7 +89,8 @@ fn index(r: Option<usize>) -> i64 {
 /// Replays `path` as `pqs replay` does; `mode` is its `--filter` value; `map` (a `Map`, used
 /// as derived, or a map file) replaces the map stored in the log; `models` is a file from
 /// `pqs fit`; `resolution` is that of deriving a map read from a file or the log.
-/// A damaged log raises `LogError` with the CLI's message.
+/// A damaged log raises `LogError` with the CLI's message; its `replay` attribute holds the
+/// results of the frames before the fault.
 #[pyfunction]
 #[pyo3(signature = (path, map = None, mode = "best", models = None, resolution = 0.05, progress = false))]
 pub fn replay(
@@ -113,56 +118,88 @@ pub fn replay(
     };
     let mode = mode.to_owned();
     let log_name = path.display().to_string();
-    let (replay, cols) = py
-        .detach(move || -> anyhow::Result<(Replay, Columns)> {
-            let models = models.as_deref().map(load_models).transpose()?;
-            let modes = modes_of(&mode, models.is_some())?;
-            let (file, size) = open_log(&path)?;
-            let mut replay = Replay::new(ReplayOptions {
-                map,
-                qmap,
-                modes: modes.clone(),
-                derive: DeriveOptions { resolution },
-                models,
-                ..ReplayOptions::default()
-            })
-            .with_context(|| path.display().to_string())?;
-            let bar = if progress {
-                let b = byte_progress(size);
-                b.set_message("replay");
-                b
-            } else {
-                ProgressBar::hidden()
-            };
-            let mut cols = Columns {
-                outputs: vec![Vec::new(); modes.len()],
-                ..Columns::default()
-            };
-            let fault = drive(file, &mut replay, &bar, |_, _, frame| {
-                if let Some(f) = frame {
-                    cols.time.push(f.time_ns as f64 * 1e-9);
-                    cols.run.push(i64::from(f.run));
-                    cols.truth.push(index(f.truth));
-                    cols.truth_id.push(f.truth_id.clone());
-                    cols.pp.push(index(f.pp));
-                    for (c, &o) in cols.outputs.iter_mut().zip(&f.outputs) {
-                        c.push(o as i64);
+    let (replay, cols, fault) = py
+        .detach(
+            move || -> anyhow::Result<(Replay, Columns, Option<Fault>)> {
+                let models = models.as_deref().map(load_models).transpose()?;
+                let modes = modes_of(&mode, models.is_some())?;
+                let (file, size) = open_log(&path)?;
+                let mut replay = Replay::new(ReplayOptions {
+                    map,
+                    qmap,
+                    modes: modes.clone(),
+                    derive: DeriveOptions { resolution },
+                    models,
+                    ..ReplayOptions::default()
+                })
+                .with_context(|| path.display().to_string())?;
+                let bar = if progress {
+                    let b = byte_progress(size);
+                    b.set_message("replay");
+                    b
+                } else {
+                    ProgressBar::hidden()
+                };
+                let mut cols = Columns {
+                    outputs: vec![Vec::new(); modes.len()],
+                    ..Columns::default()
+                };
+                let fault = drive(file, &mut replay, &bar, |_, _, frame| {
+                    if let Some(f) = frame {
+                        cols.time.push(f.time_ns as f64 * 1e-9);
+                        cols.run.push(i64::from(f.run));
+                        cols.truth.push(index(f.truth));
+                        cols.truth_id.push(f.truth_id.clone());
+                        cols.pp.push(index(f.pp));
+                        for (c, &o) in cols.outputs.iter_mut().zip(&f.outputs) {
+                            c.push(o as i64);
+                        }
+                        cols.objects.push(f.objects);
                     }
-                    cols.objects.push(f.objects);
-                }
-                Ok(())
-            })?;
-            bar.finish_and_clear();
-            if let Some(e) = fault {
-                // As `pqs replay` says it: the log's name, then what went wrong (a damaged
-                // log too, whose frames before the fault the CLI still tabulates).
-                return Err(anyhow::Error::new(e).context(path.display().to_string()));
-            }
-            Ok((replay, cols))
-        })
+                    Ok(())
+                })?;
+                bar.finish_and_clear();
+                // As `pqs replay` says it: the log's name, then what went wrong.
+                let fault = fault.map(|e| {
+                    let damaged = !matches!(
+                        e,
+                        LogError::MissingTopic { .. }
+                            | LogError::NoMap(_)
+                            | LogError::Map(_)
+                            | LogError::Models(_)
+                    );
+                    (
+                        damaged,
+                        anyhow::Error::new(e).context(path.display().to_string()),
+                    )
+                });
+                Ok((replay, cols, fault))
+            },
+        )
         .map_err(to_py)?;
+    let fault = match fault {
+        None => None,
+        Some((false, e)) => return Err(to_py(e)),
+        // A damaged log: the frames before the fault go with the error, as the CLI still
+        // tabulates them.
+        Some((true, e)) if replay.frames() == 0 => return Err(to_py(e)),
+        Some((true, e)) => Some(e),
+    };
+    let result = results(py, &replay, cols, &log_name)?;
+    match fault {
+        None => Ok(result),
+        Some(e) => {
+            let err = to_py(e);
+            err.value(py).setattr("replay", Py::new(py, result)?)?;
+            Err(err)
+        }
+    }
+}
+
+/// The Python object of a replay's results.
+fn results(py: Python<'_>, replay: &Replay, cols: Columns, log_name: &str) -> PyResult<PyReplay> {
     let report = match replay.report() {
-        Some(r) => json_to_py(py, &report_json(&replay, &r, &log_name))?.unbind(),
+        Some(r) => json_to_py(py, &report_json(replay, &r, log_name))?.unbind(),
         None => py.None(),
     };
     let outputs = PyDict::new(py);

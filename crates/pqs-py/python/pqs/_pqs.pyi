@@ -27,7 +27,10 @@ class MapError(ValueError):
     """A map that does not parse, breaks a rule of maps, or whose regions cannot be derived."""
 
 class LogError(OSError):
-    """A log that cannot be read or replayed."""
+    """A log that cannot be read or replayed; a damaged one (truncated, corrupt) from
+    `replay` carries the results of the frames before the fault as `.replay`."""
+
+    replay: "Replay"
 
 class ModelError(ValueError):
     """Learned models that are missing, malformed or fitted on another map."""
