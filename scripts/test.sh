@@ -35,7 +35,7 @@ step "python: the pqs wheel (maturin build --release, a fresh venv, pytest, stub
 PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
 
 step "fuzz targets compile (stable cargo check; scripts/fuzz.sh runs them with nightly)"
-cargo check -q --manifest-path fuzz/Cargo.toml --bins
+cargo check -q --manifest-path fuzz/Cargo.toml --bins --target-dir target
 
 step "benchmarks compile"
 cargo bench --workspace --no-run --quiet
