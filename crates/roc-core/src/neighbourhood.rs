@@ -69,20 +69,32 @@ pub fn occlusion_is_band(o: Occlusion) -> bool {
 
 /// The number of diagram steps between two occlusion relations (0 when equal).
 pub fn occlusion_distance(a: Occlusion, b: Occlusion) -> u32 {
-    let nodes: Vec<Occlusion> = Occlusion::all().collect();
-    let mut dist = [u32::MAX; 14];
-    dist[a.code() as usize] = 0;
-    let mut queue = std::collections::VecDeque::from([a]);
-    while let Some(n) = queue.pop_front() {
-        let d = dist[n.code() as usize];
-        for &m in &nodes {
-            if occlusion_adjacent(n, m) && dist[m.code() as usize] == u32::MAX {
-                dist[m.code() as usize] = d + 1;
-                queue.push_back(m);
+    // Breadth-first search over the 14 relations, done once: filters ask for all 196 pairs
+    // each time one is built.
+    static TABLE: std::sync::OnceLock<[[u8; 14]; 14]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let nodes: Vec<Occlusion> = Occlusion::all().collect();
+        let mut table = [[u8::MAX; 14]; 14];
+        for &from in &nodes {
+            let dist = &mut table[from.code() as usize];
+            dist[from.code() as usize] = 0;
+            let mut queue = std::collections::VecDeque::from([from]);
+            while let Some(n) = queue.pop_front() {
+                let d = dist[n.code() as usize];
+                for &m in &nodes {
+                    if occlusion_adjacent(n, m) && dist[m.code() as usize] == u8::MAX {
+                        dist[m.code() as usize] = d + 1;
+                        queue.push_back(m);
+                    }
+                }
             }
         }
+        table
+    });
+    match table[a.code() as usize][b.code() as usize] {
+        u8::MAX => u32::MAX,
+        d => u32::from(d),
     }
-    dist[b.code() as usize]
 }
 
 /// The number of steps between two Left/Right (or Closer/Further) relations: 0, 1 or 2.
