@@ -128,6 +128,7 @@ pub fn report_json(replay: &Replay, report: &Report, log: &str) -> serde_json::V
     let mut json = report.to_json();
     json["log"] = serde_json::json!(log);
     json["problems"] = problems_json(replay);
+    json["source"] = serde_json::json!(replay.source().map(crate::replay::Source::name));
     json
 }
 
@@ -138,6 +139,7 @@ pub fn problems_json(replay: &Replay) -> serde_json::Value {
         "wrong_encoding": p.wrong_encoding,
         "bad_schema": p.bad_schema,
         "undecodable": p.undecodable,
+        "bad_images": p.bad_images,
         "perception": {
             "unknown_landmark": p.perception.unknown_landmark,
             "invalid_box": p.perception.invalid_box,

@@ -275,9 +275,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         println!("{}", source_text(&replay));
         print_tables(&report, args.confusion.then_some(chosen));
         if let Some(path) = &args.report {
-            let mut json = report_json(&replay, &report, &args.log.display().to_string());
-            json["problems"]["bad_images"] = serde_json::json!(replay.problems().bad_images);
-            json["source"] = serde_json::json!(replay.source().map(Source::name));
+            let json = report_json(&replay, &report, &args.log.display().to_string());
             let text = serde_json::to_string_pretty(&json).context("JSON")?;
             write_atomically(path, text.as_bytes())?;
         }
