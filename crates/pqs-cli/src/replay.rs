@@ -319,8 +319,8 @@ impl Tracker {
 struct Engine {
     qmap: Arc<QualitativeMap>,
     perceiver: Perceiver,
-    /// The rules PP scores (shared by every mode).
-    rules: Vec<Vec<roc_core::Predicate>>,
+    /// The rules PP scores (shared by every mode), compiled.
+    rules: pqs_filter::pp::RuleSet,
     filters: Vec<Tracker>,
     evaluation: Evaluation,
     region_ids: BTreeMap<String, usize>,
@@ -539,11 +539,7 @@ impl Replay {
                 self.options.models.as_ref(),
             )?);
         }
-        let rules = qmap
-            .mapped_regions()
-            .iter()
-            .map(|r| r.predicates())
-            .collect();
+        let rules = pqs_filter::pp::RuleSet::from_map(&qmap);
         let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
         self.engine = Some(Engine {
             qmap,
@@ -987,10 +983,7 @@ impl Replay {
         self.last_frame_ns = Some(time_ns);
         let observation = engine.perceiver.perceive(&self.detections);
         // One PP run serves every filter: they share the map's rules.
-        let evidence = pqs_filter::pp::perceptual_procedure(
-            engine.rules.iter().map(Vec::as_slice),
-            &observation,
-        );
+        let evidence = engine.rules.evidence(&observation);
         let pp = evidence.as_ref().and_then(|e| e.answer());
         let mut outputs = Vec::with_capacity(engine.filters.len());
         let predict = self.frames > 0 && !new_run;

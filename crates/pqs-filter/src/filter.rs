@@ -6,7 +6,7 @@ use crate::graph::RegionGraph;
 use crate::learned::{LearnedModels, ModelError};
 use crate::models::{ConfusionModel, ImageModel, TransitionModel};
 use crate::observation::Observation;
-use crate::pp::{Evidence, perceptual_procedure};
+use crate::pp::{Evidence, RuleSet};
 
 /// How a frame's observation becomes a likelihood over regions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -167,6 +167,8 @@ pub struct Filter {
     options: FilterOptions,
     signatures: Vec<Vec<PairRelation>>,
     rules: Vec<Vec<Predicate>>,
+    /// The same rules compiled for PP.
+    rule_set: RuleSet,
     image: ImageModel,
     transitions: TransitionModel,
     confusion: ConfusionModel,
@@ -217,7 +219,7 @@ impl Filter {
         options: FilterOptions,
     ) -> Filter {
         let n = graph.len().max(1);
-        let rules = signatures.iter().map(|s| rule_of(s)).collect();
+        let rules: Vec<Vec<Predicate>> = signatures.iter().map(|s| rule_of(s)).collect();
         Filter {
             image: ImageModel::new(graph, options.sigma),
             transitions: TransitionModel::new(graph, options.second_ring),
@@ -227,6 +229,7 @@ impl Filter {
             ),
             options,
             signatures,
+            rule_set: RuleSet::new(rules.iter().map(Vec::as_slice)),
             rules,
             belief: vec![1.0 / n as f64; graph.len()],
             scratch: vec![0.0; graph.len()],
@@ -279,6 +282,11 @@ impl Filter {
     pub fn reset(&mut self) {
         let n = self.belief.len().max(1) as f64;
         self.belief.fill(1.0 / n);
+    }
+
+    /// The rules compiled for PP ([`RuleSet::evidence`]).
+    pub fn rule_set(&self) -> &RuleSet {
+        &self.rule_set
     }
 
     /// The rules PP scores (`rules()[i]` for region i).
@@ -338,7 +346,7 @@ impl Filter {
     /// Measurement update (Algorithm 1, lines 3–5) with one frame's observation. No observed
     /// pair: no evidence, the belief stays the prediction.
     pub fn update(&mut self, observation: &Observation) -> StepResult {
-        let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), observation);
+        let evidence = self.rule_set.evidence(observation);
         let mut step = self.update_with_evidence(observation, evidence.as_ref());
         step.evidence = evidence;
         step

@@ -1,6 +1,6 @@
 //! The perceptual procedure PP (Algorithm 2): score every region's rule against a frame.
 
-use roc_core::Predicate;
+use roc_core::{Depth, Predicate, QualitativeMap, Side};
 
 use crate::observation::Observation;
 
@@ -68,6 +68,171 @@ pub fn perceptual_procedure<'a>(
         }
     }
     (!best.regions.is_empty()).then_some(best)
+}
+
+/// Atoms of one pair in a [`RuleSet`] mask: 14 occlusion relations, 3 sides, 3 depths.
+const ATOMS_PER_PAIR: usize = 20;
+
+/// The bit of a predicate in a [`RuleSet`] mask.
+fn atom(predicate: &Predicate) -> usize {
+    let (pair, offset) = match *predicate {
+        Predicate::Occlusion { pair, relation } => (pair, relation.code() as usize),
+        Predicate::Side { pair, side } => (pair, 14 + side_index(side)),
+        Predicate::Depth { pair, depth } => (pair, 17 + depth_index(depth)),
+    };
+    pair * ATOMS_PER_PAIR + offset
+}
+
+fn side_index(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+        Side::NonLeftRight => 2,
+    }
+}
+
+fn depth_index(depth: Depth) -> usize {
+    match depth {
+        Depth::Closer => 0,
+        Depth::Further => 1,
+        Depth::NonCloserFurther => 2,
+    }
+}
+
+/// The rules of a map's regions compiled for PP: each rule a bit mask over (pair, relation)
+/// atoms, so Φ is a popcount of the rule's mask and the frame's. Gives exactly what
+/// [`perceptual_procedure`] gives over the same rules, an order of magnitude faster.
+#[derive(Debug, Clone, Default)]
+pub struct RuleSet {
+    /// Mask words per rule.
+    words: usize,
+    /// Pairs the masks cover.
+    pairs: usize,
+    /// `rules × words` masks.
+    masks: Vec<u64>,
+    /// Predicates per rule (Φ's denominator).
+    lengths: Vec<u32>,
+    /// Rules with a repeated predicate, scored the slow way (index, rule).
+    irregular: Vec<(usize, Vec<Predicate>)>,
+}
+
+impl RuleSet {
+    /// Compiles `rules` (`rules[i]` is region i's rule).
+    pub fn new<'a>(rules: impl IntoIterator<Item = &'a [Predicate]>) -> RuleSet {
+        let rules: Vec<&[Predicate]> = rules.into_iter().collect();
+        let pairs = rules
+            .iter()
+            .flat_map(|r| r.iter().map(Predicate::pair))
+            .max()
+            .map_or(0, |p| p + 1);
+        let words = (pairs * ATOMS_PER_PAIR).div_ceil(64).max(1);
+        let mut set = RuleSet {
+            words,
+            pairs,
+            masks: vec![0; rules.len() * words],
+            lengths: Vec::with_capacity(rules.len()),
+            irregular: Vec::new(),
+        };
+        for (i, rule) in rules.iter().enumerate() {
+            let mask = &mut set.masks[i * words..(i + 1) * words];
+            let mut repeated = false;
+            for p in rule.iter() {
+                let a = atom(p);
+                repeated |= mask[a / 64] & (1 << (a % 64)) != 0;
+                mask[a / 64] |= 1 << (a % 64);
+            }
+            if repeated {
+                set.irregular.push((i, rule.to_vec()));
+            }
+            set.lengths.push(rule.len() as u32);
+        }
+        set
+    }
+
+    /// The rules of `qmap`'s mapped regions, in region order.
+    pub fn from_map(qmap: &QualitativeMap) -> RuleSet {
+        let rules: Vec<Vec<Predicate>> = qmap
+            .mapped_regions()
+            .iter()
+            .map(|r| r.predicates())
+            .collect();
+        RuleSet::new(rules.iter().map(Vec::as_slice))
+    }
+
+    /// Number of rules.
+    pub fn len(&self) -> usize {
+        self.lengths.len()
+    }
+
+    /// True when there are no rules.
+    pub fn is_empty(&self) -> bool {
+        self.lengths.is_empty()
+    }
+
+    /// PP's evidence for a frame, as [`perceptual_procedure`] over the compiled rules.
+    pub fn evidence(&self, observation: &Observation) -> Option<Evidence> {
+        if !observation.has_pairs() {
+            return None;
+        }
+        let mut seen = [0u64; 16];
+        let mut seen_heap = Vec::new();
+        let frame: &mut [u64] = if self.words <= seen.len() {
+            &mut seen[..self.words]
+        } else {
+            seen_heap.resize(self.words, 0);
+            &mut seen_heap
+        };
+        for (pair, o) in observation.pairs.iter().enumerate().take(self.pairs) {
+            let Some(o) = o else { continue };
+            let base = pair * ATOMS_PER_PAIR;
+            let mut set =
+                |offset: usize| frame[(base + offset) / 64] |= 1 << ((base + offset) % 64);
+            if let Some(r) = o.occlusion {
+                set(r.code() as usize);
+            }
+            if let Some(s) = o.side {
+                set(14 + side_index(s));
+            }
+            if let Some(d) = o.depth {
+                set(17 + depth_index(d));
+            }
+        }
+        let mut best = Evidence {
+            regions: Vec::new(),
+            phi: 0.0,
+        };
+        let mut irregular = self.irregular.iter().peekable();
+        for (i, (&len, mask)) in self
+            .lengths
+            .iter()
+            .zip(self.masks.chunks_exact(self.words))
+            .enumerate()
+        {
+            let v = match irregular.peek() {
+                Some((k, rule)) if *k == i => {
+                    irregular.next();
+                    phi(rule, observation)
+                }
+                _ if len == 0 => 0.0,
+                _ => {
+                    let hits: u32 = mask
+                        .iter()
+                        .zip(frame.iter())
+                        .map(|(m, f)| (m & f).count_ones())
+                        .sum();
+                    f64::from(hits) / f64::from(len)
+                }
+            };
+            if v > best.phi + 1e-12 {
+                best.regions.clear();
+                best.regions.push(i);
+                best.phi = v;
+            } else if (v - best.phi).abs() <= 1e-12 && v > 0.0 {
+                best.regions.push(i);
+            }
+        }
+        (!best.regions.is_empty()).then_some(best)
+    }
 }
 
 #[cfg(test)]

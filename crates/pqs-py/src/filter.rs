@@ -8,7 +8,7 @@ use numpy::{PyArray1, PyArray2, ToPyArray};
 use pqs_cli::driver::load_models;
 use pqs_cli::replay::Tracker;
 use pqs_filter::perception::Perceiver;
-use pqs_filter::pp::{Evidence, perceptual_procedure};
+use pqs_filter::pp::{Evidence, RuleSet};
 use pqs_filter::{EvidenceModel, FilterOptions, Mode, MotionModel, Observation};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -30,6 +30,8 @@ pub struct PyFilter {
     tracker: Tracker,
     perceiver: Perceiver,
     rules: Vec<Vec<Predicate>>,
+    /// The same rules compiled for PP.
+    rule_set: RuleSet,
     pp: Option<Evidence>,
     /// The mapped regions' ids as Python strings, made once (`update` returns one per call).
     ids: Vec<Py<PyString>>,
@@ -163,6 +165,7 @@ impl PyFilter {
             .iter()
             .map(|r| PyString::new(py, &r.id).unbind())
             .collect();
+        let rule_set = RuleSet::from_map(&qmap);
         Ok(PyFilter {
             ids,
             qmap,
@@ -171,6 +174,7 @@ impl PyFilter {
             tracker,
             perceiver,
             rules,
+            rule_set,
             pp: None,
         })
     }
@@ -202,7 +206,7 @@ impl PyFilter {
         camera: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Py<PyString>> {
         let observation = self.observation(detections, camera)?;
-        let evidence = perceptual_procedure(self.rules.iter().map(Vec::as_slice), &observation);
+        let evidence = self.rule_set.evidence(&observation);
         let best = self.tracker.update(&observation, &evidence);
         self.pp = evidence;
         match self.ids.get(best) {
