@@ -353,7 +353,7 @@ impl Filter {
     }
 
     /// [`Filter::update`] with PP's evidence already computed for `observation` (by
-    /// [`perceptual_procedure`] over [`Filter::rules`]), so several filters over one map share
+    /// [`perceptual_procedure`](crate::pp::perceptual_procedure) over [`Filter::rules`]), so several filters over one map share
     /// one PP run.
     /// The returned [`StepResult::evidence`] is `None`: the caller holds it.
     pub fn update_with_evidence(
