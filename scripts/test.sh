@@ -31,6 +31,17 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
 .venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
 .venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600
 
+step "live: Cyclone DDS (Python) as the peer of pqs live, in a network namespace of lo only"
+if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then
+  if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q cyclonedds; then
+    tests/live/cyclone.sh target/debug/pqs
+  else
+    echo "skipped: no cyclonedds wheel installs here (the Rust live test still ran)"
+  fi
+else
+  echo "skipped: live DDS tests need root (unshare --net)"
+fi
+
 step "python: the pqs wheel (maturin build --release, a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
 

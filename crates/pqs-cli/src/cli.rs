@@ -9,6 +9,12 @@ const FILTER_NAMES: [&str; 9] = [
     "pqs", "paper", "soft", "odometry", "recovery", "learned", "metric", "best", "all",
 ];
 
+/// The values `pqs live --filter` takes: one mode, not `all`.
+#[cfg(feature = "live")]
+const LIVE_FILTER_NAMES: [&str; 8] = [
+    "pqs", "paper", "soft", "odometry", "recovery", "learned", "metric", "best",
+];
+
 /// Localise a robot on a qualitative map of occlusions (Santos et al., JETAI 2016).
 #[derive(Debug, Parser)]
 #[command(name = "pqs", version, about, long_about = None)]
@@ -36,6 +42,157 @@ pub enum Command {
     /// Run the built-in demo: simulate a short log on the embedded three-box map, replay it,
     /// print the tables.
     Demo(DemoArgs),
+    /// Run the localiser live as a ROS 2 node (DDS through RustDDS, no ROS 2 installation):
+    /// detections in, region, belief and pose out. Logs with RUST_LOG (default info); stops
+    /// cleanly on SIGINT/SIGTERM.
+    #[cfg(feature = "live")]
+    Live(LiveArgs),
+    /// Publish a log's detections, odometry and camera info over DDS (for `pqs live` or any
+    /// ROS 2 node): at the log's pace, in lockstep with the node, or as a benchmark.
+    #[cfg(feature = "live")]
+    Play(PlayArgs),
+}
+
+/// DDS settings shared by `pqs live` and `pqs play`.
+#[cfg(feature = "live")]
+#[derive(Debug, Args)]
+pub struct DdsArgs {
+    /// DDS domain id (ROS_DOMAIN_ID), 0–232.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=232))]
+    pub domain_id: u16,
+    /// Keep DDS on 127.0.0.1: multicast, advertised locators and discovery on loopback only
+    /// (RustDDS `with_only_networks`). Use it for tests and single-machine setups.
+    #[arg(long)]
+    pub loopback_only: bool,
+}
+
+/// `pqs live`.
+#[cfg(feature = "live")]
+#[derive(Debug, Args)]
+pub struct LiveArgs {
+    /// The map file (TOML).
+    #[arg(long)]
+    pub map: PathBuf,
+    #[command(flatten)]
+    /// DDS.
+    pub dds: DdsArgs,
+    /// Node name.
+    #[arg(long, default_value = "pqs_localiser")]
+    pub node_name: String,
+    /// Node namespace; relative topic names resolve in it.
+    #[arg(long, default_value = "/")]
+    pub namespace: String,
+    /// Filter mode whose region is published: pqs (= paper), soft, odometry, recovery,
+    /// learned (needs --models), metric, best.
+    #[arg(long, default_value = "best", value_parser = LIVE_FILTER_NAMES)]
+    pub filter: String,
+    /// Models from `pqs fit`, used by the learned and best modes.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Detections in (vision_msgs/msg/Detection2DArray, vision_msgs 4.x).
+    #[arg(long, default_value = "/detections")]
+    pub detections_topic: String,
+    /// Odometry in (nav_msgs/msg/Odometry).
+    #[arg(long, default_value = "/odom")]
+    pub odom_topic: String,
+    /// Do not subscribe to odometry.
+    #[arg(long)]
+    pub no_odom: bool,
+    /// Camera intrinsics in (sensor_msgs/msg/CameraInfo); without it, the map's camera.
+    #[arg(long)]
+    pub camera_info_topic: Option<String>,
+    /// Region out (std_msgs/msg/String: `R3`), reliable and transient local: late joiners
+    /// get the last value.
+    #[arg(long, default_value = "/pqs/region")]
+    pub region_topic: String,
+    /// Belief out (std_msgs/msg/Float64MultiArray over R1..RN; the dimension's label lists
+    /// the region ids in entry order, comma-separated).
+    #[arg(long, default_value = "/pqs/belief")]
+    pub belief_topic: String,
+    /// Pose out (geometry_msgs/msg/PoseWithCovarianceStamped in `map`: the belief's centroid,
+    /// covariance from the regions' extent), to seed AMCL-style localisers.
+    #[arg(long, default_value = "/pqs/pose")]
+    pub pose_topic: String,
+    /// Reset to the uniform belief on a message here (std_msgs/msg/Empty).
+    #[arg(long, default_value = "/pqs/reset")]
+    pub reset_topic: String,
+    /// Reset service (std_srvs/srv/Empty, the Enhanced request/reply mapping of Fast DDS).
+    #[arg(long, default_value = "/pqs/reset")]
+    pub reset_service: String,
+    /// Offer no reset service.
+    #[arg(long)]
+    pub no_reset_service: bool,
+    /// Read inputs reliably (reliable publishers only) instead of best effort, the ROS 2 sensor
+    /// profile that matches every publisher.
+    #[arg(long)]
+    pub reliable: bool,
+    /// History depth of the input readers.
+    #[arg(long, default_value_t = 10)]
+    pub queue_depth: usize,
+    /// Seconds between progress lines (0: none).
+    #[arg(long, default_value_t = 10.0)]
+    pub stats_every: f64,
+    /// Sampling resolution of region derivation, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
+}
+
+/// `pqs play`.
+#[cfg(feature = "live")]
+#[derive(Debug, Args)]
+pub struct PlayArgs {
+    /// The MCAP log.
+    pub log: PathBuf,
+    #[command(flatten)]
+    /// DDS.
+    pub dds: DdsArgs,
+    /// Node name.
+    #[arg(long, default_value = "pqs_play")]
+    pub node_name: String,
+    /// Topic for the log's detections.
+    #[arg(long, default_value = "/detections")]
+    pub detections_topic: String,
+    /// Topic for the log's odometry.
+    #[arg(long, default_value = "/odom")]
+    pub odom_topic: String,
+    /// Do not publish odometry.
+    #[arg(long)]
+    pub no_odom: bool,
+    /// Topic for the log's camera info (none by default).
+    #[arg(long)]
+    pub camera_info_topic: Option<String>,
+    /// The node's region topic (listened to with --lockstep and --bench-rate).
+    #[arg(long, default_value = "/pqs/region")]
+    pub region_topic: String,
+    /// The node's pose topic (timed with --bench-rate).
+    #[arg(long, default_value = "/pqs/pose")]
+    pub pose_topic: String,
+    /// Play this many times faster than recorded (0: as fast as possible).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// One message at a time: odometry and camera info acknowledged, each detection answered
+    /// on the region topic, so the node sees the log's exact order.
+    #[arg(long, conflicts_with = "bench_rate")]
+    pub lockstep: bool,
+    /// Benchmark: the log's detections over and over at this rate (Hz), restamped; prints
+    /// messages lost and latencies as JSON.
+    #[arg(long)]
+    pub bench_rate: Option<f64>,
+    /// Benchmark length, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub bench_duration: f64,
+    /// Seconds to wait for the node (and, in lockstep, for each answer).
+    #[arg(long, default_value_t = 20.0)]
+    pub timeout: f64,
+    /// With --lockstep: write the regions received as `frame,region` CSV rows.
+    #[arg(long)]
+    pub regions_csv: Option<PathBuf>,
+    /// Tests: first publish this many undecodable messages on the detection topic.
+    #[arg(long, default_value_t = 0, hide = true)]
+    pub malformed: u32,
+    /// Tests: publish each pair of detection messages in reverse order.
+    #[arg(long, hide = true, conflicts_with = "lockstep")]
+    pub swap_pairs: bool,
 }
 
 /// `pqs simulate`.

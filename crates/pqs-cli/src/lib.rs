@@ -6,10 +6,13 @@
 
 pub mod driver;
 pub mod error;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod log;
 pub mod map_json;
 pub mod map_load;
 pub mod output;
+pub mod published;
 pub mod replay;
 pub mod ros;
 pub mod sim;

@@ -359,6 +359,8 @@ pub struct Replay {
     detections: Vec<Detection>,
     source: Option<Source>,
     images: ImagePath,
+    /// Set by [`Replay::reset`]: the next frame starts a new run.
+    reset_pending: bool,
 }
 
 /// A colour or depth image waiting for its partner: stamp, size, step, encoding, bytes.
@@ -442,6 +444,7 @@ impl Replay {
             detections: Vec::new(),
             source: None,
             images: ImagePath::default(),
+            reset_pending: false,
         };
         if replay.options.modes.is_empty() {
             replay.options.modes.push(Mode::Paper);
@@ -452,6 +455,26 @@ impl Replay {
             replay.start(map)?;
         }
         Ok(replay)
+    }
+
+    /// Back to the uniform belief now (a live node's reset): every filter restarts from its
+    /// prior, perception and odometry forget, and the next frame starts a new run (no
+    /// prediction), as the first frame of a log does.
+    pub fn reset(&mut self) {
+        if let Some(e) = &mut self.engine {
+            for f in &mut e.filters {
+                f.reset();
+            }
+            e.perceiver.clear_memory();
+        }
+        self.odom_total = 0.0;
+        self.odom_last_pose = None;
+        self.odom_speed = 0.0;
+        self.odom_turn_total = 0.0;
+        self.odom_last_yaw = None;
+        self.odom_turn_rate = 0.0;
+        self.odom_at_last_frame = (0.0, 0.0);
+        self.reset_pending = true;
     }
 
     /// The filter modes, in output order.
@@ -960,9 +983,10 @@ impl Replay {
                 "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
             ));
         };
-        let new_run = self
-            .last_frame_ns
-            .is_some_and(|t| time_ns.saturating_sub(t) as f64 * 1e-9 > RUN_GAP_S);
+        let new_run = std::mem::take(&mut self.reset_pending)
+            || self
+                .last_frame_ns
+                .is_some_and(|t| time_ns.saturating_sub(t) as f64 * 1e-9 > RUN_GAP_S);
         if new_run {
             self.run += 1;
             for f in &mut engine.filters {

@@ -3,7 +3,11 @@
 pub mod demo;
 pub mod experiment;
 pub mod fit;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod map;
+#[cfg(feature = "live")]
+pub mod play;
 pub mod replay;
 pub mod simulate;
 
@@ -22,5 +26,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Fit(args) => fit::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Demo(args) => demo::run(args),
+        #[cfg(feature = "live")]
+        Command::Live(args) => live::run(args),
+        #[cfg(feature = "live")]
+        Command::Play(args) => play::run(args),
     }
 }

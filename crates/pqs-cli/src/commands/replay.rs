@@ -8,11 +8,8 @@ use pqs_cli::LogError;
 pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::log::topics::*;
 use pqs_cli::log::{LogRecord, LogWriter};
+use pqs_cli::published::{belief_label, belief_message, belief_pose, region_message};
 use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
-use pqs_cli::ros::msgs::{
-    Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
-    PoseWithCovariance, PoseWithCovarianceStamped, StringMsg, Time,
-};
 use pqs_filter::evaluation::Report;
 use pqs_filter::{LearnedModels, Mode};
 use roc_core::{DeriveOptions, QualitativeMap};
@@ -116,50 +113,6 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
     row
 }
 
-/// The belief as a pose: the mixture of region centroids, with its spread (regions as discs of
-/// their area), so a metric localiser such as AMCL can be seeded from it.
-fn belief_pose(qmap: &QualitativeMap, belief: &[f64], time_ns: u64) -> PoseWithCovarianceStamped {
-    let regions = qmap.mapped_regions();
-    let (mut mx, mut my) = (0.0, 0.0);
-    for (b, r) in belief.iter().zip(regions) {
-        mx += b * r.centroid.x;
-        my += b * r.centroid.y;
-    }
-    let (mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0);
-    for (b, r) in belief.iter().zip(regions) {
-        // A disc of area A has variance A / (4π) along each axis.
-        let own = r.area / (4.0 * std::f64::consts::PI);
-        let (dx, dy) = (r.centroid.x - mx, r.centroid.y - my);
-        sxx += b * (own + dx * dx);
-        syy += b * (own + dy * dy);
-        sxy += b * dx * dy;
-    }
-    let mut covariance = Covariance::default();
-    covariance.0[0] = sxx;
-    covariance.0[1] = sxy;
-    covariance.0[6] = sxy;
-    covariance.0[7] = syy;
-    // Heading unknown: a qualitative region says nothing about it.
-    covariance.0[35] = std::f64::consts::PI * std::f64::consts::PI;
-    PoseWithCovarianceStamped {
-        header: Header {
-            stamp: Time::from_nanos(time_ns),
-            frame_id: MAP_FRAME.into(),
-        },
-        pose: PoseWithCovariance {
-            pose: Pose {
-                position: Point {
-                    x: mx,
-                    y: my,
-                    z: 0.0,
-                },
-                ..Pose::default()
-            },
-            covariance,
-        },
-    }
-}
-
 /// Writes `/pqs/region`, `/pqs/belief` and `/pqs/pose` for one frame.
 fn annotate(
     out: &mut LogWriter<&mut File>,
@@ -174,25 +127,11 @@ fn annotate(
     let ch_region = out.channel(REGION, STRING_TYPE)?;
     let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE)?;
     let ch_pose = out.channel(POSE, POSE_COV_TYPE)?;
-    let id = qmap
-        .regions()
-        .get(best)
-        .map_or(String::new(), |r| r.id.clone());
-    out.write(ch_region, frame.time_ns, &StringMsg { data: id })?;
+    out.write(ch_region, frame.time_ns, &region_message(qmap, best))?;
     out.write(
         ch_belief,
         frame.time_ns,
-        &Float64MultiArray {
-            layout: MultiArrayLayout {
-                dim: vec![MultiArrayDimension {
-                    label: "region R1..RN".into(),
-                    size: belief.len() as u32,
-                    stride: belief.len() as u32,
-                }],
-                data_offset: 0,
-            },
-            data: belief.to_vec(),
-        },
+        &belief_message(&belief_label(qmap), belief),
     )?;
     out.write(
         ch_pose,

@@ -1,0 +1,87 @@
+//! `pqs live --map MAP`: the localiser as a ROS 2 node (see [`pqs_cli::live::node`]).
+
+use anyhow::{Context, Result, bail};
+use futures::StreamExt;
+use pqs_cli::live::Network;
+use pqs_cli::live::node::{self, LiveOptions};
+use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_filter::Mode;
+use roc_core::DeriveOptions;
+
+use crate::cli::{DdsArgs, LiveArgs};
+use crate::map_load::load_map;
+use pqs_cli::driver::load_models;
+
+/// Logging for the live commands: `RUST_LOG`, by default `info` for PQS and warnings from the
+/// DDS stack, on stderr.
+pub fn init_logging() {
+    let env = env_logger::Env::default().default_filter_or("info,rustdds=warn,ros2_client=warn");
+    // A second initialisation (tests calling twice) is harmless.
+    let _ = env_logger::Builder::from_env(env)
+        .format_timestamp_micros()
+        .try_init();
+}
+
+/// A stream that yields once per SIGINT or SIGTERM.
+pub fn stop_signals() -> Result<futures::channel::mpsc::UnboundedReceiver<()>> {
+    let (tx, rx) = futures::channel::mpsc::unbounded();
+    ctrlc::set_handler(move || {
+        log::info!("signal received: stopping");
+        let _ = tx.unbounded_send(());
+    })
+    .context("cannot install the SIGINT/SIGTERM handler")?;
+    Ok(rx)
+}
+
+/// The network settings of the DDS flags.
+pub fn network(dds: &DdsArgs) -> Network {
+    Network {
+        domain_id: dds.domain_id,
+        loopback_only: dds.loopback_only,
+    }
+}
+
+/// Runs `pqs live`.
+pub fn run(args: LiveArgs) -> Result<()> {
+    init_logging();
+    let Some(mode) = Mode::from_name(&args.filter) else {
+        bail!("unknown --filter {:?}", args.filter);
+    };
+    if !(args.stats_every.is_finite() && args.stats_every >= 0.0) {
+        bail!("--stats-every must be a non-negative number of seconds");
+    }
+    let models = args.models.as_deref().map(load_models).transpose()?;
+    let map = load_map(&args.map)?;
+    let replay = Replay::new(ReplayOptions {
+        map: Some(map),
+        modes: vec![mode],
+        derive: DeriveOptions {
+            resolution: args.resolution,
+        },
+        models,
+        ..ReplayOptions::default()
+    })
+    .with_context(|| args.map.display().to_string())?;
+    let options = LiveOptions {
+        node_name: args.node_name,
+        namespace: args.namespace,
+        network: network(&args.dds),
+        detections_topic: args.detections_topic,
+        odometry_topic: (!args.no_odom).then_some(args.odom_topic),
+        camera_info_topic: args.camera_info_topic,
+        region_topic: args.region_topic,
+        belief_topic: args.belief_topic,
+        pose_topic: args.pose_topic,
+        reset_topic: Some(args.reset_topic),
+        reset_service: (!args.no_reset_service).then_some(args.reset_service),
+        reliable_inputs: args.reliable,
+        input_depth: args.queue_depth,
+        stats_every_s: args.stats_every,
+    };
+    let mut signals = stop_signals()?;
+    let stop = async move {
+        signals.next().await;
+    };
+    node::run(&options, replay, stop)?;
+    Ok(())
+}

@@ -1,0 +1,550 @@
+//! `pqs live`: the localiser as a ROS 2 node.
+//!
+//! Subscribes to detections (and optionally odometry and camera info), feeds each message to a
+//! [`Replay`] as a log record stamped with its header time (the receive time when the stamp is
+//! zero), and publishes every frame's region (latched), belief and pose. One thread runs the
+//! node: inputs are taken camera info first, then odometry, then detections, so a message that
+//! arrived before a detection is used by that detection's frame, as in a log.
+//!
+//! It keeps running through what live topics do: a malformed message is logged and skipped, a
+//! message older than the last one of its topic is logged and dropped, and a publisher that
+//! goes away and comes back is matched again by DDS discovery (a pause longer than
+//! [`crate::replay::RUN_GAP_S`] starts a new run, as in a log).
+
+use std::pin::pin;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use futures::stream::{FusedStream, StreamExt};
+use futures::{FutureExt, select_biased};
+use log::{debug, error, info, warn};
+use ros2_client::{
+    Message, MessageInfo, NodeName, NodeOptions, Publisher, ServiceMapping, ServiceTypeName,
+};
+use serde::{Deserialize, Serialize};
+
+use super::{
+    LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, sensor_qos,
+    topic_name,
+};
+use crate::log::topics::{
+    CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
+};
+use crate::log::{ChannelInfo, LogRecord};
+use crate::published::{belief_label, belief_message, belief_pose, region_message};
+use crate::replay::{Frame, RUN_GAP_S, Replay};
+use crate::ros::msgs::{
+    CameraInfo, Detection2DArray, Float64MultiArray, Odometry, PoseWithCovarianceStamped, StringMsg,
+};
+use crate::ros::{encode, schema};
+
+/// `std_msgs/msg/Empty` (and `std_srvs/srv/Empty`'s request and response): ROS 2 gives an empty
+/// message one placeholder byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Empty {
+    /// Always 0 (rosidl's `structure_needs_at_least_one_member`).
+    pub structure_needs_at_least_one_member: u8,
+}
+
+impl Message for Empty {}
+
+/// The ROS type of the reset topic.
+pub const EMPTY_TYPE: &str = "std_msgs/msg/Empty";
+
+/// How the node is named, where it listens and what it publishes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveOptions {
+    /// Node name.
+    pub node_name: String,
+    /// Node namespace (`/` for none); relative topic names resolve in it.
+    pub namespace: String,
+    /// Domain and interfaces.
+    pub network: Network,
+    /// `vision_msgs/msg/Detection2DArray` input.
+    pub detections_topic: String,
+    /// `nav_msgs/msg/Odometry` input, if any.
+    pub odometry_topic: Option<String>,
+    /// `sensor_msgs/msg/CameraInfo` input, if any.
+    pub camera_info_topic: Option<String>,
+    /// Region output (`std_msgs/msg/String`, latched).
+    pub region_topic: String,
+    /// Belief output (`std_msgs/msg/Float64MultiArray`).
+    pub belief_topic: String,
+    /// Pose output (`geometry_msgs/msg/PoseWithCovarianceStamped`).
+    pub pose_topic: String,
+    /// Reset topic (`std_msgs/msg/Empty`), if any.
+    pub reset_topic: Option<String>,
+    /// Reset service (`std_srvs/srv/Empty`), if any.
+    pub reset_service: Option<String>,
+    /// Read the inputs reliably (then only reliable publishers match) instead of best effort.
+    pub reliable_inputs: bool,
+    /// History depth of the input readers.
+    pub input_depth: usize,
+    /// Seconds between progress lines in the log (0: none).
+    pub stats_every_s: f64,
+}
+
+impl Default for LiveOptions {
+    fn default() -> Self {
+        LiveOptions {
+            node_name: "pqs_localiser".into(),
+            namespace: "/".into(),
+            network: Network {
+                domain_id: 0,
+                loopback_only: false,
+            },
+            detections_topic: "/detections".into(),
+            odometry_topic: Some("/odom".into()),
+            camera_info_topic: None,
+            region_topic: "/pqs/region".into(),
+            belief_topic: "/pqs/belief".into(),
+            pose_topic: "/pqs/pose".into(),
+            reset_topic: Some("/pqs/reset".into()),
+            reset_service: Some("/pqs/reset".into()),
+            reliable_inputs: false,
+            input_depth: 10,
+            stats_every_s: 10.0,
+        }
+    }
+}
+
+/// What a node did, for its last log line.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LiveSummary {
+    /// Frames made (detection messages used).
+    pub frames: u64,
+    /// Odometry and camera info messages used.
+    pub other_messages: u64,
+    /// Messages that did not decode.
+    pub malformed: u64,
+    /// Messages older than the last of their topic, dropped.
+    pub out_of_order: u64,
+    /// Resets (topic and service).
+    pub resets: u64,
+    /// Outputs that could not be published.
+    pub publish_errors: u64,
+}
+
+/// A fake log channel for one input topic, so [`Replay`] classifies it as in a log.
+fn channel(id: u16, topic: &str, type_name: &str) -> Arc<ChannelInfo> {
+    Arc::new(ChannelInfo {
+        id,
+        topic: topic.to_owned(),
+        message_encoding: "cdr".into(),
+        metadata: Default::default(),
+        schema_id: id,
+        schema_name: type_name.to_owned(),
+        schema_encoding: "ros2msg".into(),
+        schema_data: schema::full_text(type_name).into_bytes().into(),
+    })
+}
+
+/// One input topic: its fake channel, and the stamp of its last message used.
+struct Input {
+    channel: Arc<ChannelInfo>,
+    last_ns: Option<u64>,
+    sequence: u32,
+}
+
+impl Input {
+    fn new(id: u16, topic: &str, type_name: &str) -> Input {
+        Input {
+            channel: channel(id, topic, type_name),
+            last_ns: None,
+            sequence: 0,
+        }
+    }
+
+    fn feed(&self, replay: &mut Replay, time_ns: u64, bytes: &[u8]) -> Option<Frame> {
+        let record = LogRecord::Message {
+            channel: self.channel.clone(),
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+            data: bytes,
+        };
+        match replay.feed(&record) {
+            Ok(frame) => frame,
+            Err(e) => {
+                error!("{}: {e}", self.channel.topic);
+                None
+            }
+        }
+    }
+}
+
+/// Index of the detections, odometry and camera info in [`Inputs`].
+const DET: usize = 0;
+/// See [`DET`].
+const ODOM: usize = 1;
+/// See [`DET`].
+const INFO: usize = 2;
+
+/// The inputs, which share one timeline.
+struct Inputs([Input; 3]);
+
+impl Inputs {
+    /// The time to stamp a message of input `k` with (its header stamp, or now when that is
+    /// zero), or `None` when it is older than the last one of its topic. A jump back by more
+    /// than [`RUN_GAP_S`] is a new timeline (a log played again, a simulator restarted), not
+    /// disorder: the filters and odometry are reset, as for a new run of a log, and every
+    /// input starts over.
+    fn admit(
+        &mut self,
+        k: usize,
+        stamp_ns: u64,
+        summary: &mut LiveSummary,
+        replay: &mut Replay,
+    ) -> Option<u64> {
+        let t = if stamp_ns == 0 { now_ns() } else { stamp_ns };
+        let input = &self.0[k];
+        if let Some(last) = input.last_ns
+            && t < last
+        {
+            let back = (last - t) as f64 * 1e-9;
+            if back > RUN_GAP_S {
+                info!(
+                    "{}: time went back {back:.3} s: a new timeline, starting a new run",
+                    input.channel.topic
+                );
+                replay.reset();
+                for i in &mut self.0 {
+                    i.last_ns = None;
+                }
+            } else {
+                summary.out_of_order += 1;
+                warn!(
+                    "{}: dropped a message stamped {:.6} s, older than the last one ({:.6} s)",
+                    input.channel.topic,
+                    t as f64 * 1e-9,
+                    last as f64 * 1e-9
+                );
+                return None;
+            }
+        }
+        let input = &mut self.0[k];
+        input.last_ns = Some(t);
+        input.sequence = input.sequence.wrapping_add(1);
+        Some(t)
+    }
+}
+
+/// The three outputs.
+struct Outputs {
+    region: Publisher<StringMsg>,
+    belief: Publisher<Float64MultiArray>,
+    pose: Publisher<PoseWithCovarianceStamped>,
+    label: String,
+}
+
+impl Outputs {
+    /// Publishes the last mode's region, belief and pose at `time_ns`.
+    fn publish(&self, replay: &Replay, best: usize, time_ns: u64, summary: &mut LiveSummary) {
+        let (Some(qmap), Some(belief)) = (
+            replay.qmap(),
+            replay.belief(replay.modes().len().saturating_sub(1)),
+        ) else {
+            return;
+        };
+        let results = [
+            self.region
+                .publish(region_message(qmap, best))
+                .map_err(|e| format!("region: {e:?}")),
+            self.belief
+                .publish(belief_message(&self.label, belief))
+                .map_err(|e| format!("belief: {e:?}")),
+            self.pose
+                .publish(belief_pose(qmap, belief, time_ns))
+                .map_err(|e| format!("pose: {e:?}")),
+        ];
+        for r in results {
+            if let Err(e) = r {
+                summary.publish_errors += 1;
+                warn!("publishing {e}");
+            }
+        }
+    }
+}
+
+fn node_name(options: &LiveOptions) -> Result<NodeName, LiveError> {
+    NodeName::new(&options.namespace, &options.node_name).map_err(|e| LiveError::Name {
+        name: format!("{} in {}", options.node_name, options.namespace),
+        why: format!("{e:?}"),
+    })
+}
+
+/// Runs the node until `stop` completes; `replay` holds the map and the filter modes (the last
+/// mode's region is published). Returns what it did.
+pub fn run(
+    options: &LiveOptions,
+    mut replay: Replay,
+    stop: impl std::future::Future<Output = ()>,
+) -> Result<LiveSummary, LiveError> {
+    let qmap = replay
+        .qmap()
+        .cloned()
+        .ok_or_else(|| LiveError::Dds("the node needs a map".into()))?;
+    let ctx = context(options.network)?;
+    let mut node = ctx
+        .new_node(node_name(options)?, NodeOptions::new().enable_rosout(true))
+        .map_err(LiveError::dds)?;
+
+    let input_qos = if options.reliable_inputs {
+        reliable_qos(options.input_depth)
+    } else {
+        sensor_qos(options.input_depth)
+    };
+    macro_rules! subscription {
+        ($topic:expr, $ty:expr, $msg:ty, $qos:expr) => {{
+            let topic = node
+                .create_topic(&topic_name($topic)?, message_type($ty), &$qos)
+                .map_err(LiveError::dds)?;
+            node.create_subscription::<$msg>(&topic, Some($qos))
+                .map_err(LiveError::dds)?
+        }};
+    }
+    macro_rules! publisher {
+        ($topic:expr, $ty:expr, $msg:ty, $qos:expr) => {{
+            let topic = node
+                .create_topic(&topic_name($topic)?, message_type($ty), &$qos)
+                .map_err(LiveError::dds)?;
+            node.create_publisher::<$msg>(&topic, Some($qos))
+                .map_err(LiveError::dds)?
+        }};
+    }
+    let det_sub = subscription!(
+        &options.detections_topic,
+        DETECTIONS_TYPE,
+        Detection2DArray,
+        input_qos.clone()
+    );
+    let odom_sub = match &options.odometry_topic {
+        Some(t) => Some(subscription!(t, ODOMETRY_TYPE, Odometry, input_qos.clone())),
+        None => None,
+    };
+    let info_sub = match &options.camera_info_topic {
+        Some(t) => Some(subscription!(
+            t,
+            CAMERA_INFO_TYPE,
+            CameraInfo,
+            input_qos.clone()
+        )),
+        None => None,
+    };
+    let reset_sub = match &options.reset_topic {
+        Some(t) => Some(subscription!(t, EMPTY_TYPE, Empty, reliable_qos(10))),
+        None => None,
+    };
+    let outputs = Outputs {
+        region: publisher!(&options.region_topic, STRING_TYPE, StringMsg, latched_qos()),
+        belief: publisher!(
+            &options.belief_topic,
+            FLOAT_ARRAY_TYPE,
+            Float64MultiArray,
+            reliable_qos(10)
+        ),
+        pose: publisher!(
+            &options.pose_topic,
+            POSE_COV_TYPE,
+            PoseWithCovarianceStamped,
+            reliable_qos(10)
+        ),
+        label: belief_label(&qmap),
+    };
+    let server = match &options.reset_service {
+        Some(name) => Some(
+            node.create_server::<Empty, Empty>(
+                ServiceMapping::Enhanced,
+                &topic_name(name)?,
+                &ServiceTypeName::new("std_srvs", "Empty"),
+                reliable_qos(10),
+                reliable_qos(10),
+            )
+            .map_err(LiveError::dds)?,
+        ),
+        None => None,
+    };
+    let spinner = node.spinner().map_err(LiveError::dds)?;
+
+    let det_in = Input::new(1, &options.detections_topic, DETECTIONS_TYPE);
+    let odom_in = Input::new(
+        2,
+        options.odometry_topic.as_deref().unwrap_or("/odom"),
+        ODOMETRY_TYPE,
+    );
+    let info_in = Input::new(
+        3,
+        options
+            .camera_info_topic
+            .as_deref()
+            .unwrap_or("/camera_info"),
+        CAMERA_INFO_TYPE,
+    );
+    for input in [&det_in, &odom_in, &info_in] {
+        if let Err(e) = replay.feed(&LogRecord::Channel(input.channel.clone())) {
+            return Err(e.into());
+        }
+    }
+    let mut inputs = Inputs([det_in, odom_in, info_in]);
+
+    info!(
+        "node {} on domain {}{}: {} → {}, {}, {} ({} mode, {} regions)",
+        node.fully_qualified_name(),
+        options.network.domain_id,
+        if options.network.loopback_only {
+            " (loopback only)"
+        } else {
+            ""
+        },
+        options.detections_topic,
+        options.region_topic,
+        options.belief_topic,
+        options.pose_topic,
+        replay.modes().last().map_or("?", |m| m.name()),
+        qmap.mapped_regions().len(),
+    );
+    info!("ready");
+
+    let mut summary = LiveSummary::default();
+    let mut det_stream = optional_stream(Some(det_sub.async_stream().boxed_local()));
+    let mut odom_stream =
+        optional_stream(odom_sub.as_ref().map(|s| s.async_stream().boxed_local()));
+    let mut info_stream =
+        optional_stream(info_sub.as_ref().map(|s| s.async_stream().boxed_local()));
+    let mut reset_stream =
+        optional_stream(reset_sub.as_ref().map(|s| s.async_stream().boxed_local()));
+    let mut service_stream = optional_stream(
+        server
+            .as_ref()
+            .map(|s| s.receive_request_stream().boxed_local()),
+    );
+    let mut stop = pin!(stop.fuse());
+    let mut spin = pin!(spinner.spin().fuse());
+    let mut last_stats = Instant::now();
+    let stats_every = Duration::from_secs_f64(options.stats_every_s.max(0.0));
+    let mut busy = Duration::ZERO;
+
+    let mut step = |replay: &mut Replay,
+                    summary: &mut LiveSummary,
+                    event: Event,
+                    busy: &mut Duration| {
+        let started = Instant::now();
+        match event {
+            Event::Info(Ok((m, _))) => {
+                if let Some(t) = inputs.admit(INFO, m.header.stamp.to_nanos(), summary, replay) {
+                    inputs.0[INFO].feed(replay, t, &encode(&m));
+                    summary.other_messages += 1;
+                }
+            }
+            Event::Odom(Ok((m, _))) => {
+                if let Some(t) = inputs.admit(ODOM, m.header.stamp.to_nanos(), summary, replay) {
+                    inputs.0[ODOM].feed(replay, t, &encode(&m));
+                    summary.other_messages += 1;
+                }
+            }
+            Event::Detections(Ok((m, _))) => {
+                if let Some(t) = inputs.admit(DET, m.header.stamp.to_nanos(), summary, replay)
+                    && let Some(frame) = inputs.0[DET].feed(replay, t, &encode(&m))
+                {
+                    summary.frames += 1;
+                    let best = frame.outputs.last().copied().unwrap_or(0);
+                    outputs.publish(replay, best, frame.time_ns, summary);
+                    debug!(
+                        "frame {} at {:.6} s: {} landmarks → {}",
+                        frame.index,
+                        frame.time_ns as f64 * 1e-9,
+                        frame.objects,
+                        qmap.regions().get(best).map_or("?", |r| r.id.as_str())
+                    );
+                }
+            }
+            Event::Info(Err(e)) | Event::Odom(Err(e)) | Event::Detections(Err(e)) => {
+                summary.malformed += 1;
+                warn!("skipped a message that does not decode: {e:?}");
+            }
+            Event::Reset(why) => {
+                replay.reset();
+                summary.resets += 1;
+                info!("reset to the uniform belief ({why})");
+            }
+        }
+        *busy += started.elapsed();
+    };
+
+    futures::executor::block_on(async {
+        loop {
+            let event = select_biased! {
+                () = stop => break,
+                r = info_stream.next() => match r { Some(r) => Event::Info(r), None => continue },
+                r = odom_stream.next() => match r { Some(r) => Event::Odom(r), None => continue },
+                r = reset_stream.next() => match r {
+                    Some(Ok(_)) => Event::Reset("topic"),
+                    Some(Err(e)) => { warn!("reset topic: {e:?}"); continue }
+                    None => continue,
+                },
+                r = service_stream.next() => match r {
+                    Some(Ok((id, _))) => {
+                        if let Some(server) = &server
+                            && let Err(e) = server.async_send_response(id, Empty::default()).await
+                        {
+                            warn!("reset service: cannot answer: {e:?}");
+                        }
+                        Event::Reset("service")
+                    }
+                    Some(Err(e)) => { warn!("reset service: {e:?}"); continue }
+                    None => continue,
+                },
+                r = det_stream.next() => match r { Some(r) => Event::Detections(r), None => continue },
+                r = spin => {
+                    if let Err(e) = r {
+                        warn!("the node's spinner stopped: {e:?}");
+                    }
+                    continue;
+                }
+            };
+            step(&mut replay, &mut summary, event, &mut busy);
+            if !stats_every.is_zero() && last_stats.elapsed() >= stats_every {
+                let elapsed = last_stats.elapsed();
+                last_stats = Instant::now();
+                info!(
+                    "{} frames, {} malformed, {} out of order; busy {:.1} % of the last {:.0} s",
+                    summary.frames,
+                    summary.malformed,
+                    summary.out_of_order,
+                    100.0 * busy.as_secs_f64() / elapsed.as_secs_f64().max(1e-9),
+                    elapsed.as_secs_f64()
+                );
+                busy = Duration::ZERO;
+            }
+        }
+    });
+    node.stop_spinner();
+    info!(
+        "stopped: {} frames, {} other messages, {} malformed, {} out of order, {} resets",
+        summary.frames,
+        summary.other_messages,
+        summary.malformed,
+        summary.out_of_order,
+        summary.resets
+    );
+    Ok(summary)
+}
+
+/// The result of reading one input.
+type Read<M> = ros2_client::ReadResult<(M, MessageInfo)>;
+
+/// One thing for the node to do.
+enum Event {
+    Info(Read<CameraInfo>),
+    Odom(Read<Odometry>),
+    Detections(Read<Detection2DArray>),
+    Reset(&'static str),
+}
+
+/// A stream, or one that never yields when the input is switched off.
+fn optional_stream<'a, T: 'a>(
+    s: Option<futures::stream::LocalBoxStream<'a, T>>,
+) -> impl FusedStream<Item = T> + Unpin + 'a {
+    s.unwrap_or_else(|| futures::stream::pending().boxed_local())
+        .fuse()
+}

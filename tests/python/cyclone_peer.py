@@ -1,0 +1,292 @@
+"""A ROS 2 peer built on Eclipse Cyclone DDS (an independent DDS implementation) for `pqs live`.
+
+Usage: cyclone_peer.py LOG --domain D [--expect-csv REPLAY_CSV] [--timeout S]
+
+Reads the detections of a pqs-simulated log with mcap-ros2-support, publishes them one at a
+time on `rt/detections` (type `vision_msgs::msg::dds_::Detection2DArray_`, XCDR1 as ROS 2
+writes it), waits after each for the node's answer on `rt/pqs/region`
+(`std_msgs::msg::dds_::String_`), and finally sends a reset on `rt/pqs/reset`
+(`std_msgs::msg::dds_::Empty_`). With --expect-csv, the regions must equal the last column of
+`pqs replay --csv`, frame for frame. Prints a one-line JSON summary; exits non-zero on failure.
+
+Run it only inside a network namespace holding only `lo`, with CYCLONEDDS_URI restricting
+Cyclone to `lo` without multicast (tests/python/cyclone_lo.xml): the test script does both.
+"""
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.annotations import final
+from cyclonedds.idl.types import array, float64, int32, sequence, uint8, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+
+# The ROS 2 messages as rosidl maps them to DDS: module `pkg::msg::dds_`, type `Name_`.
+@final
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@final
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@final
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@final
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@final
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@final
+@dataclass
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose = field(default_factory=Pose)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@final
+@dataclass
+class ObjectHypothesis(IdlStruct, typename="vision_msgs::msg::dds_::ObjectHypothesis_"):
+    class_id: str = ""
+    score: float64 = 0.0
+
+
+@final
+@dataclass
+class ObjectHypothesisWithPose(
+    IdlStruct, typename="vision_msgs::msg::dds_::ObjectHypothesisWithPose_"
+):
+    hypothesis: ObjectHypothesis = field(default_factory=ObjectHypothesis)
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+
+
+@final
+@dataclass
+class Point2D(IdlStruct, typename="vision_msgs::msg::dds_::Point2D_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+
+
+@final
+@dataclass
+class Pose2D(IdlStruct, typename="vision_msgs::msg::dds_::Pose2D_"):
+    position: Point2D = field(default_factory=Point2D)
+    theta: float64 = 0.0
+
+
+@final
+@dataclass
+class BoundingBox2D(IdlStruct, typename="vision_msgs::msg::dds_::BoundingBox2D_"):
+    center: Pose2D = field(default_factory=Pose2D)
+    size_x: float64 = 0.0
+    size_y: float64 = 0.0
+
+
+@final
+@dataclass
+class Detection2D(IdlStruct, typename="vision_msgs::msg::dds_::Detection2D_"):
+    header: Header = field(default_factory=Header)
+    results: sequence[ObjectHypothesisWithPose] = field(default_factory=list)
+    bbox: BoundingBox2D = field(default_factory=BoundingBox2D)
+    id: str = ""
+
+
+@final
+@dataclass
+class Detection2DArray(IdlStruct, typename="vision_msgs::msg::dds_::Detection2DArray_"):
+    header: Header = field(default_factory=Header)
+    detections: sequence[Detection2D] = field(default_factory=list)
+
+
+@final
+@dataclass
+class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
+    data: str = ""
+
+
+@final
+@dataclass
+class Empty(IdlStruct, typename="std_msgs::msg::dds_::Empty_"):
+    structure_needs_at_least_one_member: uint8 = 0
+
+
+def header_of(h) -> Header:
+    return Header(Time(h.stamp.sec, h.stamp.nanosec), h.frame_id)
+
+
+def detections_of(log: str) -> list:
+    """The log's detection messages (not the ground-truth boxes), converted, in order."""
+    out = []
+    topic = None
+    with open(log, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, _message, m in reader.iter_decoded_messages():
+            if schema.name != "vision_msgs/msg/Detection2DArray":
+                continue
+            if channel.topic.startswith("/pqs/ground_truth/"):
+                continue
+            topic = topic or channel.topic
+            if channel.topic != topic:
+                continue
+            dets = []
+            for d in m.detections:
+                results = []
+                for r in d.results:
+                    p = r.pose.pose
+                    results.append(
+                        ObjectHypothesisWithPose(
+                            ObjectHypothesis(r.hypothesis.class_id, r.hypothesis.score),
+                            PoseWithCovariance(
+                                Pose(
+                                    Point(p.position.x, p.position.y, p.position.z),
+                                    Quaternion(
+                                        p.orientation.x,
+                                        p.orientation.y,
+                                        p.orientation.z,
+                                        p.orientation.w,
+                                    ),
+                                ),
+                                list(r.pose.covariance),
+                            ),
+                        )
+                    )
+                c = d.bbox.center
+                dets.append(
+                    Detection2D(
+                        header_of(d.header),
+                        results,
+                        BoundingBox2D(
+                            Pose2D(Point2D(c.position.x, c.position.y), c.theta),
+                            d.bbox.size_x,
+                            d.bbox.size_y,
+                        ),
+                        d.id,
+                    )
+                )
+            out.append(Detection2DArray(header_of(m.header), dets))
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("log")
+    parser.add_argument("--domain", type=int, required=True)
+    parser.add_argument("--expect-csv")
+    parser.add_argument("--timeout", type=float, default=20.0)
+    args = parser.parse_args()
+
+    messages = detections_of(args.log)
+    assert messages, "no detections in the log"
+
+    xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
+    reliable = Policy.Reliability.Reliable(duration(milliseconds=100))
+    dp = DomainParticipant(args.domain)
+    det_topic = Topic(dp, "rt/detections", Detection2DArray)
+    region_topic = Topic(dp, "rt/pqs/region", String)
+    reset_topic = Topic(dp, "rt/pqs/reset", Empty)
+    writer = DataWriter(
+        dp, det_topic, qos=Qos(reliable, Policy.History.KeepLast(100), xcdr1)
+    )
+    reset_writer = DataWriter(
+        dp, reset_topic, qos=Qos(reliable, Policy.History.KeepLast(10), xcdr1)
+    )
+    reader = DataReader(
+        dp,
+        region_topic,
+        qos=Qos(
+            reliable,
+            Policy.Durability.TransientLocal,
+            Policy.History.KeepLast(100000),
+        ),
+    )
+
+    deadline = time.monotonic() + args.timeout
+    while not (
+        writer.get_matched_subscriptions() and reader.get_matched_publications()
+    ):
+        if time.monotonic() > deadline:
+            print("cyclone_peer: pqs live was not discovered", file=sys.stderr)
+            return 1
+        time.sleep(0.02)
+    # Discovery of the node's readers by Cyclone does not mean the node has matched us yet.
+    time.sleep(0.5)
+
+    regions = []
+    for i, m in enumerate(messages):
+        writer.write(m)
+        deadline = time.monotonic() + args.timeout
+        got = None
+        while got is None:
+            samples = reader.take(N=1)
+            if samples:
+                got = samples[0].data
+                break
+            if time.monotonic() > deadline:
+                print(f"cyclone_peer: no region for detection {i}", file=sys.stderr)
+                return 1
+            time.sleep(0.0002)
+        regions.append(got)
+
+    while not reset_writer.get_matched_subscriptions():
+        if time.monotonic() > deadline:
+            print("cyclone_peer: reset topic not matched", file=sys.stderr)
+            return 1
+        time.sleep(0.02)
+    reset_writer.write(Empty())
+    time.sleep(0.5)
+
+    summary = {"sent": len(messages), "regions": len(regions)}
+    if args.expect_csv:
+        with open(args.expect_csv) as f:
+            expected = [line.rstrip("\n").rsplit(",", 1)[-1] for line in f.readlines()[1:]]
+        diffs = [i for i, (a, b) in enumerate(zip(regions, expected)) if a != b]
+        summary["differing_frames"] = len(diffs)
+        if len(expected) != len(regions) or diffs:
+            print(
+                f"cyclone_peer: {len(diffs)} frames differ from replay "
+                f"(first {diffs[:5]}), {len(regions)} vs {len(expected)} frames",
+                file=sys.stderr,
+            )
+            print(json.dumps(summary))
+            return 1
+    assert all(r.startswith("R") for r in regions), regions[:10]
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
