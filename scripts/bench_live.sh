@@ -28,7 +28,7 @@ for rate in 30 1000; do
     rss=\$(awk '/VmRSS/ {print \$2}' /proc/\$pid/status)
     hwm=\$(awk '/VmHWM/ {print \$2}' /proc/\$pid/status)
     echo \"\$c0 \$c1 \$t0 \$t1 \$rss \$hwm\" > $out/node.txt"
-  timeout -s TERM -k 5 $((seconds + 60)) scripts/netns.sh tests/live/with_node.sh "$out" \
+  RUST_LOG=${RUST_LOG:-info,rustdds=error,ros2_client=error} timeout -s TERM -k 5 $((seconds + 60)) scripts/netns.sh tests/live/with_node.sh "$out" \
     "$pqs" live --map maps/three_boxes.toml --domain-id "$domain" --loopback-only \
     --stats-every 0 :: bash -c "$peer"
   python3 - "$rate" "$out" "$tck" <<'PY'
