@@ -534,6 +534,8 @@ pub fn run(
 type Read<M> = ros2_client::ReadResult<(M, MessageInfo)>;
 
 /// One thing for the node to do.
+// One lives on the stack at a time; boxing the odometry would allocate per message.
+#[allow(clippy::large_enum_variant)]
 enum Event {
     Info(Read<CameraInfo>),
     Odom(Read<Odometry>),
