@@ -17,9 +17,9 @@ domain=$((1 + RANDOM % 200))
 export CYCLONEDDS_URI="file://$PWD/tests/python/cyclone_lo.xml"
 rc=0
 RUST_LOG=info,rustdds=warn,ros2_client=warn timeout -s TERM -k 5 120 scripts/netns.sh tests/live/with_node.sh "$work" \
-  "$pqs" live --map maps/three_boxes.toml --domain-id "$domain" --loopback-only --no-odom :: \
+  "$pqs" live --map maps/three_boxes.toml --domain-id "$domain" --loopback-only --no-odom --service-mapping cyclone :: \
   "$python" tests/python/cyclone_peer.py "$work/sim.mcap" --domain "$domain" \
-  --expect-csv "$work/replay.csv" || rc=$?
+  --expect-csv "$work/replay.csv" --call-reset-service || rc=$?
 if [ "$rc" != 0 ]; then
   echo "cyclone peer failed ($rc); node log:" >&2
   cat "$work/live.log" >&2
@@ -30,5 +30,10 @@ grep -q "reset to the uniform belief (topic)" "$work/live.log" || {
   cat "$work/live.log" >&2
   exit 1
 }
+grep -q "reset to the uniform belief (service)" "$work/live.log" || {
+  echo "the node did not serve Cyclone's reset call; node log:" >&2
+  cat "$work/live.log" >&2
+  exit 1
+}
 [ "$(cat "$work/live.rc")" = 0 ] || { echo "node exit code $(cat "$work/live.rc")" >&2; exit 1; }
-echo "cyclone: 300 frames equal to replay, reset seen, node stopped cleanly"
+echo "cyclone: 300 frames equal to replay, reset topic and service seen, node stopped cleanly"

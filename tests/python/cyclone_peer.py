@@ -144,6 +144,26 @@ class Empty(IdlStruct, typename="std_msgs::msg::dds_::Empty_"):
     structure_needs_at_least_one_member: uint8 = 0
 
 
+# std_srvs/srv/Empty as rmw_cyclonedds carries it: the request id in-band, before the body
+# (the client GUID's last 8 bytes, then the sequence number).
+@final
+@dataclass
+class EmptyRequest(IdlStruct, typename="std_srvs::srv::dds_::Empty_Request_"):
+    client_guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    sequence_high: int32 = 0
+    sequence_low: uint32 = 0
+    structure_needs_at_least_one_member: uint8 = 0
+
+
+@final
+@dataclass
+class EmptyResponse(IdlStruct, typename="std_srvs::srv::dds_::Empty_Response_"):
+    client_guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    sequence_high: int32 = 0
+    sequence_low: uint32 = 0
+    structure_needs_at_least_one_member: uint8 = 0
+
+
 def header_of(h) -> Header:
     return Header(Time(h.stamp.sec, h.stamp.nanosec), h.frame_id)
 
@@ -207,6 +227,11 @@ def main() -> int:
     parser.add_argument("--domain", type=int, required=True)
     parser.add_argument("--expect-csv")
     parser.add_argument("--timeout", type=float, default=20.0)
+    parser.add_argument(
+        "--call-reset-service",
+        action="store_true",
+        help="also call /pqs/reset (std_srvs/srv/Empty, the Cyclone request/reply mapping)",
+    )
     args = parser.parse_args()
 
     messages = detections_of(args.log)
@@ -270,6 +295,36 @@ def main() -> int:
     time.sleep(0.5)
 
     summary = {"sent": len(messages), "regions": len(regions)}
+    if args.call_reset_service:
+        req_topic = Topic(dp, "rq/pqs/resetRequest", EmptyRequest)
+        rep_topic = Topic(dp, "rr/pqs/resetReply", EmptyResponse)
+        req_writer = DataWriter(
+            dp, req_topic, qos=Qos(reliable, Policy.History.KeepLast(10), xcdr1)
+        )
+        rep_reader = DataReader(
+            dp, rep_topic, qos=Qos(reliable, Policy.History.KeepLast(10))
+        )
+        deadline = time.monotonic() + args.timeout
+        while not (
+            req_writer.get_matched_subscriptions() and rep_reader.get_matched_publications()
+        ):
+            if time.monotonic() > deadline:
+                print("cyclone_peer: reset service not matched", file=sys.stderr)
+                return 1
+            time.sleep(0.02)
+        time.sleep(0.5)
+        guid = list(range(1, 9))
+        req_writer.write(EmptyRequest(guid, 0, 7, 0))
+        answered = False
+        while not answered:
+            for sample in rep_reader.take(N=10):
+                r = sample.data if hasattr(sample, "data") else sample
+                answered = answered or (r.sequence_low == 7)
+            if time.monotonic() > deadline:
+                print("cyclone_peer: the reset service did not answer", file=sys.stderr)
+                return 1
+            time.sleep(0.005)
+        summary["service_answered"] = True
     if args.expect_csv:
         with open(args.expect_csv) as f:
             expected = [line.rstrip("\n").rsplit(",", 1)[-1] for line in f.readlines()[1:]]

@@ -116,9 +116,13 @@ pub struct LiveArgs {
     /// Reset to the uniform belief on a message here (std_msgs/msg/Empty).
     #[arg(long, default_value = "/pqs/reset")]
     pub reset_topic: String,
-    /// Reset service (std_srvs/srv/Empty, the Enhanced request/reply mapping of Fast DDS).
+    /// Reset service (std_srvs/srv/Empty).
     #[arg(long, default_value = "/pqs/reset")]
     pub reset_service: String,
+    /// Request/reply mapping of the reset service: enhanced (Fast DDS, the ROS 2 default),
+    /// cyclone (rmw_cyclonedds) or basic.
+    #[arg(long, default_value = "enhanced", value_parser = ["enhanced", "cyclone", "basic"])]
+    pub service_mapping: String,
     /// Offer no reset service.
     #[arg(long)]
     pub no_reset_service: bool,

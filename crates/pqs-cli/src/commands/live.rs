@@ -7,6 +7,7 @@ use pqs_cli::live::node::{self, LiveOptions};
 use pqs_cli::replay::{Replay, ReplayOptions};
 use pqs_filter::Mode;
 use roc_core::DeriveOptions;
+use ros2_client::ServiceMapping;
 
 use crate::cli::{DdsArgs, LiveArgs};
 use crate::map_load::load_map;
@@ -74,6 +75,11 @@ pub fn run(args: LiveArgs) -> Result<()> {
         pose_topic: args.pose_topic,
         reset_topic: Some(args.reset_topic),
         reset_service: (!args.no_reset_service).then_some(args.reset_service),
+        service_mapping: match args.service_mapping.as_str() {
+            "cyclone" => ServiceMapping::Cyclone,
+            "basic" => ServiceMapping::Basic,
+            _ => ServiceMapping::Enhanced,
+        },
         reliable_inputs: args.reliable,
         input_depth: args.queue_depth,
         stats_every_s: args.stats_every,

@@ -76,6 +76,9 @@ pub struct LiveOptions {
     pub reset_topic: Option<String>,
     /// Reset service (`std_srvs/srv/Empty`), if any.
     pub reset_service: Option<String>,
+    /// How the reset service maps requests and replies onto DDS: `Enhanced` (Fast DDS, the
+    /// ROS 2 default), `Cyclone` (rmw_cyclonedds) or `Basic`.
+    pub service_mapping: ServiceMapping,
     /// Read the inputs reliably (then only reliable publishers match) instead of best effort.
     pub reliable_inputs: bool,
     /// History depth of the input readers.
@@ -101,6 +104,7 @@ impl Default for LiveOptions {
             pose_topic: "/pqs/pose".into(),
             reset_topic: Some("/pqs/reset".into()),
             reset_service: Some("/pqs/reset".into()),
+            service_mapping: ServiceMapping::Enhanced,
             reliable_inputs: false,
             input_depth: 10,
             stats_every_s: 10.0,
@@ -354,7 +358,7 @@ pub fn run(
     let server = match &options.reset_service {
         Some(name) => Some(
             node.create_server::<Empty, Empty>(
-                ServiceMapping::Enhanced,
+                options.service_mapping,
                 &topic_name(name)?,
                 &ServiceTypeName::new("std_srvs", "Empty"),
                 reliable_qos(10),
@@ -431,18 +435,21 @@ pub fn run(
         let started = Instant::now();
         match event {
             Event::Info(Ok((m, _))) => {
+                debug!("camera info stamped {}", m.header.stamp.to_nanos());
                 if let Some(t) = inputs.admit(INFO, m.header.stamp.to_nanos(), summary, replay) {
                     inputs.0[INFO].feed(replay, t, &encode(&m));
                     summary.other_messages += 1;
                 }
             }
             Event::Odom(Ok((m, _))) => {
+                debug!("odometry stamped {}", m.header.stamp.to_nanos());
                 if let Some(t) = inputs.admit(ODOM, m.header.stamp.to_nanos(), summary, replay) {
                     inputs.0[ODOM].feed(replay, t, &encode(&m));
                     summary.other_messages += 1;
                 }
             }
             Event::Detections(Ok((m, _))) => {
+                debug!("detections stamped {}", m.header.stamp.to_nanos());
                 if let Some(t) = inputs.admit(DET, m.header.stamp.to_nanos(), summary, replay)
                     && let Some(frame) = inputs.0[DET].feed(replay, t, &encode(&m))
                 {

@@ -193,6 +193,12 @@ impl<M: Serialize + std::fmt::Debug> Writer<M> {
     }
 }
 
+/// Lockstep: after a reader acknowledged an odometry or camera info message, time for the
+/// node to see it before the next detection goes out. The acknowledgement alone was seen to
+/// precede the sample's delivery to the node's reader under load (a detection overtook its
+/// odometry in about one run of 20 with 6 sessions in parallel on 2 cores).
+const LOCKSTEP_GRACE: Duration = Duration::from_millis(3);
+
 /// Waits until `ready()` or `timeout`; false on timeout.
 fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
@@ -455,6 +461,7 @@ pub fn play<R: std::io::Read>(
                         summary.other_sent += 1;
                         if lockstep {
                             w.wait_acked(timeout)?;
+                            std::thread::sleep(LOCKSTEP_GRACE);
                         }
                     }
                 }
@@ -464,6 +471,7 @@ pub fn play<R: std::io::Read>(
                         summary.other_sent += 1;
                         if lockstep {
                             w.wait_acked(timeout)?;
+                            std::thread::sleep(LOCKSTEP_GRACE);
                         }
                     }
                 }
