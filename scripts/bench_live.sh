@@ -2,7 +2,7 @@
 # Benchmark of `pqs live`: detections at 30 Hz and at 1 kHz for 10 s each, published by
 # `pqs play --bench-rate` next to the node, in a network namespace that holds only lo.
 # Prints per rate: messages lost, publish → region latency (p50/p99), the node's CPU share
-# and memory. Needs root (unshare). Usage: scripts/bench_live.sh [PQS_BIN] [SECONDS]
+# and memory. Needs root (unshare). Usage: [RATES="30 1000"] scripts/bench_live.sh [PQS_BIN] [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pqs=${1:-target/release/pqs}
@@ -15,7 +15,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$pqs" simulate maps/three_boxes.toml -o "$work/sim.mcap" --duration 20 --seed 3 >/dev/null
 tck=$(getconf CLK_TCK)
-for rate in 30 1000; do
+for rate in ${RATES:-30 1000}; do
   out="$work/$rate"
   mkdir -p "$out"
   domain=$((1 + RANDOM % 200))

@@ -525,7 +525,8 @@ pub fn run(
             }
         }
     });
-    node.stop_spinner();
+    // The spinner stopped with the loop (its future is gone); the node goes with `node`.
+    drop(node);
     info!(
         "stopped: {} frames, {} other messages, {} malformed, {} out of order, {} resets",
         summary.frames,
