@@ -144,6 +144,28 @@ class Empty(IdlStruct, typename="std_msgs::msg::dds_::Empty_"):
     structure_needs_at_least_one_member: uint8 = 0
 
 
+@final
+@dataclass
+class MultiArrayDimension(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayDimension_"):
+    label: str = ""
+    size: uint32 = 0
+    stride: uint32 = 0
+
+
+@final
+@dataclass
+class MultiArrayLayout(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayLayout_"):
+    dim: sequence[MultiArrayDimension] = field(default_factory=list)
+    data_offset: uint32 = 0
+
+
+@final
+@dataclass
+class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiArray_"):
+    layout: MultiArrayLayout = field(default_factory=MultiArrayLayout)
+    data: sequence[float64] = field(default_factory=list)
+
+
 # std_srvs/srv/Empty as rmw_cyclonedds carries it: the request id in-band, before the body
 # (the client GUID's last 8 bytes, then the sequence number).
 @final
@@ -243,6 +265,10 @@ def main() -> int:
     det_topic = Topic(dp, "rt/detections", Detection2DArray)
     region_topic = Topic(dp, "rt/pqs/region", String)
     reset_topic = Topic(dp, "rt/pqs/reset", Empty)
+    belief_topic = Topic(dp, "rt/pqs/belief", Float64MultiArray)
+    belief_reader = DataReader(
+        dp, belief_topic, qos=Qos(reliable, Policy.History.KeepLast(100000))
+    )
     writer = DataWriter(
         dp, det_topic, qos=Qos(reliable, Policy.History.KeepLast(100), xcdr1)
     )
@@ -295,6 +321,22 @@ def main() -> int:
     time.sleep(0.5)
 
     summary = {"sent": len(messages), "regions": len(regions)}
+    beliefs = belief_reader.take(N=100000)
+    summary["beliefs"] = len(beliefs)
+    if not beliefs:
+        print("cyclone_peer: no belief received", file=sys.stderr)
+        return 1
+    last = beliefs[-1]
+    ids = last.layout.dim[0].label.split(",")
+    if len(ids) != len(last.data) or not ids[0].startswith("R"):
+        print(f"cyclone_peer: belief layout {last.layout} for {len(last.data)} entries", file=sys.stderr)
+        return 1
+    if abs(sum(last.data) - 1.0) > 1e-6:
+        print(f"cyclone_peer: belief sums to {sum(last.data)}", file=sys.stderr)
+        return 1
+    if ids[max(range(len(ids)), key=lambda i: last.data[i])] != regions[-1]:
+        print("cyclone_peer: the belief's best region is not the region published", file=sys.stderr)
+        return 1
     if args.call_reset_service:
         req_topic = Topic(dp, "rq/pqs/resetRequest", EmptyRequest)
         rep_topic = Topic(dp, "rr/pqs/resetReply", EmptyResponse)
