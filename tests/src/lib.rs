@@ -71,3 +71,20 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("create temp dir");
     dir
 }
+
+/// Simulates `seconds` of driving on the three-box map with `seed` into `dir/sim-<seed>.mcap`.
+pub fn simulate_log(dir: &Path, seconds: &str, seed: &str) -> PathBuf {
+    let log = dir.join(format!("sim-{seed}.mcap"));
+    let o = pqs(&[
+        "simulate",
+        "maps/three_boxes.toml",
+        "-o",
+        log.to_str().expect("utf-8 path"),
+        "--duration",
+        seconds,
+        "--seed",
+        seed,
+    ]);
+    assert!(o.status.success(), "simulate: {}", stderr(&o));
+    log
+}

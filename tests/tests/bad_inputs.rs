@@ -6,7 +6,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use pqs_tests::bad_logs::{self, ChannelEdit};
-use pqs_tests::{pqs, pqs_bin, root, stderr, stdout, temp_dir};
+use pqs_tests::{pqs_bin, root, simulate_log, stderr, stdout, temp_dir};
 use serde::Deserialize;
 
 #[derive(Debug, Deserialize)]
@@ -52,19 +52,7 @@ fn yes() -> bool {
 fn good_log() -> &'static [u8] {
     static LOG: OnceLock<Vec<u8>> = OnceLock::new();
     LOG.get_or_init(|| {
-        let dir = temp_dir("bad-corpus-good");
-        let path = dir.join("good.mcap");
-        let o = pqs(&[
-            "simulate",
-            "maps/three_boxes.toml",
-            "-o",
-            path.to_str().expect("utf-8 path"),
-            "--duration",
-            "100",
-            "--seed",
-            "30",
-        ]);
-        assert!(o.status.success(), "simulate: {}", stderr(&o));
+        let path = simulate_log(&temp_dir("bad-corpus-good"), "100", "30");
         std::fs::read(&path).expect("good log")
     })
 }

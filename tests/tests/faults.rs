@@ -6,23 +6,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use pqs_tests::{pqs, pqs_bin, stderr, temp_dir};
-
-fn simulate(dir: &Path, seconds: &str, seed: &str) -> std::path::PathBuf {
-    let log = dir.join(format!("sim-{seed}.mcap"));
-    let o = pqs(&[
-        "simulate",
-        "maps/three_boxes.toml",
-        "-o",
-        log.to_str().expect("utf-8 path"),
-        "--duration",
-        seconds,
-        "--seed",
-        seed,
-    ]);
-    assert!(o.status.success(), "simulate: {}", stderr(&o));
-    log
-}
+use pqs_tests::{pqs, pqs_bin, simulate_log as simulate, stderr, temp_dir};
 
 /// Every message of a log: (topic, log time, sequence) → bytes.
 fn messages(path: &Path) -> BTreeMap<(String, u64, u32), Vec<u8>> {

@@ -2,10 +2,10 @@
 //! only `lo` (`scripts/netns.sh`), with RustDDS restricted to loopback (`--loopback-only`) and
 //! a random domain id. Needs root for `unshare --net`; without it the tests say so and pass.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-use pqs_tests::{pqs, pqs_bin, root, stderr, temp_dir};
+use pqs_tests::{pqs, pqs_bin, root, simulate_log as simulate, stderr, temp_dir};
 
 /// Why live tests cannot run here, if they cannot.
 fn cannot_run() -> Option<String> {
@@ -28,22 +28,6 @@ fn random_domain() -> u16 {
         .map(|d| d.subsec_nanos())
         .unwrap_or(0);
     1 + ((nanos ^ std::process::id().wrapping_mul(2_654_435_761)) % 200) as u16
-}
-
-fn simulate(dir: &Path, seconds: &str, seed: &str) -> PathBuf {
-    let log = dir.join("sim.mcap");
-    let o = pqs(&[
-        "simulate",
-        "maps/three_boxes.toml",
-        "-o",
-        log.to_str().expect("utf-8"),
-        "--duration",
-        seconds,
-        "--seed",
-        seed,
-    ]);
-    assert!(o.status.success(), "simulate: {}", stderr(&o));
-    log
 }
 
 /// The published column (the last) of `pqs replay --csv`, frame by frame.
