@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, docs, unit, property and end-to-end tests, and
-# the benchmarks compiled. Run from anywhere; exits non-zero on the first failure.
+# The whole test suite: formatting, lints (benchmarks included, type-checked), docs, unit,
+# property, end-to-end, Python and live tests, and the fuzz targets checked. Run from anywhere;
+# exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -48,8 +49,8 @@ PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
 step "fuzz targets compile (stable cargo check; scripts/fuzz.sh runs them with nightly)"
 cargo check -q --manifest-path fuzz/Cargo.toml --bins --target-dir target
 
-step "benchmarks compile"
-cargo bench --workspace --no-run --quiet
+# The benchmarks are type-checked by clippy --all-targets above; building them in release
+# again would add minutes to a run that must stay under 30 on two cores.
 
 echo
 echo "all checks passed in $((SECONDS / 60))m$((SECONDS % 60))s"
