@@ -308,10 +308,19 @@ impl Tracker {
         observation: &Observation,
         evidence: &Option<Evidence>,
     ) -> usize {
-        if predict {
-            self.predict(motion);
+        match self {
+            // One fused pass on small maps (the same result as the two calls, up to rounding).
+            Tracker::Regions(f) if predict => {
+                f.step(motion.map(|(d, _)| d), observation, evidence.as_ref())
+                    .best
+            }
+            _ => {
+                if predict {
+                    self.predict(motion);
+                }
+                self.update(observation, evidence)
+            }
         }
-        self.update(observation, evidence)
     }
 }
 

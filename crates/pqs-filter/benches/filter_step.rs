@@ -41,10 +41,24 @@ fn filter_step(c: &mut Criterion) {
     let evidence = [n / 2];
     export("three-boxes", &f, &evidence, &mut exported);
     group.bench_function(BenchmarkId::new("step/three-boxes", n), |b| {
-        b.iter(|| {
-            f.predict(None);
-            black_box(f.update_evidence(black_box(&evidence)));
-        })
+        b.iter(|| black_box(f.step_evidence(None, black_box(&evidence))))
+    });
+    // The same step as two calls (two passes over the belief).
+    group.bench_function(
+        BenchmarkId::new("predict-then-update/three-boxes", n),
+        |b| {
+            b.iter(|| {
+                f.predict(None);
+                black_box(f.update_evidence(black_box(&evidence)));
+            })
+        },
+    );
+    // The step's two halves, to see where its time goes.
+    group.bench_function(BenchmarkId::new("predict/three-boxes", n), |b| {
+        b.iter(|| f.predict(None))
+    });
+    group.bench_function(BenchmarkId::new("update/three-boxes", n), |b| {
+        b.iter(|| black_box(f.update_evidence(black_box(&evidence))))
     });
     let obs = Observation::from_signature(&qmap.mapped_regions()[n / 2].signature, 3);
     for mode in [Mode::Paper, Mode::Soft, Mode::Odometry] {
@@ -53,8 +67,8 @@ fn filter_step(c: &mut Criterion) {
             BenchmarkId::new(format!("frame-{}/three-boxes", mode.name()), n),
             |b| {
                 b.iter(|| {
-                    f.predict(Some(0.01));
-                    black_box(f.update(black_box(&obs)));
+                    let evidence = f.rule_set().evidence(black_box(&obs));
+                    black_box(f.step(Some(0.01), &obs, evidence.as_ref()))
                 })
             },
         );
@@ -64,10 +78,7 @@ fn filter_step(c: &mut Criterion) {
     let evidence = [5050];
     export("lattice", &f, &evidence, &mut exported);
     group.bench_function(BenchmarkId::new("step/lattice", lattice.len()), |b| {
-        b.iter(|| {
-            f.predict(None);
-            black_box(f.update_evidence(black_box(&evidence)));
-        })
+        b.iter(|| black_box(f.step_evidence(None, black_box(&evidence))))
     });
     group.finish();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/pqs-bench");

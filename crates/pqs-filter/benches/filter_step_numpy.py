@@ -4,7 +4,7 @@
 One step = prediction (b' = T^T b) + update (b'' = l * b', normalised): the same work as the
 Rust `filter/step/<graph>/<n>` benchmark. Dense: a full N x N matrix product. Sparse: the
 COO entries through np.bincount (no SciPy needed). Prints medians in microseconds and, when
-criterion's estimates are found, the ratio NumPy / Rust.
+criterion's estimates are found, the ratio NumPy / Rust. `--only NAME` times one graph.
 """
 import json
 import pathlib
@@ -45,7 +45,10 @@ def rust_us(name, n):
     return json.loads(est.read_text())["median"]["point_estimate"] / 1e3
 
 
+only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
 for name, g in data.items():
+    if only and name != only:
+        continue
     n = g["n"]
     rows, cols, vals = (np.asarray(g[k]) for k in ("rows", "cols", "vals"))
     lik = np.asarray(g["likelihood"])

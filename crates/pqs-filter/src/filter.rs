@@ -2,6 +2,7 @@
 
 use roc_core::{PairRelation, Predicate, QualitativeMap, rule_of};
 
+use crate::dense::{Fused, Kernels, padded_stride};
 use crate::graph::RegionGraph;
 use crate::learned::{LearnedModels, ModelError};
 use crate::models::{ConfusionModel, ImageModel, TransitionModel};
@@ -178,8 +179,11 @@ pub struct Filter {
     /// Leave probabilities for the step length `leave_for` (recomputed when it changes).
     leave: Vec<f64>,
     leave_for: f64,
-    /// Small maps: the transition matrix for `leave_for`, dense, row i = from region i.
+    /// Small maps: the transition matrix for `leave_for`, dense, row i = from region i,
+    /// rows `dense_stride` long (zero-padded for the SIMD kernel).
     dense_transitions: Vec<f64>,
+    dense_stride: usize,
+    kernels: Kernels,
     /// Learned per-frame transitions (replace the map-derived ones when present).
     learned_transitions: Option<Vec<Vec<(usize, f64)>>>,
     /// Learned ln P(landmark set | region) (joins soft evidence when present).
@@ -232,11 +236,13 @@ impl Filter {
             rule_set: RuleSet::new(rules.iter().map(Vec::as_slice)),
             rules,
             belief: vec![1.0 / n as f64; graph.len()],
-            scratch: vec![0.0; graph.len()],
+            scratch: vec![0.0; padded_stride(graph.len())],
             likelihood: vec![0.0; graph.len()],
             leave: Vec::new(),
             leave_for: f64::NAN,
             dense_transitions: Vec::new(),
+            dense_stride: padded_stride(graph.len()),
+            kernels: Kernels::default(),
             learned_transitions: None,
             visibility: None,
         }
@@ -298,49 +304,123 @@ impl Filter {
     /// step (m) if known; used only in [`MotionModel::Odometry`].
     pub fn predict(&mut self, distance: Option<f64>) {
         if let Some(rows) = &self.learned_transitions {
-            self.scratch.fill(0.0);
+            let n = self.belief.len();
+            let out = &mut self.scratch[..n];
+            out.fill(0.0);
             for (row, &b) in rows.iter().zip(&self.belief) {
                 for &(j, p) in row {
-                    self.scratch[j] += b * p;
+                    out[j] += b * p;
                 }
             }
-            std::mem::swap(&mut self.belief, &mut self.scratch);
+            self.belief.copy_from_slice(out);
             self.normalise_or_reset();
             return;
         }
+        self.prepare_transitions(distance);
+        let n = self.belief.len();
+        if self.dense_transitions.is_empty() {
+            let out = &mut self.scratch[..n];
+            self.transitions
+                .predict_with(&self.belief, &self.leave, out);
+            self.belief.copy_from_slice(out);
+            self.normalise_or_reset();
+        } else if !self.kernels.predict(
+            &self.dense_transitions,
+            self.dense_stride,
+            &mut self.belief,
+            &mut self.scratch,
+        ) {
+            self.reset();
+        }
+    }
+
+    /// The leave probabilities (and on small maps the dense matrix) for this step's length.
+    fn prepare_transitions(&mut self, distance: Option<f64>) {
         let step = match (self.options.motion, distance) {
             (MotionModel::Odometry, Some(d)) if d.is_finite() && d >= 0.0 => d,
             _ => self.options.nominal_step,
         };
+        if step == self.leave_for {
+            return;
+        }
         let n = self.belief.len();
-        if step != self.leave_for {
-            self.transitions.leave_probabilities(step, &mut self.leave);
-            self.leave_for = step;
-            self.dense_transitions.clear();
-            // A matrix pays off only when the step length repeats (nominal motion); with
-            // odometry it changes every frame, and the sparse step is O(N·degree) anyway.
-            if n <= DENSE_PREDICT_MAX && self.options.motion == MotionModel::Nominal {
-                self.dense_transitions.resize(n * n, 0.0);
-                for (i, row) in self.dense_transitions.chunks_exact_mut(n).enumerate() {
-                    let mut e = vec![0.0; n];
-                    e[i] = 1.0;
-                    self.transitions.predict_with(&e, &self.leave, row);
-                }
+        self.transitions.leave_probabilities(step, &mut self.leave);
+        self.leave_for = step;
+        self.dense_transitions.clear();
+        // A matrix pays off only when the step length repeats (nominal motion); with
+        // odometry it changes every frame, and the sparse step is O(N·degree) anyway.
+        if n <= DENSE_PREDICT_MAX && self.options.motion == MotionModel::Nominal {
+            let stride = self.dense_stride;
+            self.dense_transitions.resize(n * stride, 0.0);
+            let mut e = vec![0.0; n];
+            for (i, row) in self.dense_transitions.chunks_exact_mut(stride).enumerate() {
+                e.fill(0.0);
+                e[i] = 1.0;
+                self.transitions
+                    .predict_with(&e, &self.leave, &mut row[..n]);
             }
         }
+    }
+
+    /// One whole step: [`Filter::predict`] then [`Filter::update_with_evidence`], fused into
+    /// one pass over the belief on small maps in paper mode (the same result up to rounding).
+    pub fn step(
+        &mut self,
+        distance: Option<f64>,
+        observation: &Observation,
+        evidence: Option<&Evidence>,
+    ) -> StepResult {
+        if self.options.evidence == EvidenceModel::Argmax
+            && let Some(e) = evidence
+            && let Some(applied) = self.fused_step(distance, &e.regions)
+        {
+            return StepResult {
+                evidence: None,
+                best: self.best(),
+                likelihood_ignored: !applied,
+            };
+        }
+        self.predict(distance);
+        self.update_with_evidence(observation, evidence)
+    }
+
+    /// One whole step with PP's evidence (a tie set): [`Filter::predict`] then
+    /// [`Filter::update_evidence`], fused on small maps. False when the evidence was unusable.
+    pub fn step_evidence(&mut self, distance: Option<f64>, evidence: &[usize]) -> bool {
+        if let Some(applied) = self.fused_step(distance, evidence) {
+            return applied;
+        }
+        self.predict(distance);
+        self.update_evidence(evidence)
+    }
+
+    /// The fused step when it applies (dense transitions, one evidence region, a dense image
+    /// model): whether the evidence was used. `None`: take the two-pass path.
+    fn fused_step(&mut self, distance: Option<f64>, evidence: &[usize]) -> Option<bool> {
+        let [e] = evidence else { return None };
+        if self.learned_transitions.is_some() {
+            return None;
+        }
+        self.prepare_transitions(distance);
         if self.dense_transitions.is_empty() {
-            self.transitions
-                .predict_with(&self.belief, &self.leave, &mut self.scratch);
-        } else {
-            self.scratch.fill(0.0);
-            for (row, &b) in self.dense_transitions.chunks_exact(n).zip(&self.belief) {
-                for (o, t) in self.scratch.iter_mut().zip(row) {
-                    *o += b * t;
-                }
+            return None;
+        }
+        let likelihood = self.image.dense_likelihood(*e)?;
+        match self.kernels.step(
+            &self.dense_transitions,
+            self.dense_stride,
+            &mut self.belief,
+            &mut self.scratch,
+            likelihood,
+            self.options.recovery,
+        ) {
+            Fused::Applied => Some(true),
+            Fused::Rejected => Some(false),
+            Fused::PredictionFailed => {
+                self.reset();
+                Some(self.apply_evidence_and_mix(evidence))
             }
         }
-        std::mem::swap(&mut self.belief, &mut self.scratch);
-        self.normalise_or_reset();
     }
 
     /// Measurement update (Algorithm 1, lines 3–5) with one frame's observation. No observed
@@ -363,11 +443,10 @@ impl Filter {
     ) -> StepResult {
         let mut ignored = false;
         match self.options.evidence {
-            EvidenceModel::Argmax => {
-                if let Some(e) = evidence {
-                    ignored = !self.apply_evidence(&e.regions);
-                }
-            }
+            EvidenceModel::Argmax => match evidence {
+                Some(e) => ignored = !self.apply_evidence_and_mix(&e.regions),
+                None => self.mix_recovery(),
+            },
             EvidenceModel::Soft => {
                 // Which landmarks were seen says something even when no pair was.
                 let informative = observation.has_pairs() || self.visibility.is_some();
@@ -393,9 +472,9 @@ impl Filter {
                     ignored = !self.apply(&l);
                     self.likelihood = l;
                 }
+                self.mix_recovery();
             }
         }
-        self.mix_recovery();
         StepResult {
             evidence: None,
             best: self.best(),
@@ -406,19 +485,26 @@ impl Filter {
     /// Measurement update with PP's evidence (a tie set of regions) through the image model:
     /// Algorithm 1, line 4. Returns false when the evidence was unusable.
     pub fn update_evidence(&mut self, evidence: &[usize]) -> bool {
-        let applied = self.apply_evidence(evidence);
-        self.mix_recovery();
-        applied
+        self.apply_evidence_and_mix(evidence)
     }
 
-    fn apply_evidence(&mut self, evidence: &[usize]) -> bool {
+    /// The image-model update, then the recovery mix, in one kernel.
+    fn apply_evidence_and_mix(&mut self, evidence: &[usize]) -> bool {
+        let recovery = self.options.recovery;
         if let [e] = evidence
             && let Some(l) = self.image.dense_likelihood(*e)
         {
-            return apply_positive(&mut self.belief, &mut self.scratch, l);
+            return self
+                .kernels
+                .update(&mut self.belief, &mut self.scratch, l, recovery);
         }
         self.image.likelihood(evidence, &mut self.likelihood);
-        apply_positive(&mut self.belief, &mut self.scratch, &self.likelihood)
+        self.kernels.update(
+            &mut self.belief,
+            &mut self.scratch,
+            &self.likelihood,
+            recovery,
+        )
     }
 
     /// The transition model (benchmarks, exports).
@@ -471,17 +557,11 @@ impl Filter {
     }
 
     fn mix_recovery(&mut self) {
-        let eps = self.options.recovery;
-        if eps > 0.0 {
-            let floor = eps / self.belief.len().max(1) as f64;
-            for b in &mut self.belief {
-                *b = (1.0 - eps) * *b + floor;
-            }
-        }
+        crate::dense::mix(&mut self.belief, self.options.recovery);
     }
 
     fn normalise_or_reset(&mut self) {
-        let total: f64 = self.belief.iter().sum();
+        let total = self.kernels.sum(&self.belief);
         if total.is_finite() && total > 0.0 {
             let inv = 1.0 / total;
             self.belief.iter_mut().for_each(|b| *b *= inv);
@@ -489,27 +569,6 @@ impl Filter {
             self.reset();
         }
     }
-}
-
-/// Bayes update with a likelihood known to be finite and positive (the image model's):
-/// `belief ← belief · likelihood / Σ`. False, and the belief unchanged, if it underflows.
-fn apply_positive(belief: &mut [f64], scratch: &mut [f64], likelihood: &[f64]) -> bool {
-    if likelihood.len() != belief.len() {
-        return false;
-    }
-    let mut total = 0.0;
-    for (s, (&b, &l)) in scratch.iter_mut().zip(belief.iter().zip(likelihood)) {
-        *s = b * l;
-        total += *s;
-    }
-    if !(total.is_finite() && total > 1e-250) {
-        return false;
-    }
-    let inv = 1.0 / total;
-    for (b, s) in belief.iter_mut().zip(scratch.iter()) {
-        *b = s * inv;
-    }
-    true
 }
 
 #[cfg(test)]

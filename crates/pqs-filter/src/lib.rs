@@ -5,6 +5,7 @@
 //! Algorithm 1 with the paper's models and better ones ([`Mode`]), and [`evaluation`] computes
 //! the paper's tables. No I/O: it takes detections and a map and returns beliefs and tables.
 
+mod dense;
 pub mod detection;
 pub mod evaluation;
 pub mod filter;

@@ -9,6 +9,8 @@ enum Input {
     Likelihood(Vec<f64>),
     Predict(Option<f64>),
     Observe(Vec<Option<(u8, u8, u8)>>),
+    /// A fused step with PP's evidence (a tie set of region indices, maybe out of range).
+    Step(Option<f64>, Vec<usize>),
     Reset,
 }
 
@@ -30,6 +32,11 @@ fn input(n: usize, pairs: usize) -> impl Strategy<Value = Input> {
         prop::option::of(weird()).prop_map(Input::Predict),
         prop::collection::vec(prop::option::of((0u8..14, 0u8..3, 0u8..3)), pairs)
             .prop_map(Input::Observe),
+        (
+            prop::option::of(weird()),
+            prop::collection::vec(0..n + 2, 0..3)
+        )
+            .prop_map(|(d, e)| Input::Step(d, e)),
         Just(Input::Reset),
     ]
 }
@@ -71,9 +78,45 @@ proptest! {
                         };
                         f.update(&obs);
                     }
+                    Input::Step(d, e) => { f.step_evidence(*d, e); }
                     Input::Reset => f.reset(),
                 }
                 check(f.belief())?;
+            }
+            Ok::<(), TestCaseError>(())
+        })?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    /// The fused step (one pass) gives what predict then update give (two passes), up to
+    /// rounding, in every mode and for any evidence, including ties and none.
+    #[test]
+    fn fused_step_equals_predict_then_update(
+        mode_index in 0usize..5,
+        steps in prop::collection::vec(
+            (prop::option::of(0.0f64..2.0), prop::collection::vec(0usize..25, 0..3)),
+            1..100,
+        ),
+    ) {
+        thread_local! {
+            static Q: QualitativeMap = QualitativeMap::derive(random_boxes_map(3, 1)).expect("derive");
+        }
+        Q.with(|q| {
+            let mode = Mode::ALL[mode_index];
+            let mut fused = Filter::new(q, mode.options());
+            let mut two_pass = Filter::new(q, mode.options());
+            let n = fused.belief().len();
+            for (d, e) in &steps {
+                let e: Vec<usize> = e.iter().map(|i| i % n).collect();
+                let a = fused.step_evidence(*d, &e);
+                two_pass.predict(*d);
+                let b = two_pass.update_evidence(&e);
+                prop_assert_eq!(a, b);
+                for (x, y) in fused.belief().iter().zip(two_pass.belief()) {
+                    prop_assert!((x - y).abs() <= 1e-12 * x.abs().max(1e-300), "{} vs {}", x, y);
+                }
             }
             Ok::<(), TestCaseError>(())
         })?;
