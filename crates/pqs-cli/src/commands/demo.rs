@@ -1,6 +1,8 @@
 //! `pqs demo`: the built-in default. Simulates a short log on the embedded three-box map (in
 //! memory), replays it with every filter mode and prints the paper's tables.
 
+use std::sync::Arc;
+
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
@@ -13,7 +15,7 @@ use crate::cli::DemoArgs;
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {
     let map = Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?;
-    let qmap = QualitativeMap::derive(map).context("embedded three-box map")?;
+    let qmap = Arc::new(QualitativeMap::derive(map).context("embedded three-box map")?);
     let options = SimOptions {
         seed: 7,
         runs: 1,
@@ -21,7 +23,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         ..SimOptions::default()
     };
     let (bytes, summary, models) = trained_simulation(&qmap, &options)?;
-    let replay = replay_all_modes(&bytes, Some(models))?;
+    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(&qmap))?;
     let report = replay.report().context("the demo log stores its map")?;
     if args.json {
         println!(

@@ -1,6 +1,8 @@
 //! `pqs experiment`: the paper's experiment (§7) in one command — simulate 3 runs on the map,
 //! replay them with every mode, print Tables 1–3 next to the paper's figures and check the goals.
 
+use std::sync::Arc;
+
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
 use pqs_filter::evaluation::Report;
@@ -168,7 +170,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             "maps/three_boxes.toml (embedded)".to_owned(),
         ),
     };
-    let qmap = QualitativeMap::derive(map).context("deriving the map's regions")?;
+    let qmap = Arc::new(QualitativeMap::derive(map).context("deriving the map's regions")?);
     let options = SimOptions {
         seed: args.seed,
         runs: args.runs,
@@ -179,7 +181,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     if let Some(path) = &args.log {
         write_atomically(path, &bytes)?;
     }
-    let replay = replay_all_modes(&bytes, Some(models))?;
+    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(&qmap))?;
     report_problems(&replay);
     let report = replay
         .report()

@@ -3,6 +3,7 @@
 
 use std::io::Cursor;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use pqs_cli::replay::{Replay, ReplayOptions};
@@ -24,7 +25,7 @@ const TRAINING_SEED_OFFSET: u64 = 1_000_003;
 /// Simulates a training log (another seed) and fits models on it, then simulates the log to
 /// score: `(log bytes, its summary, models)`. Models are never fitted on the log they score.
 pub fn trained_simulation(
-    qmap: &QualitativeMap,
+    qmap: &Arc<QualitativeMap>,
     options: &SimOptions,
 ) -> Result<(Vec<u8>, SimSummary, LearnedModels)> {
     let training = SimOptions {
@@ -32,18 +33,20 @@ pub fn trained_simulation(
         ..options.clone()
     };
     let (train_log, _) = simulate_to(qmap, &training, Cursor::new(Vec::new()))?;
-    let models = fit_bytes(&train_log.into_inner())?;
+    let models = fit_bytes(&train_log.into_inner(), Some(Arc::clone(qmap)))?;
     let (log, summary) = simulate_to(qmap, options, Cursor::new(Vec::new()))?;
     Ok((log.into_inner(), summary, models))
 }
 
-/// Fits models from a log held in memory (experiment, demo).
-pub fn fit_bytes(bytes: &[u8]) -> Result<LearnedModels> {
+/// Fits models from a log held in memory (experiment, demo); `qmap`, if given, is the log's
+/// map already derived.
+pub fn fit_bytes(bytes: &[u8], qmap: Option<Arc<QualitativeMap>>) -> Result<LearnedModels> {
     let replay = replay_bytes(
         bytes,
         ReplayOptions {
             modes: vec![Mode::Paper],
             fit: true,
+            qmap,
             ..ReplayOptions::default()
         },
     )?;

@@ -2,6 +2,7 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use pqs_cli::LogError;
@@ -45,13 +46,18 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
 }
 
 /// Replays a log held in memory with every filter mode (demo, experiment); `models` adds the
-/// learned mode.
-pub fn replay_all_modes(bytes: &[u8], models: Option<LearnedModels>) -> Result<Replay> {
+/// learned mode; `qmap` is the log's map, already derived.
+pub fn replay_all_modes(
+    bytes: &[u8],
+    models: Option<LearnedModels>,
+    qmap: Arc<QualitativeMap>,
+) -> Result<Replay> {
     replay_bytes(
         bytes,
         ReplayOptions {
             modes: modes_of("all", models.is_some())?,
             models,
+            qmap: Some(qmap),
             ..ReplayOptions::default()
         },
     )

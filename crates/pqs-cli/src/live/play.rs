@@ -180,6 +180,17 @@ impl<M: Serialize + std::fmt::Debug> Writer<M> {
             .map_err(|e| LiveError::Dds(format!("{}: {e:?}", self.topic)))
     }
 
+    /// Writes a state message (odometry, camera info); in lockstep, waits until the node
+    /// has it before the next detection goes out.
+    fn write_state(&self, m: M, lockstep: bool, timeout: Duration) -> Result<(), LiveError> {
+        self.write(m)?;
+        if lockstep {
+            self.wait_acked(timeout)?;
+            std::thread::sleep(LOCKSTEP_GRACE);
+        }
+        Ok(())
+    }
+
     fn wait_acked(&self, timeout: Duration) -> Result<(), LiveError> {
         match self.writer.wait_for_acknowledgments(timeout) {
             Ok(true) => Ok(()),
@@ -198,6 +209,20 @@ impl<M: Serialize + std::fmt::Debug> Writer<M> {
 /// precede the sample's delivery to the node's reader under load (a detection overtook its
 /// odometry in about one run of 20 with 6 sessions in parallel on 2 cores).
 const LOCKSTEP_GRACE: Duration = Duration::from_millis(3);
+
+/// A subscription to `topic` (ROS name) of ROS type `type_name`.
+fn subscribe<M: serde::de::DeserializeOwned + 'static>(
+    node: &mut Node,
+    topic: &str,
+    type_name: &str,
+    qos: QosProfile,
+) -> Result<Subscription<M>, LiveError> {
+    let t = node
+        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
+        .map_err(LiveError::dds)?;
+    node.create_subscription::<M>(&t, Some(qos))
+        .map_err(LiveError::dds)
+}
 
 /// Waits until `ready()` or `timeout`; false on timeout.
 fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {
@@ -275,33 +300,17 @@ pub fn play<R: std::io::Read>(
             history: ros2_client::qos::History::KeepLast { depth: 100_000 },
             ..latched_qos()
         };
-        let t = node
-            .create_topic(
-                &topic_name(&options.region_topic)?,
-                message_type(STRING_TYPE),
-                &q,
-            )
-            .map_err(LiveError::dds)?;
-        Some(
-            node.create_subscription::<StringMsg>(&t, Some(q))
-                .map_err(LiveError::dds)?,
-        )
+        Some(subscribe(&mut node, &options.region_topic, STRING_TYPE, q)?)
     } else {
         None
     };
     let pose_sub: Option<Subscription<PoseWithCovarianceStamped>> = if bench {
-        let q = reliable_qos(100_000);
-        let t = node
-            .create_topic(
-                &topic_name(&options.pose_topic)?,
-                message_type(POSE_COV_TYPE),
-                &q,
-            )
-            .map_err(LiveError::dds)?;
-        Some(
-            node.create_subscription::<PoseWithCovarianceStamped>(&t, Some(q))
-                .map_err(LiveError::dds)?,
-        )
+        Some(subscribe(
+            &mut node,
+            &options.pose_topic,
+            POSE_COV_TYPE,
+            reliable_qos(100_000),
+        )?)
     } else {
         None
     };
@@ -457,22 +466,14 @@ pub fn play<R: std::io::Read>(
                 }
                 r if r == ODOMETRY_TYPE => {
                     if let (Some(w), Ok(m)) = (&odom, decode::<Odometry>(data)) {
-                        w.write(m)?;
+                        w.write_state(m, lockstep, timeout)?;
                         summary.other_sent += 1;
-                        if lockstep {
-                            w.wait_acked(timeout)?;
-                            std::thread::sleep(LOCKSTEP_GRACE);
-                        }
                     }
                 }
                 _ => {
                     if let (Some(w), Ok(m)) = (&info, decode::<CameraInfo>(data)) {
-                        w.write(m)?;
+                        w.write_state(m, lockstep, timeout)?;
                         summary.other_sent += 1;
-                        if lockstep {
-                            w.wait_acked(timeout)?;
-                            std::thread::sleep(LOCKSTEP_GRACE);
-                        }
                     }
                 }
             }

@@ -142,34 +142,13 @@ fn true_boxes(
             let ([u0, v0, u1, v1], _) = b?;
             let m = modal.iter().find(|m| m.landmark == i);
             let [x, y, z] = m.map_or([0.0; 3], |m| m.center_optical);
-            Some(Detection2D {
-                header: hdr.clone(),
-                results: vec![ObjectHypothesisWithPose {
-                    hypothesis: ObjectHypothesis {
-                        class_id: map.landmarks()[i].id.clone(),
-                        score: m.map_or(0.0, |m| m.visible_fraction),
-                    },
-                    pose: PoseWithCovariance {
-                        pose: Pose {
-                            position: Point { x, y, z },
-                            ..Pose::default()
-                        },
-                        ..PoseWithCovariance::default()
-                    },
-                }],
-                bbox: BoundingBox2D {
-                    center: VisionPose2D {
-                        position: Point2D {
-                            x: 0.5 * (u0 + u1),
-                            y: 0.5 * (v0 + v1),
-                        },
-                        theta: 0.0,
-                    },
-                    size_x: u1 - u0,
-                    size_y: v1 - v0,
-                },
-                id: String::new(),
-            })
+            Some(sensors::detection_2d(
+                hdr,
+                &map.landmarks()[i].id,
+                m.map_or(0.0, |m| m.visible_fraction),
+                Point { x, y, z },
+                [u0, v0, u1, v1],
+            ))
         })
         .collect();
     Detection2DArray {

@@ -89,36 +89,54 @@ pub fn detections(
             Point::default()
         };
         let score = (0.75 + 0.2 * b.visible_fraction + 0.03 * rng.normal()).clamp(0.05, 1.0);
-        out.push(Detection2D {
-            header: header.clone(),
-            results: vec![ObjectHypothesisWithPose {
-                hypothesis: ObjectHypothesis {
-                    class_id: map.landmarks()[b.landmark].id.clone(),
-                    score,
-                },
-                pose: PoseWithCovariance {
-                    pose: Pose {
-                        position,
-                        ..Pose::default()
-                    },
-                    ..PoseWithCovariance::default()
-                },
-            }],
-            bbox: BoundingBox2D {
-                center: VisionPose2D {
-                    position: Point2D {
-                        x: 0.5 * (u0 + u1),
-                        y: 0.5 * (v0 + v1),
-                    },
-                    theta: 0.0,
-                },
-                size_x: u1 - u0,
-                size_y: v1 - v0,
-            },
-            id: String::new(),
-        });
+        out.push(detection_2d(
+            header,
+            &map.landmarks()[b.landmark].id,
+            score,
+            position,
+            [u0, v0, u1, v1],
+        ));
     }
     out
+}
+
+/// One detection message: landmark `class_id` with `score`, its centre `position` in the
+/// optical frame (m; zero when unknown) and its pixel box `[u0, v0, u1, v1]`.
+pub(super) fn detection_2d(
+    header: &Header,
+    class_id: &str,
+    score: f64,
+    position: Point,
+    [u0, v0, u1, v1]: [f64; 4],
+) -> Detection2D {
+    Detection2D {
+        header: header.clone(),
+        results: vec![ObjectHypothesisWithPose {
+            hypothesis: ObjectHypothesis {
+                class_id: class_id.to_owned(),
+                score,
+            },
+            pose: PoseWithCovariance {
+                pose: Pose {
+                    position,
+                    ..Pose::default()
+                },
+                ..PoseWithCovariance::default()
+            },
+        }],
+        bbox: BoundingBox2D {
+            center: VisionPose2D {
+                position: Point2D {
+                    x: 0.5 * (u0 + u1),
+                    y: 0.5 * (v0 + v1),
+                },
+                theta: 0.0,
+            },
+            size_x: u1 - u0,
+            size_y: v1 - v0,
+        },
+        id: String::new(),
+    }
 }
 
 /// Wheel odometry: integrates the true motion with distance and heading errors.
