@@ -17,14 +17,15 @@ step "cargo doc (warnings are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 step "cargo test"
-cargo test --workspace
+# The end-to-end tests use the pqs binary this same build makes for pqs-cli's tests.
+PQS_TEST_BIN="$PWD/target/debug/pqs" cargo test --workspace
 
 step "python: mcap-ros2-support decodes a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q mcap-ros2-support
-cargo build -q -p pqs-cli --bin pqs
+test -x target/debug/pqs # built by cargo test above
 pylogs=$(mktemp -d)
 trap 'rm -rf "$pylogs"' EXIT
 target/debug/pqs simulate maps/three_boxes.toml -o "$pylogs/sim.mcap" --duration 20 --seed 11

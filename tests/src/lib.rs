@@ -18,6 +18,18 @@ pub fn root() -> PathBuf {
 pub fn pqs_bin() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
+        // scripts/test.sh names the binary `cargo test --workspace` has just built (for
+        // pqs-cli's own tests): building it again with `-p pqs-cli` alone would resolve other
+        // features and recompile much of the workspace (minutes on a fresh machine).
+        if let Some(bin) = std::env::var_os("PQS_TEST_BIN") {
+            let bin = PathBuf::from(bin);
+            assert!(
+                bin.is_file(),
+                "PQS_TEST_BIN={} is not a file",
+                bin.display()
+            );
+            return bin;
+        }
         // Tests live in target/<profile>/deps; the binary beside deps.
         let exe = std::env::current_exe().expect("test executable path");
         let profile_dir = exe

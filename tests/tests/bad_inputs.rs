@@ -246,11 +246,35 @@ fn every_bad_input_ends_with_its_exit_code_and_message() {
     names.sort_unstable();
     names.dedup();
     assert_eq!(names.len(), corpus.case.len(), "case names are unique");
-    let failures: Vec<String> = corpus
-        .case
-        .iter()
-        .filter_map(|c| run_case(c).err())
-        .collect();
+    // Cases are independent processes: run them on every core (the corpus is the slowest
+    // test of the suite when run one by one).
+    let good = good_log().len();
+    assert!(good > 0);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism().map_or(2, |n| n.get().min(4));
+    let mut failures: Vec<String> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut failed = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(case) = corpus.case.get(i) else {
+                            break failed;
+                        };
+                        if let Err(e) = run_case(case) {
+                            failed.push(e);
+                        }
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("a case runner panicked"))
+            .collect()
+    });
+    failures.sort();
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",
