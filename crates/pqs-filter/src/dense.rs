@@ -44,7 +44,36 @@ fn lane_sum(x: &[f64]) -> f64 {
     }
     // The tail as scalars: a masked add into `acc` would stall on the store it forwards.
     let tail = rest.iter().fold(0.0, |t, &r| t + r);
-    (((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))) + tail
+    combine(&acc) + tail
+}
+
+/// The eight lanes added pairwise, in one fixed order.
+#[inline(always)]
+fn combine(acc: &[f64; 8]) -> f64 {
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
+}
+
+/// The posterior from unnormalised `values` summing to `total`, mixed with the uniform:
+/// `belief ← (1 − ε)·values / total + ε / N`.
+#[inline(always)]
+fn write_posterior(
+    belief: &mut [f64],
+    values: impl Iterator<Item = f64>,
+    total: f64,
+    recovery: f64,
+) {
+    let inv = 1.0 / total;
+    if recovery > 0.0 {
+        let keep = (1.0 - recovery) * inv;
+        let floor = recovery / belief.len().max(1) as f64;
+        for (b, v) in belief.iter_mut().zip(values) {
+            *b = v * keep + floor;
+        }
+    } else {
+        for (b, v) in belief.iter_mut().zip(values) {
+            *b = v * inv;
+        }
+    }
 }
 
 /// Σ x·y over eight interleaved lanes (products rounded, then added: the same bits on every
@@ -61,7 +90,7 @@ fn lane_dot(x: &[f64], y: &[f64]) -> f64 {
         }
     }
     let tail = x_rest.iter().zip(y_rest).fold(0.0, |t, (&a, &b)| t + a * b);
-    (((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))) + tail
+    combine(&acc) + tail
 }
 
 /// What a fused [`Kernels::step`] did.
@@ -275,18 +304,8 @@ impl WithSimd for Step<'_> {
             mix(belief, recovery);
             return Fused::Rejected;
         }
-        let inv = 1.0 / posterior;
-        if recovery > 0.0 {
-            let keep = (1.0 - recovery) * inv;
-            let floor = recovery / n.max(1) as f64;
-            for (b, (&s, &l)) in belief.iter_mut().zip(scratch.iter().zip(likelihood)) {
-                *b = (s * l) * keep + floor;
-            }
-        } else {
-            for (b, (&s, &l)) in belief.iter_mut().zip(scratch.iter().zip(likelihood)) {
-                *b = (s * l) * inv;
-            }
-        }
+        let products = scratch.iter().zip(likelihood).map(|(&s, &l)| s * l);
+        write_posterior(belief, products, posterior, recovery);
         Fused::Applied
     }
 }
@@ -317,18 +336,7 @@ impl WithSimd for Update<'_> {
             mix(belief, recovery);
             return false;
         }
-        let inv = 1.0 / total;
-        if recovery > 0.0 {
-            let keep = (1.0 - recovery) * inv;
-            let floor = recovery / belief.len().max(1) as f64;
-            for (b, &s) in belief.iter_mut().zip(scratch.iter()) {
-                *b = s * keep + floor;
-            }
-        } else {
-            for (b, &s) in belief.iter_mut().zip(scratch.iter()) {
-                *b = s * inv;
-            }
-        }
+        write_posterior(belief, scratch.iter().copied(), total, recovery);
         true
     }
 }
