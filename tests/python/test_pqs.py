@@ -68,6 +68,17 @@ def test_map_regions_and_landmarks(three_boxes):
         assert all(re.match(r"^[A-Za-z]+\(\w+,\w+\)$", p) for p in r.rule)
 
 
+def test_relations_switch_observable_or_full(three_boxes):
+    assert three_boxes.relations == "full"
+    room = pqs.Map.load(ROOT / "maps" / "room_6.toml")
+    assert room.relations == "observable"
+    assert all(r.mapped for r in room.regions), "observable maps absorb their slivers"
+    obs = pqs.Map.load(MAP, relations="observable")
+    assert obs.relations == "observable" and len(obs.region_ids) >= 15
+    with pytest.raises(ValueError, match="observable or full"):
+        pqs.Map.load(MAP, relations="partial")
+
+
 def test_from_toml_equals_load(three_boxes):
     m = pqs.Map.from_toml(MAP.read_text())
     assert m.info() == three_boxes.info()

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use roc_core::{DeriveOptions, RelationModel};
 
 /// The values `--filter` takes (a usage error otherwise, exit code 2).
 const FILTER_NAMES: [&str; 9] = [
@@ -139,6 +140,10 @@ pub struct LiveArgs {
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
+    /// Regions from observable relations (pairs within range and one field of view) or the
+    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 /// `pqs play`.
@@ -244,6 +249,10 @@ pub struct SimulateArgs {
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
+    /// Regions from observable relations (pairs within range and one field of view) or the
+    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 /// Topic choices shared by replay-like commands.
@@ -305,6 +314,10 @@ pub struct ReplayArgs {
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
+    /// Regions from observable relations (pairs within range and one field of view) or the
+    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
     /// Also print Table 1 (the confusion matrix) of the chosen mode.
     #[arg(long)]
     pub confusion: bool,
@@ -330,6 +343,10 @@ pub struct FitArgs {
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
+    /// Regions from observable relations (pairs within range and one field of view) or the
+    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 /// `pqs experiment`.
@@ -355,6 +372,10 @@ pub struct ExperimentArgs {
     /// Write the results as Markdown, next to the paper's figures.
     #[arg(long)]
     pub markdown: Option<PathBuf>,
+    /// Regions from observable relations or the paper's full signature; default: the map's
+    /// `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 /// `pqs map …`.
@@ -378,6 +399,10 @@ pub struct MapArgs {
     /// Sampling resolution of region derivation, m.
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
+    /// Regions from observable relations (pairs within range and one field of view) or the
+    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 /// `pqs map info`.
@@ -389,6 +414,10 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Also list the negligible regions (too thin for the robot) in the JSON: for debugging
+    /// derivation; a full-signature map of many landmarks has thousands.
+    #[arg(long)]
+    pub negligible: bool,
 }
 
 /// `pqs map observe` and `pqs map locate`.
@@ -432,6 +461,9 @@ pub struct DemoArgs {
     /// Driving time of the simulated run, seconds.
     #[arg(long, default_value_t = 60.0)]
     pub duration: f64,
+    /// Regions from observable relations or the paper's full signature (the default).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
 }
 
 fn parse_point(s: &str) -> Result<[f64; 2], String> {
@@ -446,6 +478,28 @@ fn parse_point(s: &str) -> Result<[f64; 2], String> {
             .ok_or_else(|| format!("\"{t}\" is not a finite number"))
     };
     Ok([num(x)?, num(y)?])
+}
+
+impl SimulateArgs {
+    /// The derivation options the flags ask for.
+    pub fn derive(&self) -> DeriveOptions {
+        DeriveOptions {
+            resolution: self.resolution,
+            relations: self.relations,
+            ..DeriveOptions::default()
+        }
+    }
+}
+
+impl MapArgs {
+    /// The derivation options the flags ask for.
+    pub fn derive(&self) -> DeriveOptions {
+        DeriveOptions {
+            resolution: self.resolution,
+            relations: self.relations,
+            ..DeriveOptions::default()
+        }
+    }
 }
 
 #[cfg(test)]

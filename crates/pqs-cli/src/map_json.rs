@@ -1,7 +1,8 @@
 //! The JSON shapes of `pqs map …` (a stable contract for scripts).
 
 use roc_core::{
-    Location, Map, QualitativeMap, View, lines_of_sight, observe, qmap::signature_text,
+    Location, Map, QualitativeMap, RelationModel, View, lines_of_sight, observe,
+    qmap::signature_text,
 };
 use serde_json::{Value, json};
 
@@ -14,8 +15,26 @@ fn round6(v: f64) -> f64 {
     (v * 1e6).round() / 1e6
 }
 
-/// `pqs map info --json`.
-pub fn info(qmap: &QualitativeMap) -> Value {
+/// A region's signature as text: every pair (full relations), or the pairs of its rule with
+/// the region's own relation (observable relations; the others are not co-observable).
+fn region_signature(qmap: &QualitativeMap, r: &roc_core::Region) -> Vec<String> {
+    let map = qmap.map();
+    match qmap.relations() {
+        RelationModel::Full => signature_text(map, &r.signature),
+        RelationModel::Observable => r
+            .rule
+            .iter()
+            .flat_map(|p| {
+                let (i, j) = map.pairs()[p.pair];
+                let (x, y) = (&map.landmarks()[i].id, &map.landmarks()[j].id);
+                r.signature[p.pair].predicates(x, y)
+            })
+            .collect(),
+    }
+}
+
+/// `pqs map info --json`; negligible regions only when asked (a map can have thousands).
+pub fn info(qmap: &QualitativeMap, include_negligible: bool) -> Value {
     let map = qmap.map();
     let lm = map.landmarks();
     let landmarks: Vec<Value> = lm
@@ -43,7 +62,13 @@ pub fn info(qmap: &QualitativeMap) -> Value {
         })
         .collect();
     let regions = qmap.regions();
-    let regions_json: Vec<Value> = regions
+    let coverage = qmap.coverage();
+    let listed = if include_negligible {
+        regions
+    } else {
+        qmap.mapped_regions()
+    };
+    let regions_json: Vec<Value> = listed
         .iter()
         .map(|r| {
             json!({
@@ -54,7 +79,7 @@ pub fn info(qmap: &QualitativeMap) -> Value {
                 "label_point": xy(r.label_point),
                 "inscribed_radius": round6(r.inscribed_radius),
                 "rule": r.rule(map),
-                "signature": signature_text(map, &r.signature),
+                "signature": region_signature(qmap, r),
                 "neighbours": r.neighbours.iter().map(|n| regions[n.region].id.clone()).collect::<Vec<_>>(),
                 "shared_boundary": r.neighbours.iter().map(|n| json!({
                     "region": regions[n.region].id, "length": round6(n.shared_length), "direct": n.direct,
@@ -70,7 +95,16 @@ pub fn info(qmap: &QualitativeMap) -> Value {
         "resolution": qmap.options().resolution,
         "landmarks": landmarks,
         "lines_of_sight": lines,
+        "relations": qmap.relations().as_str(),
+        "max_range": map.camera.max_range,
+        "coverage": {
+            "free_area": round6(coverage.free_area),
+            "mapped_area": round6(coverage.mapped_area),
+            "mapped_share": round6(coverage.mapped_share()),
+            "out_of_range_area": round6(coverage.out_of_range_area),
+        },
         "mapped_regions": qmap.mapped_regions().len(),
+        "negligible_regions": regions.len() - qmap.mapped_regions().len(),
         "regions": regions_json,
     })
 }

@@ -13,8 +13,8 @@ pub fn load_map(path: &Path) -> Result<Map> {
 }
 
 /// Reads a map file and derives its regions.
-pub fn load_qualitative_map(path: &Path, resolution: f64) -> Result<QualitativeMap> {
+pub fn load_qualitative_map(path: &Path, options: DeriveOptions) -> Result<QualitativeMap> {
     let map = load_map(path)?;
-    QualitativeMap::derive_with(map, DeriveOptions { resolution })
+    QualitativeMap::derive_with(map, options)
         .with_context(|| format!("{}: cannot derive regions", path.display()))
 }

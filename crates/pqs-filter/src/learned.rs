@@ -20,6 +20,16 @@ pub const MODELS_FORMAT: &str = "pqs-models/1";
 /// Landmark sets are modelled jointly up to this many landmarks (2^n sets per region).
 pub const MAX_VISIBILITY_LANDMARKS: usize = 10;
 
+/// Landmark sets a visibility row covers: `2^n`, or 0 (no model) beyond
+/// [`MAX_VISIBILITY_LANDMARKS`].
+fn visibility_sets(landmarks: usize) -> usize {
+    if landmarks <= MAX_VISIBILITY_LANDMARKS {
+        1usize << landmarks
+    } else {
+        0
+    }
+}
+
 /// Models that do not fit the map they are used with.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum ModelError {
@@ -126,7 +136,7 @@ impl LearnedModels {
                 )));
             }
         }
-        let sets = 1usize << qmap.map().landmarks().len().min(MAX_VISIBILITY_LANDMARKS);
+        let sets = visibility_sets(qmap.map().landmarks().len());
         if !self.visibility.is_empty()
             && (self.visibility.len() != n
                 || self
@@ -193,11 +203,7 @@ impl ModelFitter {
         let mapped = qmap.mapped_regions();
         let n = mapped.len();
         let landmarks = qmap.map().landmarks().len();
-        let sets = if landmarks <= MAX_VISIBILITY_LANDMARKS {
-            1usize << landmarks
-        } else {
-            0
-        };
+        let sets = visibility_sets(landmarks);
         ModelFitter {
             map_name: qmap.map().name.clone(),
             regions: mapped.iter().map(|r| r.id.clone()).collect(),
@@ -206,7 +212,14 @@ impl ModelFitter {
             landmarks,
             frames: 0,
             transitions: vec![Default::default(); n],
-            visibility: vec![vec![0.0; sets]; n],
+            // No visibility model beyond MAX_VISIBILITY_LANDMARKS: no rows at all, as
+            // `LearnedModels::check` expects (empty rows made fitted models of larger maps
+            // fail their own check).
+            visibility: if sets == 0 {
+                Vec::new()
+            } else {
+                vec![vec![0.0; sets]; n]
+            },
             occlusion: [[0.0; 14]; 14].to_vec(),
             side: [[0.0; 3]; 3],
             depth: [[0.0; 3]; 3],
@@ -239,7 +252,11 @@ impl ModelFitter {
             *self.transitions[prev].entry(t).or_default() += 1.0;
         }
         self.last = Some(t);
-        if let Some(v) = self.visibility[t].get_mut(observation.seen_mask as usize) {
+        if let Some(v) = self
+            .visibility
+            .get_mut(t)
+            .and_then(|row| row.get_mut(observation.seen_mask as usize))
+        {
             *v += 1.0;
         }
         if !exact {

@@ -17,12 +17,33 @@ pub fn satisfies(observation: &Observation, predicate: &Predicate) -> bool {
 }
 
 /// Φ: the share of a rule's predicates that the observation satisfies, in `[0, 1]`
-/// (the paper's example: 3 of 4 predicates gives 0.75). An empty rule scores 0.
+/// (the paper's example: 3 of 4 predicates gives 0.75). Predicates about the same pair and
+/// kind (occlusion, side or depth) are alternatives of one predicate, satisfied when any of
+/// them is observed (observable regions' absorbed slivers add them); an exact repeat counts
+/// once. An empty rule scores 0.
 pub fn phi(rule: &[Predicate], observation: &Observation) -> f64 {
-    if rule.is_empty() {
+    let mut slots: Vec<(usize, u8, bool)> = Vec::with_capacity(rule.len());
+    for p in rule {
+        let key = (p.pair(), kind(p));
+        let ok = satisfies(observation, p);
+        match slots.iter_mut().find(|s| (s.0, s.1) == key) {
+            Some(slot) => slot.2 |= ok,
+            None => slots.push((key.0, key.1, ok)),
+        }
+    }
+    if slots.is_empty() {
         return 0.0;
     }
-    rule.iter().filter(|p| satisfies(observation, p)).count() as f64 / rule.len() as f64
+    slots.iter().filter(|s| s.2).count() as f64 / slots.len() as f64
+}
+
+/// Which of a pair's three relations a predicate is about.
+fn kind(p: &Predicate) -> u8 {
+    match p {
+        Predicate::Occlusion { .. } => 0,
+        Predicate::Side { .. } => 1,
+        Predicate::Depth { .. } => 2,
+    }
 }
 
 /// PP's evidence for a frame: the regions of highest Φ.
@@ -100,7 +121,8 @@ fn depth_index(depth: Depth) -> usize {
 }
 
 /// The rules of a map's regions compiled for PP: each rule a bit mask over (pair, relation)
-/// atoms, so Φ is a popcount of the rule's mask and the frame's. Gives exactly what
+/// atoms, so Φ is a popcount of the rule's mask and the frame's (a frame sets at most one
+/// atom per pair and kind, so alternatives of one predicate count once). Gives exactly what
 /// [`perceptual_procedure`] gives over the same rules, an order of magnitude faster.
 #[derive(Debug, Clone, Default)]
 pub struct RuleSet {
@@ -110,10 +132,8 @@ pub struct RuleSet {
     pairs: usize,
     /// `rules × words` masks.
     masks: Vec<u64>,
-    /// Predicates per rule (Φ's denominator).
+    /// Predicates per rule, alternatives counted once (Φ's denominator).
     lengths: Vec<u32>,
-    /// Rules with a repeated predicate, scored the slow way (index, rule).
-    irregular: Vec<(usize, Vec<Predicate>)>,
 }
 
 impl RuleSet {
@@ -131,20 +151,19 @@ impl RuleSet {
             pairs,
             masks: vec![0; rules.len() * words],
             lengths: Vec::with_capacity(rules.len()),
-            irregular: Vec::new(),
         };
         for (i, rule) in rules.iter().enumerate() {
             let mask = &mut set.masks[i * words..(i + 1) * words];
-            let mut repeated = false;
+            let mut slots: Vec<(usize, u8)> = Vec::with_capacity(rule.len());
             for p in rule.iter() {
                 let a = atom(p);
-                repeated |= mask[a / 64] & (1 << (a % 64)) != 0;
                 mask[a / 64] |= 1 << (a % 64);
+                let slot = (p.pair(), kind(p));
+                if !slots.contains(&slot) {
+                    slots.push(slot);
+                }
             }
-            if repeated {
-                set.irregular.push((i, rule.to_vec()));
-            }
-            set.lengths.push(rule.len() as u32);
+            set.lengths.push(slots.len() as u32);
         }
         set
     }
@@ -201,19 +220,14 @@ impl RuleSet {
             regions: Vec::new(),
             phi: 0.0,
         };
-        let mut irregular = self.irregular.iter().peekable();
         for (i, (&len, mask)) in self
             .lengths
             .iter()
             .zip(self.masks.chunks_exact(self.words))
             .enumerate()
         {
-            let v = match irregular.peek() {
-                Some((k, rule)) if *k == i => {
-                    irregular.next();
-                    phi(rule, observation)
-                }
-                _ if len == 0 => 0.0,
+            let v = match len {
+                0 => 0.0,
                 _ => {
                     let hits: u32 = mask
                         .iter()

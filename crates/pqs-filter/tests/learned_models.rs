@@ -86,3 +86,21 @@ fn learned_filter_keeps_a_distribution_and_follows_the_evidence() {
     // The region itself or an alias with the same signature.
     assert_eq!(regions[f.best()].signature, regions[target].signature);
 }
+
+/// Regression: a map of more than `MAX_VISIBILITY_LANDMARKS` landmarks has no visibility
+/// model; its fitter made one empty row per region and the fitted models failed their own
+/// check ("visibility rows"), so `pqs experiment maps/warehouse_24.toml` stopped.
+#[test]
+fn models_fitted_on_a_map_of_many_landmarks_pass_their_own_check() {
+    let map = roc_core::synthetic::random_map_at_density(12, 30.0, 2);
+    let q = QualitativeMap::derive_with(
+        map,
+        roc_core::DeriveOptions {
+            relations: Some(roc_core::RelationModel::Observable),
+            ..Default::default()
+        },
+    )
+    .expect("derive");
+    let models = ModelFitter::new(&q).fit(FitOptions::default());
+    models.check(&q).expect("consistent");
+}

@@ -78,3 +78,54 @@ fn compiled_rules_of_a_derived_map_agree_on_every_signature() {
         }
     }
 }
+
+#[test]
+fn an_observable_rule_is_satisfied_by_any_of_its_alternatives() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../maps/room_6.toml");
+    let map =
+        roc_core::Map::from_toml(&std::fs::read_to_string(path).expect("room_6")).expect("valid");
+    let q = QualitativeMap::derive(map).expect("derive");
+    let (r, alt) = q
+        .mapped_regions()
+        .iter()
+        .enumerate()
+        .find_map(|(i, r)| {
+            r.rule
+                .iter()
+                .find(|p| p.relations.len() > 1)
+                .map(|p| (i, p))
+        })
+        .expect("a region with alternatives");
+    let region = &q.mapped_regions()[r];
+    let rules: Vec<Vec<Predicate>> = q.mapped_regions().iter().map(|r| r.predicates()).collect();
+    let set = RuleSet::new(rules.iter().map(Vec::as_slice));
+    let mut scores = Vec::new();
+    for rel in &alt.relations {
+        // Every pair of the rule as the region says, this pair as one alternative.
+        let mut obs = Observation {
+            pairs: vec![None; q.map().pairs().len()],
+            landmarks_seen: 2,
+            seen_mask: 0,
+        };
+        for p in &region.rule {
+            let seen = if p.pair == alt.pair {
+                *rel
+            } else {
+                p.relations[0]
+            };
+            obs.pairs[p.pair] = Some(PairObservation {
+                occlusion: Some(seen.occlusion),
+                side: Some(seen.side),
+                depth: Some(seen.depth),
+            });
+        }
+        let phi = pqs_filter::pp::phi(&rules[r], &obs);
+        scores.push(phi);
+        let e = set.evidence(&obs).expect("evidence");
+        assert_eq!(e.phi, phi);
+    }
+    // The core relation satisfies every predicate; an alternative satisfies the pair's
+    // predicates that it shares a slot with, so at least the occlusion one.
+    assert_eq!(scores[0], 1.0);
+    assert!(scores.iter().all(|&s| s > 0.0));
+}

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::render::{RenderOptions, map_svg};
-use roc_core::{DeriveOptions, Location, Map, QualitativeMap};
+use roc_core::{DeriveOptions, Location, Map, QualitativeMap, RelationModel};
 
 use crate::convert::json_to_py;
 use crate::errors::to_py;
@@ -54,12 +54,22 @@ impl PyRegion {
     }
 }
 
-fn derive(py: Python<'_>, map: Map, resolution: f64) -> PyResult<PyMap> {
+/// Derivation options from the keyword arguments; an unknown `relations` is a `ValueError`.
+pub(crate) fn derive_options(resolution: f64, relations: Option<&str>) -> PyResult<DeriveOptions> {
+    let relations = relations
+        .map(str::parse::<RelationModel>)
+        .transpose()
+        .map_err(PyValueError::new_err)?;
+    Ok(DeriveOptions {
+        resolution,
+        relations,
+        ..DeriveOptions::default()
+    })
+}
+
+fn derive(py: Python<'_>, map: Map, options: DeriveOptions) -> PyResult<PyMap> {
     let qmap = py
-        .detach(|| {
-            QualitativeMap::derive_with(map, DeriveOptions { resolution })
-                .context("cannot derive regions")
-        })
+        .detach(|| QualitativeMap::derive_with(map, options).context("cannot derive regions"))
         .map_err(to_py)?;
     Ok(PyMap {
         qmap: Arc::new(qmap),
@@ -68,24 +78,44 @@ fn derive(py: Python<'_>, map: Map, resolution: f64) -> PyResult<PyMap> {
 
 #[pymethods]
 impl PyMap {
-    /// Reads a map file (TOML) and derives its regions, sampling at `resolution` m.
+    /// Reads a map file (TOML) and derives its regions, sampling at `resolution` m, from
+    /// `relations` ("observable" or "full"; default: the map's `perception.relations`).
     #[staticmethod]
-    #[pyo3(signature = (path, resolution = 0.05))]
-    fn load(py: Python<'_>, path: PathBuf, resolution: f64) -> PyResult<PyMap> {
+    #[pyo3(signature = (path, resolution = 0.05, relations = None))]
+    fn load(
+        py: Python<'_>,
+        path: PathBuf,
+        resolution: f64,
+        relations: Option<&str>,
+    ) -> PyResult<PyMap> {
+        let options = derive_options(resolution, relations)?;
         let qmap = py
-            .detach(|| map_load::load_qualitative_map(&path, resolution))
+            .detach(|| map_load::load_qualitative_map(&path, options))
             .map_err(to_py)?;
         Ok(PyMap {
             qmap: Arc::new(qmap),
         })
     }
 
-    /// Parses a map text (TOML) and derives its regions, sampling at `resolution` m.
+    /// Parses a map text (TOML) and derives its regions, sampling at `resolution` m, from
+    /// `relations` ("observable" or "full"; default: the map's `perception.relations`).
     #[staticmethod]
-    #[pyo3(signature = (text, resolution = 0.05))]
-    fn from_toml(py: Python<'_>, text: &str, resolution: f64) -> PyResult<PyMap> {
+    #[pyo3(signature = (text, resolution = 0.05, relations = None))]
+    fn from_toml(
+        py: Python<'_>,
+        text: &str,
+        resolution: f64,
+        relations: Option<&str>,
+    ) -> PyResult<PyMap> {
+        let options = derive_options(resolution, relations)?;
         let map = Map::from_toml(text).map_err(|e| to_py(e.into()))?;
-        derive(py, map, resolution)
+        derive(py, map, options)
+    }
+
+    /// Which relations the regions were derived from: "observable" or "full".
+    #[getter]
+    fn relations(&self) -> &'static str {
+        self.qmap.relations().as_str()
     }
 
     /// The map's name.
@@ -110,7 +140,7 @@ impl PyMap {
     /// `height`), as `pqs map info --json` lists them.
     #[getter]
     fn landmarks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::info(&self.qmap)["landmarks"])
+        json_to_py(py, &map_json::info(&self.qmap, false)["landmarks"])
     }
 
     /// Each landmark's footprint vertices, counter-clockwise, as (k, 2) float64 arrays
@@ -200,7 +230,7 @@ impl PyMap {
 
     /// Everything `pqs map info --json` prints, as a dict.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::info(&self.qmap))
+        json_to_py(py, &map_json::info(&self.qmap, true))
     }
 
     /// The relations of every pair seen from `(x, y)`, as `pqs map observe --json` gives

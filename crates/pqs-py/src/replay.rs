@@ -11,7 +11,6 @@ use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, rep
 use pqs_cli::replay::{Replay, ReplayOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use roc_core::DeriveOptions;
 
 use crate::convert::json_to_py;
 use crate::errors::to_py;
@@ -92,7 +91,8 @@ fn index(r: Option<usize>) -> i64 {
 /// A damaged log raises `LogError` with the CLI's message; its `replay` attribute holds the
 /// results of the frames before the fault.
 #[pyfunction]
-#[pyo3(signature = (path, map = None, mode = "best", models = None, resolution = 0.05, progress = false))]
+#[allow(clippy::too_many_arguments)] // Python keyword arguments, as `pqs replay` flags
+#[pyo3(signature = (path, map = None, mode = "best", models = None, resolution = 0.05, progress = false, relations = None))]
 pub fn replay(
     py: Python<'_>,
     path: PathBuf,
@@ -101,7 +101,9 @@ pub fn replay(
     models: Option<PathBuf>,
     resolution: f64,
     progress: bool,
+    relations: Option<&str>,
 ) -> PyResult<PyReplay> {
+    let derive = crate::map::derive_options(resolution, relations)?;
     // A `Map` is used as derived; a path is read (and derived at `resolution`).
     let (map, qmap) = match map {
         None => (None, None),
@@ -128,7 +130,7 @@ pub fn replay(
                     map,
                     qmap,
                     modes: modes.clone(),
-                    derive: DeriveOptions { resolution },
+                    derive,
                     models,
                     ..ReplayOptions::default()
                 })

@@ -51,7 +51,7 @@ pub fn simulate<'py>(
         Err(_) => {
             let p: PathBuf = map.extract()?;
             let q = py
-                .detach(|| load_qualitative_map(&p, 0.05))
+                .detach(|| load_qualitative_map(&p, roc_core::DeriveOptions::default()))
                 .map_err(to_py)?;
             Arc::new(q)
         }

@@ -6,12 +6,17 @@ use std::collections::HashMap;
 
 use nalgebra::Point2;
 
+use crate::footprint::AngularImage;
 use crate::map::Map;
+use crate::observable::{decode_observable, encode_observable, footprint_boxes};
 use crate::qmap::{DeriveOptions, INSIDE, NO_REGION, Neighbour, QualitativeMap, Region};
 use crate::raster::{
     Grid, components, simplify_loop, squared_distance_transform, trace_boundaries,
 };
 use crate::relation::PairRelation;
+use crate::rule::{PairRule, rule_of_signature};
+use crate::spec::RelationModel;
+use crate::viewpoint::{View, observe};
 use crate::viewpoint::{images_from, relate};
 
 /// Why a map's regions could not be derived.
@@ -29,6 +34,16 @@ pub enum DeriveError {
         /// The largest grid accepted.
         max: usize,
     },
+    /// Observable relations, and no pair of landmarks is co-observable anywhere in the bounds.
+    #[error(
+        "camera.max_range: no pair of landmarks is ever co-observable (within {max_range} m and one {hfov_deg:.0}° field of view); raise camera.max_range or use relations = \"full\""
+    )]
+    NothingCoObservable {
+        /// The camera's range, m.
+        max_range: f64,
+        /// The horizontal field of view, degrees.
+        hfov_deg: f64,
+    },
 }
 
 const MAX_CELLS: usize = 64_000_000;
@@ -40,10 +55,16 @@ impl QualitativeMap {
     }
 
     /// Derives the regions of `map` at the given resolution.
-    pub fn derive_with(map: Map, options: DeriveOptions) -> Result<QualitativeMap, DeriveError> {
+    pub fn derive_with(
+        mut map: Map,
+        options: DeriveOptions,
+    ) -> Result<QualitativeMap, DeriveError> {
+        if let Some(r) = options.relations {
+            map.set_relations(r);
+        }
         let grid = make_grid(&map, options)?;
-        let signatures = sample_signatures(&map, &grid, block_size(&map, &grid));
-        Ok(build(map, options, grid, signatures))
+        let signatures = sample_signatures(&map, &grid, block_size(&map, &grid), options.threads);
+        build(map, options, grid, signatures)
     }
 }
 
@@ -70,16 +91,17 @@ fn make_grid(map: &Map, options: DeriveOptions) -> Result<Grid, DeriveError> {
     })
 }
 
-/// Per cell: a signature id, or `INSIDE - k` inside landmark `k`; plus the signature table.
-struct Sampled {
-    cells: Vec<u32>,
-    table: Vec<Vec<u8>>,
+/// Per cell: a signature id, or `INSIDE - k` inside landmark `k`; plus the signature table
+/// (full: one relation code per pair; observable: [`encode_observable`]'s bytes).
+pub(crate) struct Sampled {
+    pub(crate) cells: Vec<u32>,
+    pub(crate) table: Vec<Vec<u8>>,
 }
 
-fn sample_signatures(map: &Map, grid: &Grid, block: usize) -> Sampled {
+fn sample_signatures(map: &Map, grid: &Grid, block: usize, threads: usize) -> Sampled {
     let block_rows = grid.ny.div_ceil(block);
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if threads == 0 { cores } else { threads }
         .min(block_rows)
         .max(1);
     let per = block_rows.div_ceil(threads);
@@ -129,6 +151,50 @@ fn block_size(map: &Map, grid: &Grid) -> usize {
     ((2.0 * map.robot_radius / h).floor() as usize + 1).clamp(1, 8)
 }
 
+/// Writes the signature of `p` (as the map's relation model says) into `sig`;
+/// `Err(k)` inside landmark `k`.
+struct Signer<'m> {
+    map: &'m Map,
+    boxes: Vec<(Point2<f64>, Point2<f64>)>,
+    images: Vec<AngularImage>,
+    near: Vec<(usize, AngularImage)>,
+}
+
+impl<'m> Signer<'m> {
+    fn new(map: &'m Map) -> Self {
+        Signer {
+            map,
+            boxes: footprint_boxes(map),
+            images: Vec::with_capacity(map.landmarks().len()),
+            near: Vec::new(),
+        }
+    }
+
+    fn sign(&mut self, p: Point2<f64>, sig: &mut Vec<u8>) -> Result<(), usize> {
+        let map = self.map;
+        match map.relations {
+            RelationModel::Observable => {
+                encode_observable(map, &self.boxes, p, &mut self.near, sig)
+            }
+            RelationModel::Full => {
+                images_from(map, p, &mut self.images)?;
+                let lm = map.landmarks();
+                sig.clear();
+                sig.extend(map.pairs().iter().map(|&(a, b)| {
+                    relate(
+                        p,
+                        (&lm[a].footprint, &self.images[a]),
+                        (&lm[b].footprint, &self.images[b]),
+                        map.tolerances,
+                    )
+                    .code()
+                }));
+                Ok(())
+            }
+        }
+    }
+}
+
 /// Signature ids of the cells of `rows` (which start at a block boundary), block by block:
 /// a block whose perimeter cells share one signature and which is clear of every footprint
 /// takes that signature inside without sampling it.
@@ -140,39 +206,15 @@ fn sample_rows(
 ) -> (Vec<u32>, Vec<Vec<u8>>) {
     const UNSET: u32 = u32::MAX - 1 - u16::MAX as u32;
     let lm = map.landmarks();
-    let boxes: Vec<(Point2<f64>, Point2<f64>)> = lm
-        .iter()
-        .map(|l| {
-            let v = l.footprint.vertices();
-            let lo = v
-                .iter()
-                .fold(Point2::new(f64::INFINITY, f64::INFINITY), |a, p| a.inf(p));
-            let hi = v
-                .iter()
-                .fold(Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |a, p| {
-                    a.sup(p)
-                });
-            (lo, hi)
-        })
-        .collect();
+    let mut signer = Signer::new(map);
+    let boxes = signer.boxes.clone();
     let mut index: HashMap<Vec<u8>, u32> = HashMap::new();
     let mut table: Vec<Vec<u8>> = Vec::new();
-    let mut images = Vec::with_capacity(lm.len());
-    let mut sig = vec![0u8; map.pairs().len()];
+    let mut sig = Vec::with_capacity(map.pairs().len());
     let mut last: Option<(Vec<u8>, u32)> = None;
     let mut sample = |i: usize, j: usize| -> u32 {
-        let p = grid.center(i, j);
-        if let Err(k) = images_from(map, p, &mut images) {
+        if let Err(k) = signer.sign(grid.center(i, j), &mut sig) {
             return INSIDE - k as u32;
-        }
-        for (s, &(a, b)) in sig.iter_mut().zip(map.pairs()) {
-            *s = relate(
-                p,
-                (&lm[a].footprint, &images[a]),
-                (&lm[b].footprint, &images[b]),
-                map.tolerances,
-            )
-            .code();
         }
         // Neighbouring cells mostly share a signature: try the last one before hashing.
         match &last {
@@ -236,36 +278,50 @@ fn sample_rows(
     (cells, table)
 }
 
-fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> QualitativeMap {
-    let n_lm = map.landmarks().len() as u32;
-    let inside_min = INSIDE - n_lm;
-    let is_inside = |c: u32| c > inside_min;
-    let (comp, count) = components(&grid, &sampled.cells, is_inside);
-    let ncell = grid.nx * grid.ny;
+/// Per component: cell count, sum of cell centres, and the signature of one of its cells.
+struct ComponentStats {
+    n_cells: Vec<usize>,
+    sum: Vec<(f64, f64)>,
+    sig_of: Vec<u32>,
+}
 
-    // Per component: cells, sums, signature.
-    let mut n_cells = vec![0usize; count];
-    let mut sum = vec![(0.0f64, 0.0f64); count];
-    let mut sig_of = vec![0u32; count];
-    for j in 0..grid.ny {
-        for i in 0..grid.nx {
-            let c = grid.index(i, j);
-            let k = comp[c];
-            if k == u32::MAX {
-                continue;
+impl ComponentStats {
+    fn of(grid: &Grid, comp: &[u32], count: usize, cells: &[u32]) -> Self {
+        let mut st = ComponentStats {
+            n_cells: vec![0; count],
+            sum: vec![(0.0, 0.0); count],
+            sig_of: vec![0; count],
+        };
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let c = grid.index(i, j);
+                let k = comp[c];
+                if k == u32::MAX {
+                    continue;
+                }
+                let p = grid.center(i, j);
+                st.n_cells[k as usize] += 1;
+                st.sum[k as usize].0 += p.x;
+                st.sum[k as usize].1 += p.y;
+                st.sig_of[k as usize] = cells[c];
             }
-            let p = grid.center(i, j);
-            n_cells[k as usize] += 1;
-            sum[k as usize].0 += p.x;
-            sum[k as usize].1 += p.y;
-            sig_of[k as usize] = sampled.cells[c];
         }
+        st
     }
 
-    // Largest inscribed disc: distance to the nearest cell of another label or the grid edge.
+    fn centroid(&self, k: usize) -> Point2<f64> {
+        let n = self.n_cells[k] as f64;
+        Point2::new(self.sum[k].0 / n, self.sum[k].1 / n)
+    }
+}
+
+/// Per component, the largest inscribed disc: its radius (to within a cell) and centre cell.
+/// The distance runs to the nearest cell of another label or the grid edge.
+fn inscribed_discs(grid: &Grid, comp: &[u32], count: usize, cells: &[u32]) -> Vec<(f64, usize)> {
+    let ncell = grid.nx * grid.ny;
     let label_of = |c: usize| {
         if comp[c] == u32::MAX {
-            sampled.cells[c]
+            cells[c]
         } else {
             comp[c]
         }
@@ -283,7 +339,7 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
                 || label_of(c + grid.nx) != l;
         }
     }
-    let edt = squared_distance_transform(&grid, &boundary);
+    let edt = squared_distance_transform(grid, &boundary);
     let h = grid.hx.max(grid.hy);
     let mut inscribed = vec![(0.0f64, 0usize); count];
     for c in 0..ncell {
@@ -294,6 +350,212 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
                 inscribed[k as usize] = (r, c);
             }
         }
+    }
+    inscribed
+}
+
+/// Components after slivers are absorbed: new labels, and per new component its core (the
+/// signature of its largest original component that could hold the robot) and every
+/// signature it now holds.
+struct Absorbed {
+    comp: Vec<u32>,
+    count: usize,
+    core_sig: Vec<u32>,
+    variants: Vec<Vec<u32>>,
+}
+
+/// Absorbs every component that cannot hold the robot disc into the neighbour it shares
+/// the longest boundary with (DESIGN.md, "Observable regions"), in rounds: in each, every
+/// sliver whose chosen neighbour has not changed this round joins it, smallest first; then
+/// the disc test runs again on the merged components, since slivers merged together may now
+/// hold the robot (testing only "was one part mapped" would let slivers snowball into one
+/// region covering the map). Ends when no sliver has a neighbour left.
+fn absorb_slivers(
+    grid: &Grid,
+    comp: &[u32],
+    stats: &ComponentStats,
+    cells: &[u32],
+    robot_radius: f64,
+) -> Absorbed {
+    use std::cmp::Reverse;
+    const MAX_ROUNDS: usize = 200;
+    let count = stats.n_cells.len();
+    let mut adjacency: Vec<HashMap<u32, f64>> = vec![HashMap::new(); count];
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let c = grid.index(i, j);
+            let a = comp[c];
+            if a == u32::MAX {
+                continue;
+            }
+            for (n, len) in [
+                (i + 1 < grid.nx).then(|| (c + 1, grid.hy)),
+                (j + 1 < grid.ny).then(|| (c + grid.nx, grid.hx)),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let b = comp[n];
+                if b != u32::MAX && b != a {
+                    *adjacency[a as usize].entry(b).or_default() += len;
+                    *adjacency[b as usize].entry(a).or_default() += len;
+                }
+            }
+        }
+    }
+    let mut parent: Vec<u32> = (0..count as u32).collect();
+    let mut area: Vec<usize> = stats.n_cells.clone();
+    // The original component whose signature names the merged one: the largest that held
+    // the robot on its own, else the largest.
+    let mut core: Vec<u32> = (0..count as u32).collect();
+    let first = inscribed_discs(grid, comp, count, cells);
+    let alone: Vec<bool> = first.iter().map(|(r, _)| *r >= robot_radius).collect();
+    let core_key = |k: u32| (alone[k as usize], stats.n_cells[k as usize], Reverse(k));
+    let mut holds = alone.clone();
+    let mut labels: Vec<u32> = comp.to_vec();
+    for round in 0..MAX_ROUNDS {
+        let mut slivers: Vec<u32> = (0..count as u32)
+            .filter(|&k| parent[k as usize] == k && !holds[k as usize])
+            .filter(|&k| !adjacency[k as usize].is_empty())
+            .collect();
+        if slivers.is_empty() {
+            break;
+        }
+        slivers.sort_by_key(|&k| (area[k as usize], k));
+        let last_round = round + 1 == MAX_ROUNDS;
+        let mut changed = vec![false; count];
+        for k in slivers {
+            let ku = k as usize;
+            if changed[ku] || parent[ku] != k {
+                continue;
+            }
+            // Longest shared boundary; ties to the larger, then the lower-numbered neighbour.
+            let Some(t) = adjacency[ku]
+                .iter()
+                .max_by(|(ta, la), (tb, lb)| {
+                    la.total_cmp(lb)
+                        .then(area[**ta as usize].cmp(&area[**tb as usize]))
+                        .then(tb.cmp(ta))
+                })
+                .map(|(&t, _)| t)
+            else {
+                continue;
+            };
+            let tu = t as usize;
+            // A sliver whose neighbour changed this round waits for the disc test.
+            if changed[tu] && !holds[tu] && !last_round {
+                continue;
+            }
+            parent[ku] = t;
+            area[tu] += area[ku];
+            if core_key(core[ku]) > core_key(core[tu]) {
+                core[tu] = core[ku];
+            }
+            let moved = std::mem::take(&mut adjacency[ku]);
+            adjacency[tu].remove(&k);
+            for (n, len) in moved {
+                if n == t {
+                    continue;
+                }
+                let nu = n as usize;
+                adjacency[nu].remove(&k);
+                *adjacency[nu].entry(t).or_default() += len;
+                *adjacency[tu].entry(n).or_default() += len;
+            }
+            changed[tu] = true;
+        }
+        // The disc test on the merged components (holding is kept: merging only grows).
+        for l in labels.iter_mut() {
+            if *l != u32::MAX {
+                let mut k = *l;
+                while parent[k as usize] != k {
+                    k = parent[k as usize];
+                }
+                *l = k;
+            }
+        }
+        let discs = inscribed_discs(grid, &labels, count, cells);
+        for k in 0..count {
+            if parent[k] == k as u32 && changed[k] && !holds[k] {
+                holds[k] = discs[k].0 >= robot_radius;
+            }
+        }
+    }
+    let find = |mut k: u32| {
+        while parent[k as usize] != k {
+            k = parent[k as usize];
+        }
+        k
+    };
+    let mut new_index = vec![u32::MAX; count];
+    let mut count_new = 0usize;
+    let mut core_sig = Vec::new();
+    for k in 0..count as u32 {
+        if find(k) == k {
+            new_index[k as usize] = count_new as u32;
+            core_sig.push(stats.sig_of[core[k as usize] as usize]);
+            count_new += 1;
+        }
+    }
+    let mut variants: Vec<Vec<u32>> = vec![Vec::new(); count_new];
+    let root_of: Vec<u32> = (0..count as u32)
+        .map(|k| new_index[find(k) as usize])
+        .collect();
+    for k in 0..count {
+        variants[root_of[k] as usize].push(stats.sig_of[k]);
+    }
+    for v in &mut variants {
+        v.sort_unstable();
+        v.dedup();
+    }
+    let comp = comp
+        .iter()
+        .map(|&k| {
+            if k == u32::MAX {
+                k
+            } else {
+                root_of[k as usize]
+            }
+        })
+        .collect();
+    Absorbed {
+        comp,
+        count: count_new,
+        core_sig,
+        variants,
+    }
+}
+
+fn build(
+    map: Map,
+    options: DeriveOptions,
+    grid: Grid,
+    sampled: Sampled,
+) -> Result<QualitativeMap, DeriveError> {
+    let n_lm = map.landmarks().len() as u32;
+    let inside_min = INSIDE - n_lm;
+    let is_inside = |c: u32| c > inside_min;
+    let observable = map.relations == RelationModel::Observable;
+    if observable && sampled.table.iter().all(|s| s.len() <= 1) {
+        return Err(DeriveError::NothingCoObservable {
+            max_range: map.camera.max_range,
+            hfov_deg: map.camera.hfov.to_degrees(),
+        });
+    }
+    let (mut comp, mut count) = components(&grid, &sampled.cells, is_inside);
+    let ncell = grid.nx * grid.ny;
+    let mut stats = ComponentStats::of(&grid, &comp, count, &sampled.cells);
+    let mut inscribed = inscribed_discs(&grid, &comp, count, &sampled.cells);
+    let mut variants: Vec<Vec<u32>> = stats.sig_of.iter().map(|&s| vec![s]).collect();
+    let mut core_sig = stats.sig_of.clone();
+    if observable {
+        let merged = absorb_slivers(&grid, &comp, &stats, &sampled.cells, map.robot_radius);
+        comp = merged.comp;
+        count = merged.count;
+        stats = ComponentStats::of(&grid, &comp, count, &sampled.cells);
+        inscribed = inscribed_discs(&grid, &comp, count, &sampled.cells);
+        variants = merged.variants;
+        core_sig = merged.core_sig;
     }
     let mapped_comp: Vec<bool> = inscribed
         .iter()
@@ -309,11 +571,9 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
         });
         Point2::from(s / lm.len() as f64)
     };
-    let centroid =
-        |k: usize| Point2::new(sum[k].0 / n_cells[k] as f64, sum[k].1 / n_cells[k] as f64);
     let mut order: Vec<usize> = (0..count).collect();
     let key = |k: usize| {
-        let d = centroid(k) - centre;
+        let d = stats.centroid(k) - centre;
         let a = d.y.atan2(d.x).rem_euclid(std::f64::consts::TAU);
         (!mapped_comp[k], a, d.norm())
     };
@@ -340,9 +600,188 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
             }
         })
         .collect();
+    let mut neighbours = neighbours_of(&grid, &cells, count, mapped, inside_min);
 
-    // Direct adjacency, and adjacency once negligible cells are shared out to the nearest
-    // mapped region (so regions meeting through slivers are neighbours too).
+    // Boundaries, in region order.
+    let is_region = |l: u32| l <= inside_min;
+    let region_cells: Vec<u32> = cells
+        .iter()
+        .map(|&l| if is_region(l) { l } else { u32::MAX })
+        .collect();
+    let loops = trace_boundaries(&grid, &region_cells, count);
+    let h = grid.hx.max(grid.hy);
+
+    let mut regions: Vec<Region> = order
+        .iter()
+        .zip(loops)
+        .enumerate()
+        .map(|(r, (&k, lps))| {
+            let (radius, cell) = inscribed[k];
+            let label_point = grid.center(cell % grid.nx, cell / grid.nx);
+            let loops = lps
+                .into_iter()
+                .map(|lp| {
+                    let pts: Vec<Point2<f64>> =
+                        lp.iter().map(|&(i, j)| grid.corner(i, j)).collect();
+                    simplify_loop(&pts, 0.75 * h)
+                })
+                .collect();
+            let (signature, rule) = if observable {
+                observable_rule(&map, &sampled.table, core_sig[k], &variants[k], label_point)
+            } else {
+                let s = full_signature(&sampled.table[core_sig[k] as usize]);
+                let rule = rule_of_signature(&s);
+                (s, rule)
+            };
+            Region {
+                id: if r < mapped {
+                    format!("R{}", r + 1)
+                } else {
+                    format!("N{}", r + 1 - mapped)
+                },
+                mapped: r < mapped,
+                signature,
+                rule,
+                area: stats.n_cells[k] as f64 * grid.hx * grid.hy,
+                centroid: stats.centroid(k),
+                label_point,
+                inscribed_radius: radius,
+                loops,
+                neighbours: std::mem::take(&mut neighbours[r]),
+                aliases: Vec::new(),
+            }
+        })
+        .collect();
+    set_aliases(&mut regions, mapped, observable);
+    let region_variants: Vec<Vec<u32>> = order.iter().map(|&k| variants[k].clone()).collect();
+    let home = nearest_mapped_cells(&grid, &cells, mapped, map.landmarks().len());
+    let table_index = if observable {
+        sampled
+            .table
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.clone(), i as u32))
+            .collect()
+    } else {
+        HashMap::new()
+    };
+    Ok(QualitativeMap {
+        map,
+        options,
+        grid,
+        cells,
+        home,
+        regions,
+        mapped,
+        table: if observable {
+            sampled.table
+        } else {
+            Vec::new()
+        },
+        table_index,
+        variants: if observable {
+            region_variants
+        } else {
+            Vec::new()
+        },
+    })
+}
+
+/// The relations of a full signature's codes.
+fn full_signature(codes: &[u8]) -> Vec<PairRelation> {
+    codes
+        .iter()
+        .map(|&b| PairRelation::from_code(b).expect("codes come from PairRelation::code"))
+        .collect()
+}
+
+/// An observable region's signature and rule. The rule lists the pairs co-observable in the
+/// region's core, each with the relations it has anywhere in the region (absorbed slivers
+/// add alternatives). The signature holds, per pair, the core's relation where co-observable
+/// and the relation at the label point elsewhere (what a pair seen against the map's
+/// expectation most likely shows; soft evidence uses it).
+fn observable_rule(
+    map: &Map,
+    table: &[Vec<u8>],
+    core: u32,
+    variants: &[u32],
+    label_point: Point2<f64>,
+) -> (Vec<PairRelation>, Vec<PairRule>) {
+    let mut signature = match observe(map, label_point) {
+        View::Relations(r) => r,
+        View::Inside(_) => unreachable!("label points lie in free cells"),
+    };
+    let mut rule: Vec<PairRule> = decode_observable(&table[core as usize])
+        .map(|(pair, rel)| {
+            signature[pair] = rel;
+            PairRule {
+                pair,
+                relations: vec![rel],
+            }
+        })
+        .collect();
+    for &v in variants {
+        if v == core {
+            continue;
+        }
+        for (pair, rel) in decode_observable(&table[v as usize]) {
+            if let Ok(at) = rule.binary_search_by_key(&pair, |r| r.pair) {
+                let rels = &mut rule[at].relations;
+                if !rels.contains(&rel) {
+                    rels.push(rel);
+                }
+            }
+        }
+    }
+    for r in &mut rule {
+        r.relations[1..].sort_unstable();
+    }
+    (signature, rule)
+}
+
+/// Other mapped regions with the same signature (full) or rule (observable).
+fn set_aliases(regions: &mut [Region], mapped: usize, observable: bool) {
+    let key = |r: &Region| -> Vec<u8> {
+        if observable {
+            r.rule
+                .iter()
+                .flat_map(|p| {
+                    let k = p.pair as u32;
+                    [k as u8, (k >> 8) as u8, (k >> 16) as u8]
+                        .into_iter()
+                        .chain(p.relations.iter().map(|rel| rel.code()))
+                        .chain([u8::MAX])
+                })
+                .collect()
+        } else {
+            r.signature.iter().map(|s| s.code()).collect()
+        }
+    };
+    let keys: Vec<Vec<u8>> = regions[..mapped].iter().map(key).collect();
+    let mut by_key: HashMap<&[u8], Vec<usize>> = HashMap::new();
+    for (r, k) in keys.iter().enumerate() {
+        by_key.entry(k.as_slice()).or_default().push(r);
+    }
+    for (r, k) in keys.iter().enumerate() {
+        regions[r].aliases = by_key[k.as_slice()]
+            .iter()
+            .copied()
+            .filter(|&o| o != r)
+            .collect();
+    }
+}
+
+/// Neighbours of every region: direct adjacency, and adjacency once negligible cells are
+/// shared out to the nearest mapped region (so regions meeting through slivers are
+/// neighbours too). Lengths in m.
+fn neighbours_of(
+    grid: &Grid,
+    cells: &[u32],
+    count: usize,
+    mapped: usize,
+    inside_min: u32,
+) -> Vec<Vec<Neighbour>> {
+    let ncell = cells.len();
     let is_region = |l: u32| l <= inside_min;
     let mut expanded: Vec<u32> = cells
         .iter()
@@ -434,84 +873,7 @@ fn build(map: Map, options: DeriveOptions, grid: Grid, sampled: Sampled) -> Qual
     for list in &mut neighbours {
         list.sort_by_key(|n| n.region);
     }
-
-    // Boundaries, in region order.
-    let region_cells: Vec<u32> = cells
-        .iter()
-        .map(|&l| if is_region(l) { l } else { u32::MAX })
-        .collect();
-    let loops = trace_boundaries(&grid, &region_cells, count);
-
-    let signatures: Vec<Vec<PairRelation>> = sampled
-        .table
-        .iter()
-        .map(|s| {
-            s.iter()
-                .map(|&b| PairRelation::from_code(b).expect("codes come from PairRelation::code"))
-                .collect()
-        })
-        .collect();
-    let mut regions: Vec<Region> = order
-        .iter()
-        .zip(loops)
-        .enumerate()
-        .map(|(r, (&k, lps))| {
-            let (radius, cell) = inscribed[k];
-            let loops = lps
-                .into_iter()
-                .map(|lp| {
-                    let pts: Vec<Point2<f64>> =
-                        lp.iter().map(|&(i, j)| grid.corner(i, j)).collect();
-                    simplify_loop(&pts, 0.75 * h)
-                })
-                .collect();
-            Region {
-                id: if r < mapped {
-                    format!("R{}", r + 1)
-                } else {
-                    format!("N{}", r + 1 - mapped)
-                },
-                mapped: r < mapped,
-                signature: signatures[sig_of[k] as usize].clone(),
-                area: n_cells[k] as f64 * grid.hx * grid.hy,
-                centroid: centroid(k),
-                label_point: grid.center(cell % grid.nx, cell / grid.nx),
-                inscribed_radius: radius,
-                loops,
-                neighbours: std::mem::take(&mut neighbours[r]),
-                aliases: Vec::new(),
-            }
-        })
-        .collect();
-    let mut by_sig: HashMap<&[PairRelation], Vec<usize>> = HashMap::new();
-    for (r, region) in regions[..mapped].iter().enumerate() {
-        by_sig
-            .entry(region.signature.as_slice())
-            .or_default()
-            .push(r);
-    }
-    let alias_lists: Vec<Vec<usize>> = (0..mapped)
-        .map(|r| {
-            by_sig[regions[r].signature.as_slice()]
-                .iter()
-                .copied()
-                .filter(|&o| o != r)
-                .collect()
-        })
-        .collect();
-    for (r, a) in alias_lists.into_iter().enumerate() {
-        regions[r].aliases = a;
-    }
-    let home = nearest_mapped_cells(&grid, &cells, mapped, map.landmarks().len());
-    QualitativeMap {
-        map,
-        options,
-        grid,
-        cells,
-        home,
-        regions,
-        mapped,
-    }
+    neighbours
 }
 
 /// For every cell, the mapped region a breadth-first search from all mapped cells reaches

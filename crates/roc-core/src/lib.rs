@@ -43,6 +43,21 @@
 //!
 //! Derivation costs O(cells × pairs); see the `derive` benchmark.
 //!
+//! ## Observable regions
+//!
+//! With [`RelationModel::Observable`] (`perception.relations = "observable"`) a pair's
+//! relations enter a point's signature only where the pair is co-observable
+//! ([`observable::co_observable`]: both centroids within `camera.max_range`, the union of the
+//! images within one `camera.hfov_deg`); a flag says whether any landmark is in range, so
+//! "nothing in range" is a region of its own. Only landmarks within range are imaged at a
+//! cell, so a cell costs O(n + k²) for k landmarks in range. Components that cannot hold
+//! the robot disc are absorbed, in rounds, into the neighbour they share the longest
+//! boundary with, and the disc test runs again on what they merged into; their relations
+//! become alternatives of the absorbing region's rule ([`PairRule`]). Every free cell ends in
+//! a mapped region. The default range, 8 m, is the smallest at which every shipped map keeps
+//! at least three mapped regions per landmark (the survey example
+//! `observable_survey` prints the table behind that choice).
+//!
 //! ## Frames and units
 //! World frame x east, y north; metres and radians in the API, degrees only in map files.
 
@@ -54,10 +69,12 @@ pub mod footprint;
 pub mod lines_of_sight;
 pub mod map;
 pub mod neighbourhood;
+pub mod observable;
 pub mod qmap;
 pub mod raster;
 pub mod relation;
 pub mod render;
+pub mod rule;
 pub mod spec;
 pub mod synthetic;
 pub mod viewpoint;
@@ -67,10 +84,13 @@ pub use error::MapError;
 pub use footprint::{AngularImage, Footprint};
 pub use lines_of_sight::{LineKind, LineOfSight, lines_of_sight};
 pub use map::{Bounds, Camera, Landmark, Map, Tolerances};
-pub use qmap::{DeriveOptions, Location, Neighbour, QualitativeMap, Region};
+pub use observable::{ObservableView, co_observable, observe_observable};
+pub use qmap::{Coverage, DeriveOptions, Location, Neighbour, QualitativeMap, Region};
 pub use relation::{
     Depth, Member, Occlusion, PairRelation, Predicate, Rcc8, RocName, Side, rule_of,
 };
+pub use rule::{PairRule, predicates_of};
+pub use spec::RelationModel;
 pub use viewpoint::{View, observe};
 
 /// The paper's experiment map (three boxes), compiled into the crate.

@@ -5,7 +5,7 @@ use parry2d_f64::math::Pose;
 
 use crate::error::MapError;
 use crate::footprint::Footprint;
-use crate::spec::{CameraSpec, LandmarkSpec, MapSpec};
+use crate::spec::{CameraSpec, LandmarkSpec, MapSpec, RelationModel};
 
 /// Tolerances of the qualitative relations (radians and metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +68,8 @@ pub struct Camera {
     pub yaw: f64,
     /// Height of the optical centre above the floor, m.
     pub mount_height: f64,
+    /// Sensor range, m: landmarks whose footprint centroid is farther are not seen.
+    pub max_range: f64,
 }
 
 impl Default for Camera {
@@ -85,6 +87,7 @@ impl Camera {
             height: s.height,
             yaw: s.yaw_deg.to_radians(),
             mount_height: s.mount_height,
+            max_range: s.max_range,
         }
     }
 }
@@ -117,6 +120,8 @@ pub struct Map {
     pub tolerances: Tolerances,
     /// Area covered.
     pub bounds: Bounds,
+    /// Which signature regions are derived from (`perception.relations`; a flag may override).
+    pub relations: RelationModel,
     landmarks: Vec<Landmark>,
     pairs: Vec<(usize, usize)>,
     source: String,
@@ -132,6 +137,27 @@ impl Map {
     /// The text the map was parsed from (to store it beside logs and outputs).
     pub fn source(&self) -> &str {
         &self.source
+    }
+
+    /// Sets the relation model, and states it in [`Map::source`] (as
+    /// `perception.relations`) when that differs from what the text says, so a map attached
+    /// to a log derives the same regions again.
+    pub fn set_relations(&mut self, relations: RelationModel) {
+        if relations == self.relations {
+            return;
+        }
+        self.relations = relations;
+        if let Ok(mut table) = self.source.parse::<toml::Table>() {
+            let perception = table
+                .entry("perception")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let Some(p) = perception.as_table_mut() {
+                p.insert("relations".into(), relations.as_str().into());
+            }
+            if let Ok(text) = toml::to_string(&table) {
+                self.source = text;
+            }
+        }
     }
 
     /// Landmarks in map order.
@@ -201,6 +227,7 @@ impl Map {
             ));
         }
         non_negative("camera.mount_height", c.mount_height)?;
+        positive("camera.max_range", c.max_range)?;
         let tolerances = Tolerances {
             angular: non_negative(
                 "perception.angular_tolerance_deg",
@@ -306,6 +333,7 @@ impl Map {
             camera: Camera::from_spec(c),
             tolerances,
             bounds,
+            relations: spec.perception.relations,
             landmarks,
             pairs,
             source: text.to_owned(),

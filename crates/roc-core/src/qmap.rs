@@ -4,7 +4,12 @@ use nalgebra::Point2;
 
 use crate::map::Map;
 use crate::raster::Grid;
-use crate::relation::{PairRelation, Predicate, rule_of};
+use std::collections::HashMap;
+
+use crate::observable::{SOMETHING_IN_RANGE, encode_observable, footprint_boxes};
+use crate::relation::{PairRelation, Predicate};
+use crate::rule::{PairRule, predicates_of};
+use crate::spec::RelationModel;
 use crate::viewpoint::{View, observe};
 
 /// Options of region derivation.
@@ -13,11 +18,19 @@ pub struct DeriveOptions {
     /// Side of a sampling cell, m. Areas, centroids and boundaries are exact to about this
     /// length (see the crate docs for the error bounds).
     pub resolution: f64,
+    /// Overrides the map's relation model (`perception.relations`) when set.
+    pub relations: Option<RelationModel>,
+    /// Threads sampling the grid; 0 = one per core.
+    pub threads: usize,
 }
 
 impl Default for DeriveOptions {
     fn default() -> Self {
-        DeriveOptions { resolution: 0.05 }
+        DeriveOptions {
+            resolution: 0.05,
+            relations: None,
+            threads: 0,
+        }
     }
 }
 
@@ -40,8 +53,13 @@ pub struct Region {
     pub id: String,
     /// True when the region can hold the robot's disc.
     pub mapped: bool,
-    /// One relation per pair of [`Map::pairs`].
+    /// One relation per pair of [`Map::pairs`]. With observable relations: the region's
+    /// own relation for the pairs of its rule, the relation at its label point for the
+    /// others (not co-observable there).
     pub signature: Vec<PairRelation>,
+    /// What PP checks: the pairs co-observable in the region (every pair with full
+    /// relations), each with its allowed relations.
+    pub rule: Vec<PairRule>,
     /// Area, m².
     pub area: f64,
     /// Area centroid (may lie outside a non-convex region), m.
@@ -55,7 +73,8 @@ pub struct Region {
     /// Neighbours, by index. For mapped regions: mapped neighbours, direct or through
     /// negligible regions. For negligible ones: every region they touch.
     pub neighbours: Vec<Neighbour>,
-    /// Other mapped regions with the same signature (perceptual aliasing).
+    /// Other mapped regions with the same signature (full) or rule (observable): perceptual
+    /// aliasing.
     pub aliases: Vec<usize>,
 }
 
@@ -68,20 +87,36 @@ impl Region {
             .map_or(&[], |v| v.as_slice())
     }
 
-    /// The rule's predicates (see [`rule_of`]): what PP checks.
+    /// The rule's predicates (see [`predicates_of`]): what PP checks. With full relations
+    /// this is [`crate::rule_of`] of the signature.
     pub fn predicates(&self) -> Vec<Predicate> {
-        rule_of(&self.signature)
+        predicates_of(&self.rule)
     }
 
-    /// The rule's predicates as text, pairs in map order.
+    /// The rule's predicates as text, pairs in map order; alternatives as `(A ∨ B)`.
     pub fn rule(&self, map: &Map) -> Vec<String> {
-        self.predicates()
-            .iter()
-            .map(|p| {
-                let (i, j) = map.pairs()[p.pair()];
-                p.text(&map.landmarks()[i].id, &map.landmarks()[j].id)
-            })
-            .collect()
+        let predicates = self.predicates();
+        let mut out: Vec<String> = Vec::with_capacity(predicates.len());
+        let mut group: Vec<String> = Vec::new();
+        let flush = |group: &mut Vec<String>, out: &mut Vec<String>| match group.len() {
+            0 => {}
+            1 => out.push(group.remove(0)),
+            _ => {
+                out.push(format!("({})", group.join(" \u{2228} ")));
+                group.clear();
+            }
+        };
+        for (k, p) in predicates.iter().enumerate() {
+            let (i, j) = map.pairs()[p.pair()];
+            group.push(p.text(&map.landmarks()[i].id, &map.landmarks()[j].id));
+            let same_slot = predicates
+                .get(k + 1)
+                .is_some_and(|q| q.pair() == p.pair() && same_kind(p, q));
+            if !same_slot {
+                flush(&mut group, &mut out);
+            }
+        }
+        out
     }
 
     /// The rule as the paper writes it: `located(R1) ← A ∧ B ∧ …`.
@@ -92,6 +127,10 @@ impl Region {
             self.rule(map).join(" \u{2227} ")
         )
     }
+}
+
+fn same_kind(a: &Predicate, b: &Predicate) -> bool {
+    std::mem::discriminant(a) == std::mem::discriminant(b)
 }
 
 /// A signature as relation text, pairs in map order.
@@ -130,6 +169,34 @@ pub struct QualitativeMap {
     pub(crate) home: Vec<u32>,
     pub(crate) regions: Vec<Region>,
     pub(crate) mapped: usize,
+    /// Observable relations: the encoded signatures sampled, and their ids.
+    pub(crate) table: Vec<Vec<u8>>,
+    pub(crate) table_index: HashMap<Vec<u8>, u32>,
+    /// Observable relations: per region, the ids of the signatures it holds.
+    pub(crate) variants: Vec<Vec<u32>>,
+}
+
+/// How much of the free space the mapped regions cover.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coverage {
+    /// Free area inside the bounds (outside every footprint), m².
+    pub free_area: f64,
+    /// Of it, inside mapped regions, m².
+    pub mapped_area: f64,
+    /// Free area where no landmark is within `camera.max_range` (observable relations;
+    /// 0 with full relations), m².
+    pub out_of_range_area: f64,
+}
+
+impl Coverage {
+    /// Share of the free area that is mapped, in `[0, 1]`.
+    pub fn mapped_share(&self) -> f64 {
+        if self.free_area > 0.0 {
+            self.mapped_area / self.free_area
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Cell label of cells inside landmark 0; landmark `k` is `INSIDE - k`.
@@ -164,13 +231,59 @@ impl QualitativeMap {
         self.regions.iter().position(|r| r.id == id)
     }
 
+    /// Which relations the regions were derived from.
+    pub fn relations(&self) -> RelationModel {
+        self.map.relations
+    }
+
+    /// The free area, and how much of it the mapped regions cover.
+    pub fn coverage(&self) -> Coverage {
+        let cell = self.grid.hx * self.grid.hy;
+        let inside_min = INSIDE - self.map.landmarks().len() as u32;
+        let mut free = 0usize;
+        let mut mapped = 0usize;
+        for &c in &self.cells {
+            if c <= inside_min {
+                free += 1;
+                mapped += usize::from((c as usize) < self.mapped);
+            }
+        }
+        let out_of_range = if self.map.relations == RelationModel::Observable {
+            let mut n = 0usize;
+            for (k, region) in self.regions.iter().enumerate() {
+                if region.rule.is_empty() {
+                    let nothing = self.variants[k]
+                        .iter()
+                        .all(|&v| self.table[v as usize].first() != Some(&SOMETHING_IN_RANGE));
+                    if nothing {
+                        n += (region.area / cell).round() as usize;
+                    }
+                }
+            }
+            n
+        } else {
+            0
+        };
+        Coverage {
+            free_area: free as f64 * cell,
+            mapped_area: mapped as f64 * cell,
+            out_of_range_area: out_of_range as f64 * cell,
+        }
+    }
+
     /// Locates `p`: the region whose signature `p` has, among the cells around `p`.
     ///
-    /// The answer always agrees with [`observe`]: a mapped or resolved negligible region is
-    /// returned only if its signature equals the relations seen from `p`.
+    /// With full relations the answer always agrees with [`observe`]: a mapped or resolved
+    /// negligible region is returned only if its signature equals the relations seen from
+    /// `p`. With observable relations, the region among the cells around `p` that holds
+    /// `p`'s observable signature, else the region of `p`'s cell (every free point is in a
+    /// region there; a sliver thinner than a cell was absorbed by its cell's region).
     pub fn locate(&self, p: Point2<f64>) -> Location {
         if !self.map.bounds.contains(p) {
             return Location::Outside;
+        }
+        if self.map.relations == RelationModel::Observable {
+            return self.locate_observable(p);
         }
         let relations = match observe(&self.map, p) {
             View::Inside(k) => return Location::Inside(k),
@@ -207,6 +320,49 @@ impl QualitativeMap {
             Some((_, r)) if r < self.mapped => Location::Mapped(r),
             Some((_, r)) => Location::Negligible(Some(r)),
             None => Location::Negligible(None),
+        }
+    }
+
+    fn locate_observable(&self, p: Point2<f64>) -> Location {
+        let mut near = Vec::new();
+        let mut sig = Vec::new();
+        let boxes = footprint_boxes(&self.map);
+        if let Err(k) = encode_observable(&self.map, &boxes, p, &mut near, &mut sig) {
+            return Location::Inside(k);
+        }
+        let Some((ci, cj)) = self.grid.cell_of(p) else {
+            return Location::Outside;
+        };
+        let inside_min = INSIDE - self.map.landmarks().len() as u32;
+        let id = self.table_index.get(&sig).copied();
+        let mut best: Option<(f64, usize)> = None;
+        let reach = 2isize;
+        for dj in -reach..=reach {
+            for di in -reach..=reach {
+                let (i, j) = (ci as isize + di, cj as isize + dj);
+                if i < 0 || j < 0 || i as usize >= self.grid.nx || j as usize >= self.grid.ny {
+                    continue;
+                }
+                let (i, j) = (i as usize, j as usize);
+                let label = self.cells[self.grid.index(i, j)];
+                if label > inside_min {
+                    continue;
+                }
+                let holds = id.is_some_and(|id| self.variants[label as usize].contains(&id));
+                let d =
+                    (self.grid.center(i, j) - p).norm_squared() + if holds { 0.0 } else { 1e12 };
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, label as usize));
+                }
+            }
+        }
+        match best {
+            Some((_, r)) if r < self.mapped => Location::Mapped(r),
+            Some((_, r)) => Location::Negligible(Some(r)),
+            None => match self.nearest_mapped(p) {
+                Some(r) => Location::Mapped(r),
+                None => Location::Negligible(None),
+            },
         }
     }
 

@@ -59,7 +59,13 @@ pub struct CameraSpec {
     pub yaw_deg: f64,
     /// Height of the optical centre above the floor, m.
     pub mount_height: f64,
+    /// Range of the sensor, m: a landmark whose footprint centroid is farther is not seen
+    /// (the simulator drops it), and with observable relations its pairs are "unobserved".
+    pub max_range: f64,
 }
+
+/// Default `camera.max_range`, m (chosen by measuring the shipped maps: see the crate docs).
+pub const DEFAULT_MAX_RANGE_M: f64 = 8.0;
 
 impl Default for CameraSpec {
     fn default() -> Self {
@@ -70,6 +76,7 @@ impl Default for CameraSpec {
             height: 480,
             yaw_deg: 90.0,
             mount_height: 0.45,
+            max_range: DEFAULT_MAX_RANGE_M,
         }
     }
 }
@@ -82,6 +89,52 @@ pub struct PerceptionSpec {
     pub angular_tolerance_deg: f64,
     /// Distances within this many metres count as equal (Closer/Further).
     pub depth_tolerance_m: f64,
+    /// Which signature regions are derived from: `full` (default, the paper's) or
+    /// `observable`.
+    pub relations: RelationModel,
+}
+
+/// Which relations make a point's signature, and so the regions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RelationModel {
+    /// A pair's relations only where it is co-observable (both landmarks within
+    /// `camera.max_range`, both images within one horizontal field of view), else
+    /// "unobserved"; regions too thin for the robot are absorbed into a neighbour.
+    Observable,
+    /// The paper's signature: every pair everywhere; thin regions stay negligible. The
+    /// default until observable regions localise as well on the three-box map.
+    #[default]
+    Full,
+}
+
+impl RelationModel {
+    /// The name used in map files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RelationModel::Observable => "observable",
+            RelationModel::Full => "full",
+        }
+    }
+}
+
+impl std::str::FromStr for RelationModel {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "observable" => Ok(RelationModel::Observable),
+            "full" => Ok(RelationModel::Full),
+            other => Err(format!(
+                "unknown relations \"{other}\" (expected observable or full)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for RelationModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 impl Default for PerceptionSpec {
@@ -89,6 +142,7 @@ impl Default for PerceptionSpec {
         PerceptionSpec {
             angular_tolerance_deg: 1.0,
             depth_tolerance_m: 0.05,
+            relations: RelationModel::Full,
         }
     }
 }

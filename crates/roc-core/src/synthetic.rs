@@ -32,14 +32,34 @@ impl SplitMix64 {
 pub fn random_boxes_toml(n: usize, seed: u64) -> String {
     let mut rng = SplitMix64::new(seed);
     let side = 2.5 * (n as f64).sqrt() + 2.0;
-    let mut placed: Vec<([f64; 2], f64)> = Vec::new();
     let mut text = format!("name = \"random-{n}-{seed}\"\n");
-    let mut attempts = 0;
-    while placed.len() < n && attempts < 100_000 {
-        attempts += 1;
+    place_boxes(&mut rng, n, side, false, 100_000, &mut text);
+    text
+}
+
+/// Appends up to `n` `[[landmark]]` boxes (0.3–1.0 m sides, random yaw) placed at random in
+/// the square `[0, side]²`, at least 0.6 m apart; `inside` keeps each box's circumcircle in
+/// the square. Gives up after `attempts` draws.
+fn place_boxes(
+    rng: &mut SplitMix64,
+    n: usize,
+    side: f64,
+    inside: bool,
+    attempts: usize,
+    text: &mut String,
+) {
+    let mut placed: Vec<([f64; 2], f64)> = Vec::new();
+    for _ in 0..attempts {
+        if placed.len() >= n {
+            break;
+        }
         let size = [rng.uniform(0.3, 1.0), rng.uniform(0.3, 1.0)];
         let radius = 0.5 * (size[0] * size[0] + size[1] * size[1]).sqrt();
-        let c = [rng.uniform(0.0, side), rng.uniform(0.0, side)];
+        let margin = if inside { radius } else { 0.0 };
+        let c = [
+            rng.uniform(margin, side - margin),
+            rng.uniform(margin, side - margin),
+        ];
         let yaw = rng.uniform(-90.0, 90.0);
         let clear = placed.iter().all(|(o, r)| {
             ((o[0] - c[0]).powi(2) + (o[1] - c[1]).powi(2)).sqrt() - r - radius >= 0.6
@@ -54,10 +74,31 @@ pub fn random_boxes_toml(n: usize, seed: u64) -> String {
             c[0], c[1], size[0], size[1]
         ));
     }
-    text
 }
 
 /// [`random_boxes_toml`] parsed.
 pub fn random_boxes_map(n: usize, seed: u64) -> Map {
     Map::from_toml(&random_boxes_toml(n, seed)).expect("generated maps are valid by construction")
+}
+
+/// The TOML text of a map of `n` boxes (0.3–1.0 m sides, random yaw) at a density of one
+/// box per `area_per_landmark` m²: placed at random, at least 0.6 m apart, in a square of
+/// that total area, with bounds (walls) 1 m beyond it. The same `(n, density, seed)` always
+/// gives the same map; the paper-like density of rooms is 5–8 m² per landmark.
+pub fn random_map_at_density_toml(n: usize, area_per_landmark: f64, seed: u64) -> String {
+    let mut rng = SplitMix64::new(seed ^ 0x5eed_0fde_5157);
+    let side = (n as f64 * area_per_landmark).sqrt();
+    let mut text = format!(
+        "name = \"random-{n}-{area_per_landmark}m2-{seed}\"\n[bounds]\nmin = [-1.0, -1.0]\nmax = [{:.4}, {:.4}]\n",
+        side + 1.0,
+        side + 1.0
+    );
+    place_boxes(&mut rng, n, side, true, 1_000_000, &mut text);
+    text
+}
+
+/// [`random_map_at_density_toml`] parsed.
+pub fn random_map_at_density(n: usize, area_per_landmark: f64, seed: u64) -> Map {
+    Map::from_toml(&random_map_at_density_toml(n, area_per_landmark, seed))
+        .expect("generated maps are valid by construction")
 }

@@ -8,7 +8,7 @@ use roc_core::synthetic::random_boxes_map;
 use roc_core::{DeriveOptions, Location, Map, QualitativeMap, THREE_BOXES_TOML, View, observe};
 
 fn derive(map: Map) -> QualitativeMap {
-    QualitativeMap::derive_with(map, DeriveOptions { resolution: 0.05 }).expect("derive")
+    QualitativeMap::derive_with(map, DeriveOptions::default()).expect("derive")
 }
 
 fn maps() -> Vec<QualitativeMap> {

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
-use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 
 use super::fit::trained_simulation;
 use super::replay::{print_tables, replay_all_modes};
@@ -15,7 +15,12 @@ use crate::cli::DemoArgs;
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {
     let map = Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?;
-    let qmap = Arc::new(QualitativeMap::derive(map).context("embedded three-box map")?);
+    let derive = DeriveOptions {
+        relations: args.relations,
+        ..DeriveOptions::default()
+    };
+    let qmap =
+        Arc::new(QualitativeMap::derive_with(map, derive).context("embedded three-box map")?);
     let options = SimOptions {
         seed: 7,
         runs: 1,

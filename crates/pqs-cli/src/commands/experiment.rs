@@ -6,7 +6,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use pqs_cli::sim::SimOptions;
 use pqs_filter::evaluation::Report;
-use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
+use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
 
 use super::fit::trained_simulation;
@@ -170,7 +170,12 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
             "maps/three_boxes.toml (embedded)".to_owned(),
         ),
     };
-    let qmap = Arc::new(QualitativeMap::derive(map).context("deriving the map's regions")?);
+    let derive = DeriveOptions {
+        relations: args.relations,
+        ..DeriveOptions::default()
+    };
+    let qmap =
+        Arc::new(QualitativeMap::derive_with(map, derive).context("deriving the map's regions")?);
     let options = SimOptions {
         seed: args.seed,
         runs: args.runs,
@@ -188,8 +193,11 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .context("the simulated log stores its map")?;
 
     let command = format!(
-        "pqs experiment --seed {} --runs {} --duration {}",
-        args.seed, args.runs, args.duration
+        "pqs experiment --seed {} --runs {} --duration {} --relations {}",
+        args.seed,
+        args.runs,
+        args.duration,
+        qmap.relations()
     );
     let mut text = String::new();
     let _ = writeln!(

@@ -66,6 +66,8 @@ pub fn run(args: FitArgs) -> Result<()> {
         modes: vec![Mode::Paper],
         derive: DeriveOptions {
             resolution: args.resolution,
+            relations: args.relations,
+            ..DeriveOptions::default()
         },
         models: None,
         fit: true,

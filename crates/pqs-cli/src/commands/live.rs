@@ -58,6 +58,8 @@ pub fn run(args: LiveArgs) -> Result<()> {
         modes: vec![mode],
         derive: DeriveOptions {
             resolution: args.resolution,
+            relations: args.relations,
+            ..DeriveOptions::default()
         },
         models,
         ..ReplayOptions::default()

@@ -21,9 +21,9 @@ pub fn run(cmd: MapCommand) -> Result<()> {
 }
 
 fn info(args: InfoArgs) -> Result<()> {
-    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    let qmap = load_qualitative_map(&args.map.map, args.map.derive())?;
     if args.json {
-        return print_json(&map_json::info(&qmap));
+        return print_json(&map_json::info(&qmap, args.negligible));
     }
     print!("{}", info_text(&qmap));
     Ok(())
@@ -64,6 +64,22 @@ pub fn info_text(qmap: &QualitativeMap) -> String {
         map.robot_radius,
         qmap.regions().len() - mapped.len(),
         qmap.options().resolution
+    );
+    let c = qmap.coverage();
+    let range = match qmap.relations() {
+        roc_core::RelationModel::Full => String::new(),
+        roc_core::RelationModel::Observable => format!(
+            " (range {} m; nothing in range over {:.1} m²)",
+            map.camera.max_range, c.out_of_range_area
+        ),
+    };
+    let _ = writeln!(
+        s,
+        "relations: {}{range}; mapped regions cover {:.1} % of the free area ({:.1} of {:.1} m²)",
+        qmap.relations(),
+        100.0 * c.mapped_share(),
+        c.mapped_area,
+        c.free_area
     );
     let regions = qmap.regions();
     for r in mapped {
@@ -124,7 +140,7 @@ fn observe_points(args: PointsArgs) -> Result<()> {
 }
 
 fn locate(args: PointsArgs) -> Result<()> {
-    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    let qmap = load_qualitative_map(&args.map.map, args.map.derive())?;
     if args.json {
         let all: Vec<_> = args
             .at
@@ -157,7 +173,7 @@ fn render(args: RenderArgs) -> Result<()> {
             args.scale
         );
     }
-    let qmap = load_qualitative_map(&args.map.map, args.map.resolution)?;
+    let qmap = load_qualitative_map(&args.map.map, args.map.derive())?;
     let svg = map_svg(
         &qmap,
         RenderOptions {

@@ -160,6 +160,8 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         modes: modes.clone(),
         derive: DeriveOptions {
             resolution: args.resolution,
+            relations: args.relations,
+            ..DeriveOptions::default()
         },
         models,
         fit: false,

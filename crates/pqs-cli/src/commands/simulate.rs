@@ -23,7 +23,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         min_visible: args.min_visible,
     };
     check_sim_rates(&flags)?;
-    let qmap = load_qualitative_map(&args.map, args.resolution)?;
+    let qmap = load_qualitative_map(&args.map, args.derive())?;
     let mut options = sim_options(&flags)?;
     if args.images {
         if !(args.image_rate.is_finite() && args.image_rate > 0.0) {

@@ -61,6 +61,11 @@ pub fn detections(
     let (w, h) = (map.camera.width as f64, map.camera.height as f64);
     let mut out = Vec::with_capacity(boxes.len());
     for b in boxes {
+        // The sensor's range (`camera.max_range`) cuts at the centroid, as co-observability does.
+        let [cx, _, cz] = b.center_optical;
+        if cx.hypot(cz) > map.camera.max_range {
+            continue;
+        }
         let hidden = 1.0 - b.visible_fraction;
         if b.visible_fraction < noise.min_visible_fraction
             || rng.chance(noise.miss_rate + noise.miss_per_hidden * hidden)

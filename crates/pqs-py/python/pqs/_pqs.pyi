@@ -59,9 +59,15 @@ class Map:
     """A map of landmarks with its derived regions."""
 
     @staticmethod
-    def load(path: _Path, resolution: float = 0.05) -> "Map": ...
+    def load(
+        path: _Path, resolution: float = 0.05, relations: Optional[str] = None
+    ) -> "Map": ...
     @staticmethod
-    def from_toml(text: str, resolution: float = 0.05) -> "Map": ...
+    def from_toml(
+        text: str, resolution: float = 0.05, relations: Optional[str] = None
+    ) -> "Map": ...
+    @property
+    def relations(self) -> str: ...
     @property
     def name(self) -> str: ...
     @property
@@ -158,6 +164,7 @@ def replay(
     models: Optional[_Path] = None,
     resolution: float = 0.05,
     progress: bool = False,
+    relations: Optional[str] = None,
 ) -> Replay: ...
 def simulate(
     map: Union[Map, _Path],
