@@ -7,7 +7,18 @@ const THREE: &str = "maps/three_boxes.toml";
 
 #[test]
 fn info_json_lists_landmarks_lines_of_sight_and_regions() {
-    let v = json(&pqs(&["map", "info", THREE, "--json"]));
+    // Mapped regions only by default; `--negligible` adds the others.
+    let short = json(&pqs(&["map", "info", THREE, "--json"]));
+    let listed = short["regions"].as_array().expect("regions");
+    assert!(listed.iter().all(|r| r["mapped"] == true));
+    assert_eq!(Some(listed.len() as u64), short["mapped_regions"].as_u64());
+    assert_eq!(short["relations"], "full");
+    assert!(
+        short["coverage"]["mapped_share"]
+            .as_f64()
+            .is_some_and(|s| s > 0.6 && s < 0.8)
+    );
+    let v = json(&pqs(&["map", "info", THREE, "--json", "--negligible"]));
     assert_eq!(v["landmarks"].as_array().map(Vec::len), Some(3));
     let lines = v["lines_of_sight"].as_array().expect("lines");
     assert_eq!(lines.len(), 12, "4 per pair");
@@ -61,7 +72,7 @@ fn observe_accepts_negative_coordinates_and_reports_inside() {
 
 #[test]
 fn locate_agrees_with_observe_and_explains_nulls() {
-    let info = json(&pqs(&["map", "info", THREE, "--json"]));
+    let info = json(&pqs(&["map", "info", THREE, "--json", "--negligible"]));
     let rules: std::collections::HashMap<String, Vec<Value>> = info["regions"]
         .as_array()
         .expect("regions")
