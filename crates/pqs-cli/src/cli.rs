@@ -239,6 +239,10 @@ pub struct SimulateArgs {
     /// Landmarks showing less than this share of their width are not detected.
     #[arg(long)]
     pub min_visible: Option<f64>,
+    /// The route: `loops` about the landmarks (the paper's, default) or `tour`, a closed route
+    /// through free space visiting every mapped region it can reach.
+    #[arg(long, default_value = "loops", value_name = "loops|tour")]
+    pub route: pqs_cli::sim::RouteKind,
     /// Also render RGB-D images (rgb8 + 16UC1 mm depth, sensor_msgs/msg/Image) from the
     /// camera's true pose, next to the detections.
     #[arg(long)]
@@ -376,6 +380,9 @@ pub struct ExperimentArgs {
     /// `perception.relations` (full when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
+    /// The route: `loops` (default) or `tour` (see `pqs simulate --help`).
+    #[arg(long, default_value = "loops", value_name = "loops|tour")]
+    pub route: pqs_cli::sim::RouteKind,
 }
 
 /// `pqs map …`.

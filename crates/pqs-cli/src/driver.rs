@@ -17,7 +17,7 @@ use crate::LogError;
 use crate::log::{LogReader, LogRecord, LogWriter};
 use crate::replay::{Frame, Replay};
 use crate::sim::motion::Trajectory;
-use crate::sim::{SimOptions, SimSummary, simulate};
+use crate::sim::{RouteKind, SimOptions, SimSummary, simulate};
 
 /// An error as one line: the chain of causes, outermost first (what `pqs` prints after
 /// `error: `).
@@ -192,13 +192,20 @@ pub fn simulate_with<W: Write + Seek>(
 pub fn summary_text(s: &SimSummary) -> String {
     let pct = |c: u64| 100.0 * c as f64 / s.frames.max(1) as f64;
     format!(
-        "{} frames, landmarks per frame 0/1/2/3+: {:.1}/{:.1}/{:.1}/{:.1} %, {} messages",
+        "{} frames, landmarks per frame 0/1/2/3+: {:.1}/{:.1}/{:.1}/{:.1} %, {} messages, visited {} of {} mapped regions{}",
         s.frames,
         pct(s.objects[0]),
         pct(s.objects[1]),
         pct(s.objects[2]),
         pct(s.objects[3]),
-        s.messages
+        s.messages,
+        s.regions_visited,
+        s.regions_mapped,
+        match (s.route_length, s.regions_unreachable) {
+            (Some(len), Some(0)) => format!(" (tour lap {len:.0} m)"),
+            (Some(len), Some(n)) => format!(" (tour lap {len:.0} m; {n} too tight for it)"),
+            _ => String::new(),
+        }
     )
 }
 
@@ -223,6 +230,8 @@ pub struct SimFlags {
     pub miss_rate: Option<f64>,
     /// Smallest visible share of a landmark that is detected.
     pub min_visible: Option<f64>,
+    /// Which route to drive.
+    pub route: RouteKind,
 }
 
 impl Default for SimFlags {
@@ -237,6 +246,7 @@ impl Default for SimFlags {
             veer_deg: None,
             miss_rate: None,
             min_visible: None,
+            route: RouteKind::default(),
         }
     }
 }
@@ -269,6 +279,7 @@ pub fn sim_options(flags: &SimFlags) -> Result<SimOptions> {
         runs: flags.runs,
         duration: flags.duration,
         trajectory,
+        route: flags.route,
         ..SimOptions::default()
     };
     options.people.per_minute = flags.people_per_minute;

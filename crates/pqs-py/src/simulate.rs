@@ -45,6 +45,7 @@ pub fn simulate<'py>(
         veer_deg,
         miss_rate,
         min_visible,
+        ..SimFlags::default()
     };
     let qmap = match map.cast::<PyMap>() {
         Ok(m) => Arc::clone(&m.get().qmap),

@@ -180,6 +180,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         seed: args.seed,
         runs: args.runs,
         duration: args.duration,
+        route: args.route,
         ..SimOptions::default()
     };
     let (bytes, summary, models) = trained_simulation(&qmap, &options)?;

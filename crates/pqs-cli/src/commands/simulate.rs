@@ -21,6 +21,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         veer_deg: args.veer_deg,
         miss_rate: args.miss_rate,
         min_visible: args.min_visible,
+        route: args.route,
     };
     check_sim_rates(&flags)?;
     let qmap = load_qualitative_map(&args.map, args.derive())?;

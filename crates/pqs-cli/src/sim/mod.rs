@@ -6,6 +6,7 @@ pub mod motion;
 pub mod people;
 pub mod render;
 pub mod rng;
+pub mod route;
 pub mod sensors;
 
 use std::collections::BTreeMap;
@@ -18,10 +19,11 @@ use crate::error::LogError;
 use crate::log::topics::*;
 use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
 use crate::ros::msgs::*;
-use motion::{DriveOptions, LoopDriver, Pose2, Trajectory};
+use motion::{DriveOptions, LoopDriver, Pose2, Trajectory, landmarks_center};
 use people::{People, PeopleOptions};
 use render::{ImageOptions, RenderedFrame, Renderer};
 use rng::SimRng;
+use route::{Route, RouteDriver, plan_route};
 use sensors::{Odometer, SensorNoise};
 
 /// Log time of the first message: 2026-01-01T00:00:00Z, so logs do not depend on the clock.
@@ -30,6 +32,54 @@ pub const START_NS: u64 = 1_767_225_600 * 1_000_000_000;
 /// Time between runs in one log, s (replay starts a new run after a gap longer than
 /// [`crate::replay::RUN_GAP_S`]).
 pub const RUN_GAP_S: f64 = 30.0;
+
+/// Which route the simulated robot drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RouteKind {
+    /// A closed route through free space visiting every mapped region it can reach
+    /// ([`route::plan_route`]); loops when no region has room for the robot.
+    Tour,
+    /// Loops about the landmarks' centre with left turns only (the paper's §7). The default
+    /// until the tour keeps landmarks in view as well (see the README).
+    #[default]
+    Loops,
+}
+
+impl std::str::FromStr for RouteKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "tour" => Ok(RouteKind::Tour),
+            "loops" => Ok(RouteKind::Loops),
+            other => Err(format!(
+                "unknown route \"{other}\" (expected tour or loops)"
+            )),
+        }
+    }
+}
+
+/// Clearance the planned route keeps from footprints and walls beyond the robot's radius, m.
+pub const ROUTE_MARGIN_M: f64 = 0.25;
+
+enum Driver {
+    Loops(LoopDriver),
+    Route(RouteDriver),
+}
+
+impl Driver {
+    fn pose(&self) -> Pose2 {
+        match self {
+            Driver::Loops(d) => d.pose(),
+            Driver::Route(d) => d.pose(),
+        }
+    }
+    fn step(&mut self, map: &roc_core::Map, dt: f64, rng: &mut SimRng) -> Pose2 {
+        match self {
+            Driver::Loops(d) => d.step(map, dt, rng),
+            Driver::Route(d) => d.step(map, dt, rng),
+        }
+    }
+}
 
 /// What to simulate.
 #[derive(Debug, Clone)]
@@ -48,8 +98,10 @@ pub struct SimOptions {
     pub odometry_hz: f64,
     /// Camera info rate, Hz.
     pub camera_info_hz: f64,
-    /// The loop driver.
+    /// Speed, veer and turn rate of the driver (and the loops' radius).
     pub drive: DriveOptions,
+    /// Which route the robot drives.
+    pub route: RouteKind,
     /// People walking through.
     pub people: PeopleOptions,
     /// Sensor noise.
@@ -69,6 +121,7 @@ impl Default for SimOptions {
             odometry_hz: 10.0,
             camera_info_hz: 1.0,
             drive: DriveOptions::default(),
+            route: RouteKind::default(),
             people: PeopleOptions::default(),
             noise: SensorNoise::default(),
             images: None,
@@ -77,7 +130,7 @@ impl Default for SimOptions {
 }
 
 /// What a simulation wrote.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SimSummary {
     /// Detection frames.
     pub frames: u64,
@@ -87,6 +140,14 @@ pub struct SimSummary {
     pub objects: [u64; 4],
     /// RGB-D image pairs rendered.
     pub images: u64,
+    /// Mapped regions the robot was in for at least one frame.
+    pub regions_visited: usize,
+    /// Mapped regions of the map.
+    pub regions_mapped: usize,
+    /// With a planned route: mapped regions it has no waypoint in (no free cell reachable).
+    pub regions_unreachable: Option<usize>,
+    /// With a planned route: the length of one lap, m.
+    pub route_length: Option<f64>,
 }
 
 fn header(time_ns: u64, frame: &str) -> Header {
@@ -227,6 +288,14 @@ pub fn simulate<W: Write + Seek>(
         .round()
         .max(1.0) as u64;
     let total = frames_per_run * u64::from(runs);
+    let route: Option<Route> = match (options.route, &options.trajectory) {
+        (RouteKind::Tour, None) => plan_route(qmap, map.robot_radius + ROUTE_MARGIN_M),
+        _ => None,
+    };
+    summary.regions_unreachable = route.as_ref().map(|r| r.unreachable_regions);
+    summary.route_length = route.as_ref().map(Route::length);
+    summary.regions_mapped = qmap.mapped_regions().len();
+    let mut visited = vec![false; qmap.mapped_regions().len()];
     let mut run_start = START_NS;
     for run in 0..runs {
         let mut drive_rng = master.fork(3 * u64::from(run));
@@ -236,8 +305,11 @@ pub fn simulate<W: Write + Seek>(
         let mut image_rng = SimRng::new(
             options.seed ^ 0x5EED_1A6E_0000_0000 ^ u64::from(run).wrapping_mul(0x9E37_79B9),
         );
-        let mut driver = LoopDriver::new(map, options.drive, &mut drive_rng);
-        let center = driver.center();
+        let mut driver = match &route {
+            Some(r) => Driver::Route(RouteDriver::new(r, options.drive, &mut drive_rng)),
+            None => Driver::Loops(LoopDriver::new(map, options.drive, &mut drive_rng)),
+        };
+        let center = landmarks_center(map);
         let mut people = People::new(options.people, center, 7.0);
         let mut odometer = Odometer::default();
         let mut last_odom: Option<(u64, Pose2)> = None;
@@ -252,7 +324,11 @@ pub fn simulate<W: Write + Seek>(
             people.step(dt, &mut people_rng);
             odometer.step(truth, &options.noise, &mut sensor_rng);
 
-            let region = match qmap.locate(truth.point()) {
+            let location = qmap.locate(truth.point());
+            if let Location::Mapped(r) = location {
+                visited[r] = true;
+            }
+            let region = match location {
                 Location::Mapped(r) | Location::Negligible(Some(r)) => qmap.regions()[r].id.clone(),
                 Location::Negligible(None) => "negligible".to_owned(),
                 Location::Inside(l) => format!("inside:{}", map.landmarks()[l].id),
@@ -362,5 +438,6 @@ pub fn simulate<W: Write + Seek>(
         run_start += ((duration + RUN_GAP_S) * 1e9).round() as u64;
     }
     progress(1.0);
+    summary.regions_visited = visited.iter().filter(|&&v| v).count();
     Ok((writer.finish()?, summary))
 }
