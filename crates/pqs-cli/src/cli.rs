@@ -396,6 +396,28 @@ pub enum MapCommand {
     Locate(PointsArgs),
     /// Draw the map as SVG: footprints, lines of sight, regions.
     Render(RenderArgs),
+    /// Write a seeded random map of boxes at a given density (for benchmarks and tests).
+    Random(RandomArgs),
+}
+
+/// `pqs map random`.
+#[derive(Debug, Args)]
+pub struct RandomArgs {
+    /// Number of boxes.
+    #[arg(long, default_value_t = 10)]
+    pub landmarks: usize,
+    /// Density: square metres of floor per box (rooms: 5–8).
+    #[arg(long, default_value_t = 6.5)]
+    pub area_per_landmark: f64,
+    /// Random seed: the same seed writes the same map.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Relations the map file asks for.
+    #[arg(long, default_value = "observable", value_name = "observable|full")]
+    pub relations: RelationModel,
+    /// Output TOML.
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 /// Options shared by the map subcommands.

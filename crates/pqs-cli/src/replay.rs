@@ -557,7 +557,12 @@ impl Replay {
         };
         let mut names = vec!["pp"];
         names.extend(self.options.modes.iter().map(|m| m.name()));
-        let evaluation = Evaluation::new(regions, &names);
+        let evaluation = Evaluation::new(regions, &names).with_centroids(
+            mapped
+                .iter()
+                .map(|r| [r.centroid.x, r.centroid.y])
+                .collect(),
+        );
         let intrinsics = self
             .intrinsics
             .unwrap_or_else(|| Intrinsics::from_camera(&qmap.map().camera));
@@ -750,7 +755,8 @@ impl Replay {
                 Err(e) => self.undecodable(&channel.topic, e),
             },
             Role::GroundTruthPose => {
-                // Decoded only when a frame needs it (its true region is negligible).
+                // Decoded once, by the next frame: its true position and, in a negligible
+                // region, the mapped region it is scored against.
                 self.truth_pose_bytes.clear();
                 self.truth_pose_bytes.extend_from_slice(data);
             }
@@ -1025,11 +1031,16 @@ impl Replay {
         }
         // In a negligible sliver the robot's body lies mostly in the mapped regions beside it:
         // score against the nearest one (the last mapped region when no true pose is logged).
-        if is_negligible_id(&self.truth_id) && !self.truth_pose_bytes.is_empty() {
+        // The true position also measures how far each answer's centroid is.
+        let mut position = None;
+        if !self.truth_pose_bytes.is_empty() {
             match decode::<msgs::PoseStamped>(&self.truth_pose_bytes) {
                 Ok(m) => {
                     let p = nalgebra::Point2::new(m.pose.position.x, m.pose.position.y);
-                    if let Some(r) = engine.qmap.nearest_mapped(p) {
+                    position = Some([p.x, p.y]);
+                    if is_negligible_id(&self.truth_id)
+                        && let Some(r) = engine.qmap.nearest_mapped(p)
+                    {
                         self.truth = Some(r);
                     }
                 }
@@ -1046,7 +1057,7 @@ impl Replay {
         record_outputs.extend(outputs.iter().map(|&o| Some(o)));
         engine
             .evaluation
-            .record(self.truth, &record_outputs, objects);
+            .record_at(self.truth, position, &record_outputs, objects);
         let truth_exact = self.truth.is_some() && engine.region_ids.contains_key(&self.truth_id);
         if let Some(fitter) = engine.fitter.as_mut() {
             fitter.record(

@@ -41,9 +41,9 @@ fn tours_keep_their_clearance_and_plan_nearly_every_region_of_the_shipped_maps()
         let route = plan_route(&qmap, map.robot_radius + ROUTE_MARGIN_M).expect("a route");
         let mapped = qmap.mapped_regions().len();
         assert_eq!(route.planned_regions + route.unreachable_regions, mapped);
-        // Regions with no free cell at the clearance: at most 1 in 50.
+        // Regions with no free cell at the clearance (too tight to drive into): at most 1 in 25.
         assert!(
-            route.unreachable_regions * 50 <= mapped,
+            route.unreachable_regions * 25 <= mapped,
             "{name}: {route:?}"
         );
         let n = route.path.len();

@@ -354,6 +354,88 @@ fn inscribed_discs(grid: &Grid, comp: &[u32], count: usize, cells: &[u32]) -> Ve
     inscribed
 }
 
+/// Cell windows `(i0, j0, i1, j1)` (inclusive) of the given labels' cells, grown by one
+/// cell: every cell of a label's boundary lies inside its window.
+fn bounding_windows(
+    grid: &Grid,
+    labels: &[u32],
+    wanted: &[usize],
+) -> Vec<(usize, (usize, usize, usize, usize))> {
+    let mut slot: HashMap<u32, usize> = HashMap::with_capacity(wanted.len());
+    let mut boxes: Vec<(usize, (usize, usize, usize, usize))> = Vec::with_capacity(wanted.len());
+    for (s, &k) in wanted.iter().enumerate() {
+        slot.insert(k as u32, s);
+        boxes.push((k, (usize::MAX, usize::MAX, 0, 0)));
+    }
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            if let Some(&s) = slot.get(&labels[grid.index(i, j)]) {
+                let b = &mut boxes[s].1;
+                *b = (b.0.min(i), b.1.min(j), b.2.max(i), b.3.max(j));
+            }
+        }
+    }
+    for (_, b) in &mut boxes {
+        *b = (
+            b.0.saturating_sub(1),
+            b.1.saturating_sub(1),
+            (b.2 + 1).min(grid.nx - 1),
+            (b.3 + 1).min(grid.ny - 1),
+        );
+    }
+    boxes
+}
+
+/// The inscribed radius of label `k` (as [`inscribed_discs`] measures it), computed on the
+/// window holding its cells only: the distance transform runs over the window's cells, the
+/// features being the boundary cells there. Exact, since a cell of `k` is nearer to a boundary
+/// cell of `k` than to any cell outside the window.
+fn inscribed_radius_in(
+    grid: &Grid,
+    labels: &[u32],
+    cells: &[u32],
+    k: u32,
+    (i0, j0, i1, j1): (usize, usize, usize, usize),
+) -> f64 {
+    let (wx, wy) = (i1 - i0 + 1, j1 - j0 + 1);
+    let label_of = |c: usize| {
+        if labels[c] == u32::MAX {
+            cells[c]
+        } else {
+            labels[c]
+        }
+    };
+    let mut feature = vec![false; wx * wy];
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let c = grid.index(i, j);
+            let l = label_of(c);
+            let edge = i == 0 || j == 0 || i + 1 == grid.nx || j + 1 == grid.ny;
+            feature[(j - j0) * wx + (i - i0)] = edge
+                || label_of(c - 1) != l
+                || label_of(c + 1) != l
+                || label_of(c - grid.nx) != l
+                || label_of(c + grid.nx) != l;
+        }
+    }
+    let window = Grid {
+        nx: wx,
+        ny: wy,
+        ..*grid
+    };
+    let edt = squared_distance_transform(&window, &feature);
+    let h = grid.hx.max(grid.hy);
+    let mut best = 0.0f64;
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            if labels[grid.index(i, j)] == k {
+                best = best.max((edt[(j - j0) * wx + (i - i0)].sqrt() + 0.5) * h);
+            }
+        }
+    }
+    best
+}
+
 /// Components after slivers are absorbed: new labels, and per new component its core (the
 /// signature of its largest original component that could hold the robot) and every
 /// signature it now holds.
@@ -374,6 +456,7 @@ fn absorb_slivers(
     grid: &Grid,
     comp: &[u32],
     stats: &ComponentStats,
+    first: &[(f64, usize)],
     cells: &[u32],
     robot_radius: f64,
 ) -> Absorbed {
@@ -408,12 +491,16 @@ fn absorb_slivers(
     // The original component whose signature names the merged one: the largest that held
     // the robot on its own, else the largest.
     let mut core: Vec<u32> = (0..count as u32).collect();
-    let first = inscribed_discs(grid, comp, count, cells);
     let alone: Vec<bool> = first.iter().map(|(r, _)| *r >= robot_radius).collect();
     let core_key = |k: u32| (alone[k as usize], stats.n_cells[k as usize], Reverse(k));
     let mut holds = alone.clone();
     let mut labels: Vec<u32> = comp.to_vec();
+    // A union with fewer cells than the robot's disc cannot hold it: no need to wait for the
+    // disc test before merging more into it (this keeps the rounds few).
+    let disc_cells = std::f64::consts::PI * robot_radius * robot_radius / (grid.hx * grid.hy);
+    let mut rounds = 0;
     for round in 0..MAX_ROUNDS {
+        rounds = round + 1;
         let mut slivers: Vec<u32> = (0..count as u32)
             .filter(|&k| parent[k as usize] == k && !holds[k as usize])
             .filter(|&k| !adjacency[k as usize].is_empty())
@@ -442,8 +529,10 @@ fn absorb_slivers(
                 continue;
             };
             let tu = t as usize;
-            // A sliver whose neighbour changed this round waits for the disc test.
-            if changed[tu] && !holds[tu] && !last_round {
+            // A sliver whose neighbour changed this round waits for the disc test, unless the
+            // two together are too small to hold the disc anyway.
+            let could_hold = (area[ku] + area[tu]) as f64 >= disc_cells;
+            if changed[tu] && !holds[tu] && could_hold && !last_round {
                 continue;
             }
             parent[ku] = t;
@@ -474,13 +563,19 @@ fn absorb_slivers(
                 *l = k;
             }
         }
-        let discs = inscribed_discs(grid, &labels, count, cells);
-        for k in 0..count {
-            if parent[k] == k as u32 && changed[k] && !holds[k] {
-                holds[k] = discs[k].0 >= robot_radius;
+        let candidates: Vec<usize> = (0..count)
+            .filter(|&k| {
+                parent[k] == k as u32 && changed[k] && !holds[k] && area[k] as f64 >= disc_cells
+            })
+            .collect();
+        if !candidates.is_empty() {
+            for (k, window) in bounding_windows(grid, &labels, &candidates) {
+                holds[k] =
+                    inscribed_radius_in(grid, &labels, cells, k as u32, window) >= robot_radius;
             }
         }
     }
+    debug_assert!(rounds <= MAX_ROUNDS);
     let find = |mut k: u32| {
         while parent[k as usize] != k {
             k = parent[k as usize];
@@ -549,7 +644,14 @@ fn build(
     let mut variants: Vec<Vec<u32>> = stats.sig_of.iter().map(|&s| vec![s]).collect();
     let mut core_sig = stats.sig_of.clone();
     if observable {
-        let merged = absorb_slivers(&grid, &comp, &stats, &sampled.cells, map.robot_radius);
+        let merged = absorb_slivers(
+            &grid,
+            &comp,
+            &stats,
+            &inscribed,
+            &sampled.cells,
+            map.robot_radius,
+        );
         comp = merged.comp;
         count = merged.count;
         stats = ComponentStats::of(&grid, &comp, count, &sampled.cells);

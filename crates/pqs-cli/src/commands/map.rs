@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use roc_core::render::{RenderOptions, map_svg};
 use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
 
-use crate::cli::{InfoArgs, MapCommand, PointsArgs, RenderArgs};
+use crate::cli::{InfoArgs, MapCommand, PointsArgs, RandomArgs, RenderArgs};
 use crate::map_json;
 use crate::map_load::{load_map, load_qualitative_map};
 
@@ -17,7 +17,42 @@ pub fn run(cmd: MapCommand) -> Result<()> {
         MapCommand::Observe(args) => observe_points(args),
         MapCommand::Locate(args) => locate(args),
         MapCommand::Render(args) => render(args),
+        MapCommand::Random(args) => random(args),
     }
+}
+
+fn random(args: RandomArgs) -> Result<()> {
+    if !(2..=2000).contains(&args.landmarks) {
+        anyhow::bail!(
+            "--landmarks must be between 2 and 2000, got {}",
+            args.landmarks
+        );
+    }
+    if !(args.area_per_landmark.is_finite() && args.area_per_landmark >= 2.0) {
+        anyhow::bail!(
+            "--area-per-landmark must be at least 2 m², got {}",
+            args.area_per_landmark
+        );
+    }
+    let mut text = roc_core::synthetic::random_map_at_density_toml(
+        args.landmarks,
+        args.area_per_landmark,
+        args.seed,
+    );
+    text.push_str(&format!(
+        "[perception]\nrelations = \"{}\"\n",
+        args.relations
+    ));
+    let map = roc_core::Map::from_toml(&text).context("generated map")?;
+    super::output::write_atomically(&args.output, text.as_bytes())?;
+    eprintln!(
+        "wrote {}: {} landmarks over {:.0} m² (asked {})",
+        args.output.display(),
+        map.landmarks().len(),
+        map.bounds.area(),
+        args.landmarks
+    );
+    Ok(())
 }
 
 fn info(args: InfoArgs) -> Result<()> {

@@ -9,7 +9,8 @@ impl Report {
     ///
     /// Stable contract (further keys may be added alongside):
     /// `{"frames": N, "frames_evaluated": M, "objects_per_frame": [f0, f1, f2, f3],
-    /// "modes": {"<method>": {"overall": {"accuracy", "accuracy_n", "frames"},
+    /// "modes": {"<method>": {"overall": {"accuracy", "accuracy_n", "frames",
+    /// "median_distance_m"},
     /// "by_objects": [{"objects": 0, "frames", "accuracy", "accuracy_n"}, …],
     /// "by_region": [{"region": "R1", "frames", "objects": [c0, c1, c2, c3], "accuracy",
     /// "accuracy_n"}, …], "confusion": {"labels": [ids…, "none"], "rows": [[…]],
@@ -51,8 +52,10 @@ fn method_json(m: &MethodReport) -> Value {
             v
         })
         .collect();
+    let mut overall = score_json(&m.overall);
+    overall["median_distance_m"] = json!(m.median_distance);
     json!({
-        "overall": score_json(&m.overall),
+        "overall": overall,
         "by_objects": by_objects,
         "by_region": by_region,
         "confusion": confusion_json(&m.confusion),

@@ -147,6 +147,10 @@ pub struct MethodReport {
     pub by_region: Vec<RegionScore>,
     /// The confusion matrix (Table 1).
     pub confusion: Confusion,
+    /// Median distance from the true position to the centroid of the answer's region, m,
+    /// over frames with a known position and an answer ([`Evaluation::record_at`]); `None`
+    /// without them. The resolution that goes with the accuracy.
+    pub median_distance: Option<f64>,
 }
 
 /// The evaluation of a run: frame counts, landmark statistics and per-method results.
@@ -197,6 +201,8 @@ struct MethodTally {
     confusion: Vec<Vec<u64>>,
     /// `by_cell[true][bucket]`.
     by_cell: Vec<[Score; OBJECT_BUCKETS]>,
+    /// Distances from the true position to the answer's centroid, m.
+    distances: Vec<f32>,
 }
 
 /// Accumulates frames for several named methods; [`Evaluation::report`] computes the tables.
@@ -207,6 +213,8 @@ pub struct Evaluation {
     /// Evaluated frames per true region and landmark-count bucket.
     region_objects: Vec<[u64; OBJECT_BUCKETS]>,
     methods: Vec<MethodTally>,
+    /// Per region, its centroid `[x, y]` in m (empty: no distances).
+    centroids: Vec<[f64; 2]>,
 }
 
 impl Evaluation {
@@ -219,6 +227,7 @@ impl Evaluation {
                 name: (*name).to_owned(),
                 confusion: vec![vec![0; n + 1]; n],
                 by_cell: vec![[Score::default(); OBJECT_BUCKETS]; n],
+                distances: Vec::new(),
             })
             .collect();
         Self {
@@ -226,6 +235,38 @@ impl Evaluation {
             frames: 0,
             region_objects: vec![[0; OBJECT_BUCKETS]; n],
             methods,
+            centroids: Vec::new(),
+        }
+    }
+
+    /// Gives the regions' centroids (`[x, y]`, m, in [`RegionSet`] order), so
+    /// [`Evaluation::record_at`] can measure how far each answer is from the truth.
+    pub fn with_centroids(mut self, centroids: Vec<[f64; 2]>) -> Self {
+        self.centroids = centroids;
+        self
+    }
+
+    /// [`Evaluation::record`], with the true position (m) when known: each answer's
+    /// distance from it to the answer's centroid is kept for the median.
+    pub fn record_at(
+        &mut self,
+        true_region: Option<usize>,
+        position: Option<[f64; 2]>,
+        outputs: &[Option<usize>],
+        objects: u8,
+    ) {
+        self.record(true_region, outputs, objects);
+        let n = self.regions.len();
+        let (Some(p), true) = (position, true_region.is_some_and(|t| t < n)) else {
+            return;
+        };
+        for (k, tally) in self.methods.iter_mut().enumerate() {
+            let output = outputs.get(k).copied().flatten();
+            if let Some(c) = output.and_then(|o| self.centroids.get(o)) {
+                tally
+                    .distances
+                    .push(((c[0] - p[0]).hypot(c[1] - p[1])) as f32);
+            }
         }
     }
 
@@ -300,6 +341,7 @@ impl Evaluation {
             by_objects,
             by_region,
             confusion: self.confusion(&tally.confusion),
+            median_distance: median(&tally.distances),
         }
     }
 
@@ -322,6 +364,17 @@ impl Evaluation {
             rows,
         }
     }
+}
+
+/// The median (the lower middle value for an even count), `None` when empty.
+fn median(values: &[f32]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    let mut v = values.to_vec();
+    let mid = (v.len() - 1) / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f32::total_cmp);
+    Some(f64::from(*m))
 }
 
 /// `part / whole`, or `None` when `whole` is 0.

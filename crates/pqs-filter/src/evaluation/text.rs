@@ -100,17 +100,27 @@ impl Report {
                 format!("{b}{plus}: {}", pct(share))
             })
             .collect();
-        let mut rows = vec![
-            ["Method", "Accuracy(%)", "Accuracy-n(%)"]
-                .map(str::to_owned)
-                .to_vec(),
-        ];
+        let distances = self.methods.iter().any(|m| m.median_distance.is_some());
+        let mut header = ["Method", "Accuracy(%)", "Accuracy-n(%)"]
+            .map(str::to_owned)
+            .to_vec();
+        if distances {
+            header.push("Median dist(m)".to_owned());
+        }
+        let mut rows = vec![header];
         for m in &self.methods {
-            rows.push(vec![
+            let mut row = vec![
                 m.name.clone(),
                 pct(m.overall.accuracy()),
                 pct(m.overall.accuracy_n()),
-            ]);
+            ];
+            if distances {
+                row.push(
+                    m.median_distance
+                        .map_or("-".to_owned(), |d| format!("{d:.2}")),
+                );
+            }
+            rows.push(row);
         }
         format!(
             "Frames: {}, evaluated: {}\nLandmarks per frame (%): {}\n{}",
