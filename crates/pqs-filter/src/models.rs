@@ -6,7 +6,7 @@ use roc_core::neighbourhood::occlusion_distance;
 use roc_core::{Depth, PairRelation, Side};
 
 use crate::graph::RegionGraph;
-use crate::observation::Observation;
+use crate::observation::{Observation, PairObservation};
 
 /// P(E = e | S = i) ∝ exp(−d(i, e)² / 2σ²), d in hops, truncated at `3σ` hops (beyond it the
 /// value of the first hop past the cut), rows normalised over e.
@@ -320,20 +320,28 @@ impl ConfusionModel {
     pub fn log_likelihood(&self, signature: &[PairRelation], observation: &Observation) -> f64 {
         let mut ll = 0.0;
         for (t, o) in signature.iter().zip(&observation.pairs) {
-            let Some(o) = o else { continue };
-            if let Some(occ) = o.occlusion {
-                ll += self.occlusion[t.occlusion.code() as usize][occ.code() as usize];
+            if let Some(o) = o {
+                ll += self.pair_log_likelihood(t, o);
             }
-            if t.occlusion.name().is_total() {
-                // The hidden body's bearing and depth are not observed in these regions.
-                continue;
-            }
-            if let Some(s) = o.side {
-                ll += self.side[side_index(t.side)][side_index(s)];
-            }
-            if let Some(d) = o.depth {
-                ll += self.depth[depth_index(t.depth)][depth_index(d)];
-            }
+        }
+        ll
+    }
+
+    /// log P(what was observed of one pair | its true relation `t`).
+    pub fn pair_log_likelihood(&self, t: &PairRelation, o: &PairObservation) -> f64 {
+        let mut ll = 0.0;
+        if let Some(occ) = o.occlusion {
+            ll += self.occlusion[t.occlusion.code() as usize][occ.code() as usize];
+        }
+        if t.occlusion.name().is_total() {
+            // The hidden body's bearing and depth are not observed in these regions.
+            return ll;
+        }
+        if let Some(s) = o.side {
+            ll += self.side[side_index(t.side)][side_index(s)];
+        }
+        if let Some(d) = o.depth {
+            ll += self.depth[depth_index(t.depth)][depth_index(d)];
         }
         ll
     }

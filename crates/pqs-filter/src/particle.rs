@@ -1,6 +1,7 @@
 //! A metric tracker on the qualitative map: particles (position and heading) moved by odometry
 //! and weighted by how well each frame's relations fit the signature of the region a particle
-//! is in, and by which landmarks its camera should have in view. Its answer is still a region:
+//! is in (with observable relations: the sampled signature of its own cell), and by which
+//! landmarks its camera should have in view. Its answer is still a region:
 //! the mapped region holding the most weight.
 //!
 //! Why: regions that differ only in a relation between landmarks the camera rarely has in
@@ -60,6 +61,10 @@ impl Default for ParticleOptions {
         }
     }
 }
+
+/// P(a pair is observed | the map says it is not co-observable there): range and field of
+/// view are sampled on a grid and the robot's pose is uncertain, so not zero.
+const UNEXPECTED_PAIR: f64 = 0.3;
 
 /// Beyond a landmark's half-width, how close to the image border its centre may be and still
 /// count as "maybe in view", rad (2°).
@@ -132,6 +137,13 @@ pub struct ParticleFilter {
     particles: Vec<Particle>,
     /// Per region, this frame's log-likelihood (NaN until needed).
     region_ll: Vec<f64>,
+    /// Observable relations: per grid cell, its sampled signature id; per id, its
+    /// co-observable pairs and relations. Particles are weighed by the relations at their own
+    /// cell, not their region's: a region holds many cells' worth of distinctions.
+    cell_signatures: Vec<u32>,
+    signature_pairs: Vec<Vec<(usize, PairRelation)>>,
+    /// This frame's log-likelihood per signature id (computed once each).
+    signature_ll: std::collections::HashMap<u32, f64>,
     mass: Vec<f64>,
     best: usize,
 }
@@ -193,6 +205,11 @@ impl ParticleFilter {
             confusion: models.map_or(confusion, |m| m.confusion.clone()),
             particles: Vec::with_capacity(options.count.max(1)),
             region_ll: vec![f64::NAN; qmap.regions().len()],
+            cell_signatures: qmap.cell_signatures().map_or(Vec::new(), <[u32]>::to_vec),
+            signature_pairs: (0..qmap.signature_count() as u32)
+                .map(|id| qmap.signature_pairs(id).collect())
+                .collect(),
+            signature_ll: std::collections::HashMap::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
             best: 0,
         };
@@ -279,6 +296,7 @@ impl ParticleFilter {
     /// few uniformly, and returns the mapped region holding the most weight.
     pub fn update(&mut self, observation: &Observation) -> usize {
         self.region_ll.fill(f64::NAN);
+        self.signature_ll.clear();
         let o = self.options;
         let mut lls = Vec::with_capacity(self.particles.len());
         let mut max = f64::NEG_INFINITY;
@@ -321,6 +339,7 @@ impl ParticleFilter {
         observation: &Observation,
     ) -> f64 {
         self.region_ll.fill(f64::NAN);
+        self.signature_ll.clear();
         let (hs, hc) = heading.sin_cos();
         self.weigh(x, y, hc, hs, observation)
     }
@@ -338,11 +357,41 @@ impl ParticleFilter {
         ll
     }
 
+    /// This frame's evidence at a cell of sampled signature `id`: each observed pair against
+    /// its relation there, or, where the map says the pair is not co-observable, the chance
+    /// of seeing it anyway ([`UNEXPECTED_PAIR`]).
+    fn signature_log_likelihood(&mut self, id: u32, observation: &Observation) -> f64 {
+        if let Some(&ll) = self.signature_ll.get(&id) {
+            return ll;
+        }
+        let pairs = self
+            .signature_pairs
+            .get(id as usize)
+            .map_or(&[][..], |v| v.as_slice());
+        let mut ll = 0.0;
+        for (k, o) in observation.pairs.iter().enumerate() {
+            let Some(o) = o else { continue };
+            ll += match pairs.binary_search_by_key(&k, |(p, _)| *p) {
+                Ok(at) => self.confusion.pair_log_likelihood(&pairs[at].1, o),
+                Err(_) => UNEXPECTED_PAIR.ln(),
+            };
+        }
+        self.signature_ll.insert(id, ll);
+        ll
+    }
+
     fn weigh(&mut self, x: f64, y: f64, hc: f64, hs: f64, observation: &Observation) -> f64 {
         let Some(r) = self.region_at(x, y) else {
             return f64::NEG_INFINITY;
         };
-        let mut ll = self.region_log_likelihood(r, observation);
+        let cell_signature = self
+            .grid
+            .cell_of(Point2::new(x, y))
+            .and_then(|(i, j)| self.cell_signatures.get(self.grid.index(i, j)).copied());
+        let mut ll = match cell_signature {
+            Some(id) => self.signature_log_likelihood(id, observation),
+            None => self.region_log_likelihood(r, observation),
+        };
         // In view or not by cosines against the camera axis: no arc tangent per landmark.
         let (ax, ay) = (
             hc * self.camera_cos - hs * self.camera_sin,

@@ -122,3 +122,66 @@ fn finds_and_follows_a_robot_on_a_loop() {
     let accuracy = right as f64 / scored as f64;
     assert!(accuracy > 0.85, "accuracy {accuracy} over {scored} frames");
 }
+
+/// With observable relations a particle is weighed by its own cell's relations: within one
+/// region, of two neighbouring cells whose relations differ, the one whose relations the
+/// frame shows weighs more.
+#[test]
+fn observable_particles_are_weighed_by_the_relations_of_their_own_cell() {
+    use pqs_filter::PairObservation;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../maps/room_6.toml");
+    let map = Map::from_toml(&std::fs::read_to_string(path).expect("room_6")).expect("map");
+    let q = QualitativeMap::derive(map).expect("regions");
+    let sigs = q.cell_signatures().expect("observable");
+    let regions: Vec<Option<usize>> = q.cell_regions().collect();
+    let g = *q.grid();
+    let mut f = tracker(&q, 3);
+    let mut checked = 0;
+    for j in 1..g.ny - 1 {
+        for i in 1..g.nx - 2 {
+            let (a, b) = (g.index(i, j), g.index(i + 1, j));
+            let (Some(ra), Some(rb)) = (regions[a], regions[b]) else {
+                continue;
+            };
+            if ra != rb || sigs[a] == sigs[b] || sigs[a] as usize >= q.signature_count() {
+                continue;
+            }
+            let pairs_a: Vec<_> = q.signature_pairs(sigs[a]).collect();
+            let pairs_b: Vec<_> = q.signature_pairs(sigs[b]).collect();
+            // The frame shows a's relations; b must disagree on the occlusion of one of them
+            // or not see that pair (side and depth do not count behind a total occlusion).
+            let differs = pairs_a.iter().any(|(k, ra)| {
+                pairs_b
+                    .iter()
+                    .find(|(kb, _)| kb == k)
+                    .is_none_or(|(_, rb)| rb.occlusion != ra.occlusion)
+            });
+            if !differs {
+                continue;
+            }
+            let mut obs = Observation {
+                pairs: vec![None; q.map().pairs().len()],
+                landmarks_seen: 2,
+                seen_mask: 0,
+            };
+            for (k, rel) in &pairs_a {
+                obs.pairs[*k] = Some(PairObservation {
+                    occlusion: Some(rel.occlusion),
+                    side: Some(rel.side),
+                    depth: Some(rel.depth),
+                });
+            }
+            let (pa, pb) = (g.center(i, j), g.center(i + 1, j));
+            // The same heading and cells 5 cm apart: which landmarks are in view is the same
+            // for both, so the relations decide.
+            let la = f.log_likelihood_at(pa.x, pa.y, 0.3, &obs);
+            let lb = f.log_likelihood_at(pb.x, pb.y, 0.3, &obs);
+            assert!(la > lb, "cells {a} and {b} of region {ra}: {la} <= {lb}");
+            checked += 1;
+            if checked >= 50 {
+                return;
+            }
+        }
+    }
+    assert!(checked > 0, "no pair of cells to compare");
+}

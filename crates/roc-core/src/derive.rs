@@ -780,6 +780,11 @@ fn build(
         } else {
             Vec::new()
         },
+        cell_signatures: if observable {
+            sampled.cells
+        } else {
+            Vec::new()
+        },
         table_index,
         variants: if observable {
             region_variants

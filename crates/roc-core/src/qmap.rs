@@ -174,6 +174,9 @@ pub struct QualitativeMap {
     pub(crate) table_index: HashMap<Vec<u8>, u32>,
     /// Observable relations: per region, the ids of the signatures it holds.
     pub(crate) variants: Vec<Vec<u32>>,
+    /// Observable relations: per cell, the id of its sampled signature (row-major; inside
+    /// landmark `k`, `u32::MAX - k`).
+    pub(crate) cell_signatures: Vec<u32>,
 }
 
 /// How much of the free space the mapped regions cover.
@@ -229,6 +232,28 @@ impl QualitativeMap {
     /// The index of the region with this id.
     pub fn region_index(&self, id: &str) -> Option<usize> {
         self.regions.iter().position(|r| r.id == id)
+    }
+
+    /// Observable relations: the id of each cell's sampled observable signature, row-major
+    /// over [`QualitativeMap::grid`] (ids ≥ [`QualitativeMap::signature_count`] inside
+    /// footprints); `None` with full relations. Finer than the regions: a region holds many.
+    pub fn cell_signatures(&self) -> Option<&[u32]> {
+        (self.map.relations == RelationModel::Observable).then_some(&self.cell_signatures[..])
+    }
+
+    /// Number of distinct observable signatures sampled (0 with full relations).
+    pub fn signature_count(&self) -> usize {
+        self.table.len()
+    }
+
+    /// The co-observable pairs of sampled observable signature `id` with their relations, in
+    /// pair order; empty for an unknown id.
+    pub fn signature_pairs(&self, id: u32) -> impl Iterator<Item = (usize, PairRelation)> + '_ {
+        crate::observable::decode_observable(
+            self.table
+                .get(id as usize)
+                .map_or(&[][..], |v| v.as_slice()),
+        )
     }
 
     /// Which relations the regions were derived from.

@@ -188,3 +188,40 @@ fn an_override_is_written_into_the_map_text() {
     let again = Map::from_toml(q.map().source()).expect("the rewritten text parses");
     assert_eq!(again.relations, RelationModel::Observable);
 }
+
+/// Across a boundary of two observable regions, every pair co-observable on both sides
+/// changes its occlusion relation by steps of the ROC neighbourhood (through the tolerance
+/// bands), between some allowed relation on each side: absorbed slivers carry the relations
+/// of the bands they were.
+#[test]
+fn neighbouring_observable_regions_differ_by_roc_neighbourhood_steps() {
+    use roc_core::neighbourhood::occlusion_reachable_through_bands;
+    for q in [&*ROOM, &*RANDOM_10] {
+        let regions = q.mapped_regions();
+        for r in regions {
+            for n in r.neighbours.iter().filter(|n| n.direct) {
+                let other = &regions[n.region];
+                for a in &r.rule {
+                    let Some(b) = other.rule.iter().find(|b| b.pair == a.pair) else {
+                        continue;
+                    };
+                    let close = a.relations.iter().any(|x| {
+                        b.relations
+                            .iter()
+                            .any(|y| occlusion_reachable_through_bands(x.occlusion, y.occlusion))
+                    });
+                    assert!(
+                        close,
+                        "{}: {} and {} at pair {}: {:?} vs {:?}",
+                        q.map().name,
+                        r.id,
+                        other.id,
+                        a.pair,
+                        a.relations,
+                        b.relations
+                    );
+                }
+            }
+        }
+    }
+}
