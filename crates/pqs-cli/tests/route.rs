@@ -34,6 +34,25 @@ fn the_tour_of_the_three_box_map_visits_every_mapped_region() {
 }
 
 #[test]
+fn the_tour_of_the_observable_room_visits_every_region_it_planned() {
+    let qmap = shipped("room_6");
+    let options = SimOptions {
+        seed: 5,
+        duration: 900.0,
+        route: RouteKind::Tour,
+        ..SimOptions::default()
+    };
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let (_, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    let unreachable = summary.regions_unreachable.expect("a planned route");
+    assert_eq!(
+        summary.regions_visited + unreachable,
+        qmap.mapped_regions().len(),
+        "{summary:?}"
+    );
+}
+
+#[test]
 fn tours_keep_their_clearance_and_plan_nearly_every_region_of_the_shipped_maps() {
     for name in ["two_boxes", "room_6", "warehouse_24"] {
         let qmap = shipped(name);

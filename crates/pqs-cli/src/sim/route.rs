@@ -3,8 +3,8 @@
 //! course at random, keeping its course (§7).
 //!
 //! Planning: free space is a grid of `CELL` m cells whose centres keep `clearance` from every
-//! footprint and wall. Each reachable mapped region gets a waypoint (its free cell farthest
-//! from obstacles, nearest its label point on ties); the waypoints are ordered into a tour
+//! footprint and wall. Each reachable mapped region gets a waypoint (its free cell nearest its
+//! label point, the point deepest inside it); the waypoints are ordered into a tour
 //! (nearest neighbour, then 2-opt, on straight-line distance), each leg is an A* path on the
 //! grid, shortened by line-of-sight shortcuts, and the tour is turned counter-clockwise so
 //! that, on the whole, it turns left (the paper's robot turned left only).
@@ -26,6 +26,9 @@ const CELL: f64 = 0.1;
 pub struct Route {
     /// The closed polyline, m (the last point joins the first).
     pub path: Vec<Point2<f64>>,
+    /// Indices into `path` of the waypoints (one per planned region), ascending: the driver
+    /// passes through each.
+    pub stops: Vec<usize>,
     /// Mapped regions the route has a waypoint in.
     pub planned_regions: usize,
     /// Mapped regions without a free cell reachable with the clearance.
@@ -226,8 +229,9 @@ pub fn plan_route(qmap: &QualitativeMap, clearance: f64) -> Option<Route> {
             continue;
         };
         let label = qmap.mapped_regions()[r].label_point;
-        // Farthest from obstacles (capped: beyond 0.8 m all is roomy), then nearest the label.
-        let key = (grid.clearance[c].min(0.8), -(p - label).norm(), c);
+        // Nearest the label point, the point farthest inside the region: a robot passing
+        // near the waypoint is then surely in the region.
+        let key = (0.0, -(p - label).norm(), c);
         if best[r].is_none_or(|b| (key.0, key.1) > (b.0, b.1)) {
             best[r] = Some(key);
         }
@@ -252,8 +256,10 @@ pub fn plan_route(qmap: &QualitativeMap, clearance: f64) -> Option<Route> {
     let order = tour(&grid, &waypoints, landmarks_center(map));
     // Legs are shortened one by one, so every waypoint stays on the route.
     let mut path: Vec<Point2<f64>> = Vec::new();
+    let mut stops: Vec<usize> = Vec::with_capacity(order.len());
     for k in 0..order.len() {
         let (a, b) = (order[k], order[(k + 1) % order.len()]);
+        stops.push(path.len());
         if a == b {
             path.push(grid.center(a));
             continue;
@@ -264,9 +270,13 @@ pub fn plan_route(qmap: &QualitativeMap, clearance: f64) -> Option<Route> {
     }
     if signed_area(&path) < 0.0 {
         path.reverse();
+        let n = path.len();
+        stops = stops.iter().map(|&k| n - 1 - k).collect();
+        stops.sort_unstable();
     }
     Some(Route {
         path,
+        stops,
         planned_regions: planned,
         unreachable_regions: mapped - planned,
     })
@@ -369,7 +379,13 @@ pub struct RouteDriver {
     s: f64,
     pose: Pose2,
     veer: f64,
+    /// Arc length of each waypoint, m, ascending; the index of the next one to reach.
+    stop_s: Vec<f64>,
+    next_stop: usize,
 }
+
+/// How close the driver must come to a waypoint before heading for the next, m.
+const STOP_REACH: f64 = 0.04;
 
 /// How far ahead of its progress the driver aims, m.
 const LOOKAHEAD: f64 = 0.4;
@@ -385,6 +401,8 @@ impl RouteDriver {
         }
         let total = cum[path.len()].max(1e-9);
         let s = rng.uniform(0.0, total);
+        let stop_s: Vec<f64> = route.stops.iter().map(|&k| cum[k]).collect();
+        let next_stop = stop_s.iter().position(|&w| w > s).unwrap_or(0);
         let mut d = RouteDriver {
             options,
             path,
@@ -396,6 +414,8 @@ impl RouteDriver {
                 yaw: 0.0,
             },
             veer: 0.0,
+            stop_s,
+            next_stop,
         };
         let p = d.at(s);
         let q = d.at(s + 0.2);
@@ -434,18 +454,34 @@ impl RouteDriver {
         let o = self.options;
         let a = (-dt / o.veer_time).exp();
         self.veer = a * self.veer + o.veer_sigma * (1.0 - a * a).sqrt() * rng.normal();
-        // Progress: the nearest route point within the next couple of metres.
         let here = self.pose.point();
+        let total = self.total().max(1e-9);
+        // The next waypoint, as arc length at or after the progress; reached ones pass on.
+        let mut stop = f64::INFINITY;
+        for _ in 0..self.stop_s.len() {
+            let mut w = self.stop_s[self.next_stop];
+            if w < self.s {
+                w += total;
+            }
+            if (self.at(w) - here).norm() < STOP_REACH {
+                self.next_stop = (self.next_stop + 1) % self.stop_s.len();
+                continue;
+            }
+            stop = w;
+            break;
+        }
+        // Progress: the nearest route point within the next couple of metres, not past the
+        // next waypoint until it is reached.
         let mut best = (f64::INFINITY, self.s);
         for k in 0..=40 {
-            let s = self.s + 0.05 * k as f64;
+            let s = (self.s + 0.05 * k as f64).min(stop);
             let d = (self.at(s) - here).norm();
             if d < best.0 {
                 best = (d, s);
             }
         }
-        self.s = best.1.rem_euclid(self.total().max(1e-9));
-        let target = self.at(self.s + LOOKAHEAD);
+        let target = self.at((best.1 + LOOKAHEAD).min(stop));
+        self.s = best.1.rem_euclid(total);
         let desired = (target.y - here.y).atan2(target.x - here.x) + self.veer;
         let error = roc_core::angle::wrap(desired - self.pose.yaw);
         let turn = (2.0 * error).clamp(-o.max_turn_rate, o.max_turn_rate);
