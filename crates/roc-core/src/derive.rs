@@ -768,6 +768,7 @@ fn build(
         HashMap::new()
     };
     Ok(QualitativeMap {
+        boxes: footprint_boxes(&map),
         map,
         options,
         grid,

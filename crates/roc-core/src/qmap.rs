@@ -6,7 +6,7 @@ use crate::map::Map;
 use crate::raster::Grid;
 use std::collections::HashMap;
 
-use crate::observable::{SOMETHING_IN_RANGE, encode_observable, footprint_boxes};
+use crate::observable::{SOMETHING_IN_RANGE, encode_observable};
 use crate::relation::{PairRelation, Predicate};
 use crate::rule::{PairRule, predicates_of};
 use crate::spec::RelationModel;
@@ -177,6 +177,8 @@ pub struct QualitativeMap {
     /// Observable relations: per cell, the id of its sampled signature (row-major; inside
     /// landmark `k`, `u32::MAX - k`).
     pub(crate) cell_signatures: Vec<u32>,
+    /// The footprints' bounding boxes (observable point location).
+    pub(crate) boxes: Vec<(Point2<f64>, Point2<f64>)>,
 }
 
 /// How much of the free space the mapped regions cover.
@@ -318,29 +320,9 @@ impl QualitativeMap {
             return Location::Outside;
         };
         // A point near a boundary may sit in a cell sampled on the other side: look around.
-        let mut best: Option<(f64, usize)> = None;
-        let reach = 2isize;
-        for dj in -reach..=reach {
-            for di in -reach..=reach {
-                let (i, j) = (ci as isize + di, cj as isize + dj);
-                if i < 0 || j < 0 || i as usize >= self.grid.nx || j as usize >= self.grid.ny {
-                    continue;
-                }
-                let (i, j) = (i as usize, j as usize);
-                let label = self.cells[self.grid.index(i, j)];
-                if label > INSIDE - self.map.landmarks().len() as u32 {
-                    continue;
-                }
-                let region = &self.regions[label as usize];
-                if region.signature != relations {
-                    continue;
-                }
-                let d = (self.grid.center(i, j) - p).norm_squared();
-                if best.is_none_or(|(bd, _)| d < bd) {
-                    best = Some((d, label as usize));
-                }
-            }
-        }
+        let best = self.nearest_cell_around(p, (ci, cj), |label| {
+            (self.regions[label].signature == relations).then_some(0.0)
+        });
         match best {
             Some((_, r)) if r < self.mapped => Location::Mapped(r),
             Some((_, r)) => Location::Negligible(Some(r)),
@@ -348,18 +330,15 @@ impl QualitativeMap {
         }
     }
 
-    fn locate_observable(&self, p: Point2<f64>) -> Location {
-        let mut near = Vec::new();
-        let mut sig = Vec::new();
-        let boxes = footprint_boxes(&self.map);
-        if let Err(k) = encode_observable(&self.map, &boxes, p, &mut near, &mut sig) {
-            return Location::Inside(k);
-        }
-        let Some((ci, cj)) = self.grid.cell_of(p) else {
-            return Location::Outside;
-        };
+    /// Among the free cells within two of `(ci, cj)`, the region of the one nearest `p` plus
+    /// `penalty(region)`; cells whose penalty is `None` are skipped.
+    fn nearest_cell_around(
+        &self,
+        p: Point2<f64>,
+        (ci, cj): (usize, usize),
+        penalty: impl Fn(usize) -> Option<f64>,
+    ) -> Option<(f64, usize)> {
         let inside_min = INSIDE - self.map.landmarks().len() as u32;
-        let id = self.table_index.get(&sig).copied();
         let mut best: Option<(f64, usize)> = None;
         let reach = 2isize;
         for dj in -reach..=reach {
@@ -373,14 +352,33 @@ impl QualitativeMap {
                 if label > inside_min {
                     continue;
                 }
-                let holds = id.is_some_and(|id| self.variants[label as usize].contains(&id));
-                let d =
-                    (self.grid.center(i, j) - p).norm_squared() + if holds { 0.0 } else { 1e12 };
+                let Some(extra) = penalty(label as usize) else {
+                    continue;
+                };
+                let d = (self.grid.center(i, j) - p).norm_squared() + extra;
                 if best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, label as usize));
                 }
             }
         }
+        best
+    }
+
+    fn locate_observable(&self, p: Point2<f64>) -> Location {
+        let mut near = Vec::new();
+        let mut sig = Vec::new();
+        if let Err(k) = encode_observable(&self.map, &self.boxes, p, &mut near, &mut sig) {
+            return Location::Inside(k);
+        }
+        let Some((ci, cj)) = self.grid.cell_of(p) else {
+            return Location::Outside;
+        };
+        let id = self.table_index.get(&sig).copied();
+        // Prefer cells whose region holds p's signature; else the nearest cell's region.
+        let best = self.nearest_cell_around(p, (ci, cj), |label| {
+            let holds = id.is_some_and(|id| self.variants[label].contains(&id));
+            Some(if holds { 0.0 } else { 1e12 })
+        });
         match best {
             Some((_, r)) if r < self.mapped => Location::Mapped(r),
             Some((_, r)) => Location::Negligible(Some(r)),

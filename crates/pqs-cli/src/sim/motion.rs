@@ -56,6 +56,15 @@ impl Default for DriveOptions {
     }
 }
 
+impl DriveOptions {
+    /// The random course offset `veer` (rad) after `dt` more seconds: an Ornstein–Uhlenbeck
+    /// process of σ `veer_sigma` and correlation time `veer_time`.
+    pub fn veer_step(&self, veer: f64, dt: f64, rng: &mut SimRng) -> f64 {
+        let a = (-dt / self.veer_time).exp();
+        a * veer + self.veer_sigma * (1.0 - a * a).sqrt() * rng.normal()
+    }
+}
+
 /// The loop driver's state.
 #[derive(Debug, Clone)]
 pub struct LoopDriver {
@@ -106,9 +115,7 @@ impl LoopDriver {
     /// Advances by `dt` seconds, keeping clear of footprints and inside the bounds.
     pub fn step(&mut self, map: &Map, dt: f64, rng: &mut SimRng) -> Pose2 {
         let o = self.options;
-        // Ornstein–Uhlenbeck course offset.
-        let a = (-dt / o.veer_time).exp();
-        self.veer = a * self.veer + o.veer_sigma * (1.0 - a * a).sqrt() * rng.normal();
+        self.veer = o.veer_step(self.veer, dt, rng);
         let d = self.pose.point() - self.center;
         let r = d.norm().max(1e-9);
         let angle = d.y.atan2(d.x);

@@ -452,8 +452,7 @@ impl RouteDriver {
     /// Advances by `dt` seconds.
     pub fn step(&mut self, map: &Map, dt: f64, rng: &mut SimRng) -> Pose2 {
         let o = self.options;
-        let a = (-dt / o.veer_time).exp();
-        self.veer = a * self.veer + o.veer_sigma * (1.0 - a * a).sqrt() * rng.normal();
+        self.veer = o.veer_step(self.veer, dt, rng);
         let here = self.pose.point();
         let total = self.total().max(1e-9);
         // The next waypoint, as arc length at or after the progress; reached ones pass on.
