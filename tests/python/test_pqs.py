@@ -69,7 +69,8 @@ def test_map_regions_and_landmarks(three_boxes):
 
 
 def test_relations_switch_observable_or_full(three_boxes):
-    assert three_boxes.relations == "full"
+    assert three_boxes.relations == "observable", "the default"
+    assert len(pqs.Map.load(MAP, relations="full").region_ids) == 25
     room = pqs.Map.load(ROOT / "maps" / "room_6.toml")
     assert room.relations == "observable"
     assert all(r.mapped for r in room.regions), "observable maps absorb their slivers"
@@ -241,8 +242,10 @@ def noisy(dets, rng):
     return out
 
 
-def test_filter_equals_numpy(three_boxes):
-    """The whole paper-mode step, detections to belief, equals the Python/NumPy reference."""
+def test_filter_equals_numpy():
+    """The whole paper-mode step, detections to belief, equals the Python/NumPy reference
+    (on the paper's full signature, which the reference implements)."""
+    three_boxes = pqs.Map.load(MAP, relations="full")
     seer = pqs.Filter(three_boxes)
     ref = NumpyFilter(three_boxes, seer)
     rng = np.random.default_rng(7)
@@ -270,7 +273,7 @@ def test_filter_equals_numpy(three_boxes):
     st.integers(0, 2**32 - 1),
 )
 def test_filter_equals_numpy_anywhere(poses, seed):
-    m = pqs.Map.load(MAP)
+    m = pqs.Map.load(MAP, relations="full")
     f = pqs.Filter(m)
     ref = NumpyFilter(m, f)
     rng = np.random.default_rng(seed)

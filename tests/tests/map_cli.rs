@@ -8,7 +8,14 @@ const THREE: &str = "maps/three_boxes.toml";
 #[test]
 fn info_json_lists_landmarks_lines_of_sight_and_regions() {
     // Mapped regions only by default; `--negligible` adds the others.
-    let short = json(&pqs(&["map", "info", THREE, "--json"]));
+    let short = json(&pqs(&[
+        "map",
+        "info",
+        THREE,
+        "--relations",
+        "full",
+        "--json",
+    ]));
     let listed = short["regions"].as_array().expect("regions");
     assert!(listed.iter().all(|r| r["mapped"] == true));
     assert_eq!(Some(listed.len() as u64), short["mapped_regions"].as_u64());
@@ -18,7 +25,15 @@ fn info_json_lists_landmarks_lines_of_sight_and_regions() {
             .as_f64()
             .is_some_and(|s| s > 0.6 && s < 0.8)
     );
-    let v = json(&pqs(&["map", "info", THREE, "--json", "--negligible"]));
+    let v = json(&pqs(&[
+        "map",
+        "info",
+        THREE,
+        "--relations",
+        "full",
+        "--json",
+        "--negligible",
+    ]));
     assert_eq!(v["landmarks"].as_array().map(Vec::len), Some(3));
     let lines = v["lines_of_sight"].as_array().expect("lines");
     assert_eq!(lines.len(), 12, "4 per pair");
@@ -72,7 +87,15 @@ fn observe_accepts_negative_coordinates_and_reports_inside() {
 
 #[test]
 fn locate_agrees_with_observe_and_explains_nulls() {
-    let info = json(&pqs(&["map", "info", THREE, "--json", "--negligible"]));
+    let info = json(&pqs(&[
+        "map",
+        "info",
+        THREE,
+        "--relations",
+        "full",
+        "--json",
+        "--negligible",
+    ]));
     let rules: std::collections::HashMap<String, Vec<Value>> = info["regions"]
         .as_array()
         .expect("regions")
@@ -84,7 +107,7 @@ fn locate_agrees_with_observe_and_explains_nulls() {
             )
         })
         .collect();
-    let mut args = vec!["map", "locate", THREE, "--json"];
+    let mut args = vec!["map", "locate", THREE, "--relations", "full", "--json"];
     let points: Vec<String> = (0..15)
         .flat_map(|i| {
             (0..15).map(move |j| format!("{},{}", -3.9 + 0.8 * i as f64, -3.9 + 0.8 * j as f64))
@@ -127,7 +150,16 @@ fn locate_agrees_with_observe_and_explains_nulls() {
     assert!(mapped > 150, "{mapped} of 225 points in mapped regions");
 
     let edge = json(&pqs(&[
-        "map", "locate", THREE, "--at", "100,0", "--at", "0.1,0.1", "--json",
+        "map",
+        "locate",
+        THREE,
+        "--relations",
+        "full",
+        "--at",
+        "100,0",
+        "--at",
+        "0.1,0.1",
+        "--json",
     ]));
     assert_eq!(edge[0]["region"], Value::Null);
     assert_eq!(edge[0]["reason"], "outside");
@@ -164,7 +196,14 @@ fn render_writes_an_svg_picture() {
 
 #[test]
 fn two_box_map_has_figure_3_regions() {
-    let v = json(&pqs(&["map", "info", "maps/two_boxes.toml", "--json"]));
+    let v = json(&pqs(&[
+        "map",
+        "info",
+        "maps/two_boxes.toml",
+        "--relations",
+        "full",
+        "--json",
+    ]));
     let rules: Vec<String> = v["regions"]
         .as_array()
         .expect("regions")

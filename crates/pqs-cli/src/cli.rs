@@ -141,7 +141,7 @@ pub struct LiveArgs {
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
     /// Regions from observable relations (pairs within range and one field of view) or the
-    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    /// paper's full signature; default: the map's `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
 }
@@ -239,9 +239,9 @@ pub struct SimulateArgs {
     /// Landmarks showing less than this share of their width are not detected.
     #[arg(long)]
     pub min_visible: Option<f64>,
-    /// The route: `loops` about the landmarks (the paper's, default) or `tour`, a closed route
-    /// through free space visiting every mapped region it can reach.
-    #[arg(long, default_value = "loops", value_name = "loops|tour")]
+    /// The route: `tour` (default), a closed route through free space visiting every mapped
+    /// region it can reach, or `loops` about the landmarks (the paper's).
+    #[arg(long, default_value = "tour", value_name = "tour|loops")]
     pub route: pqs_cli::sim::RouteKind,
     /// Also render RGB-D images (rgb8 + 16UC1 mm depth, sensor_msgs/msg/Image) from the
     /// camera's true pose, next to the detections.
@@ -254,7 +254,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
     /// Regions from observable relations (pairs within range and one field of view) or the
-    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    /// paper's full signature; default: the map's `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
 }
@@ -319,7 +319,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
     /// Regions from observable relations (pairs within range and one field of view) or the
-    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    /// paper's full signature; default: the map's `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
     /// Also print Table 1 (the confusion matrix) of the chosen mode.
@@ -348,7 +348,7 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
     /// Regions from observable relations (pairs within range and one field of view) or the
-    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    /// paper's full signature; default: the map's `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
 }
@@ -377,11 +377,11 @@ pub struct ExperimentArgs {
     #[arg(long)]
     pub markdown: Option<PathBuf>,
     /// Regions from observable relations or the paper's full signature; default: the map's
-    /// `perception.relations` (full when unset).
+    /// `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
-    /// The route: `loops` (default) or `tour` (see `pqs simulate --help`).
-    #[arg(long, default_value = "loops", value_name = "loops|tour")]
+    /// The route: `tour` (default) or `loops` (see `pqs simulate --help`).
+    #[arg(long, default_value = "tour", value_name = "tour|loops")]
     pub route: pqs_cli::sim::RouteKind,
 }
 
@@ -429,7 +429,7 @@ pub struct MapArgs {
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
     /// Regions from observable relations (pairs within range and one field of view) or the
-    /// paper's full signature; default: the map's `perception.relations` (full when unset).
+    /// paper's full signature; default: the map's `perception.relations` (observable when unset).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
 }

@@ -21,13 +21,22 @@ use roc_core::camera::Intrinsics;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 /// 60 s at 10 Hz: 600 frames, each with an RGB-D pair (about one loop of the landmarks).
+/// The paper's map and route: the test compares two perception paths, and paper-mode PQS on
+/// a 60-s log is steadiest there.
 fn simulated() -> (Arc<QualitativeMap>, Vec<u8>) {
-    let qmap =
-        QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap");
+    let qmap = QualitativeMap::derive_with(
+        Map::from_toml(THREE_BOXES_TOML).expect("map"),
+        roc_core::DeriveOptions {
+            relations: Some(roc_core::RelationModel::Full),
+            ..roc_core::DeriveOptions::default()
+        },
+    )
+    .expect("qmap");
     let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
     let mut options = SimOptions {
         duration: 60.0,
         detection_hz: 10.0,
+        route: pqs_cli::sim::RouteKind::Loops,
         images: Some(ImageOptions {
             rate_hz: 10.0,
             ..ImageOptions::default()

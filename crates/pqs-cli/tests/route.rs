@@ -19,7 +19,8 @@ fn the_tour_of_the_three_box_map_visits_every_mapped_region() {
     let qmap = QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("q");
     let options = SimOptions {
         seed: 5,
-        duration: 400.0,
+        // The 70-m lap with its look-arounds takes about 500 s.
+        duration: 600.0,
         route: RouteKind::Tour,
         ..SimOptions::default()
     };

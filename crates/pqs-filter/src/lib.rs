@@ -16,11 +16,12 @@ pub mod observation;
 pub mod particle;
 pub mod perception;
 pub mod pp;
+mod visibility;
 
 pub use detection::{Detection, PixelBox};
 pub use filter::{EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepResult};
 pub use graph::RegionGraph;
 pub use learned::{FitOptions, LearnedModels, ModelError, ModelFitter};
-pub use observation::{Observation, PairObservation};
-pub use particle::{ParticleFilter, ParticleOptions};
+pub use observation::{LandmarkView, Observation, PairObservation};
+pub use particle::{MetricCues, ParticleFilter, ParticleOptions};
 pub use roc_core::QualitativeMap;

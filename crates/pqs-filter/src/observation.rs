@@ -23,6 +23,22 @@ impl PairObservation {
     }
 }
 
+/// Where one detected landmark appears in the frame: the metric cues a particle can check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandmarkView {
+    /// The landmark's index in map order.
+    pub landmark: usize,
+    /// Bearing of its centre, rad, counter-clockwise from the optical axis (left positive):
+    /// from the detector's centre estimate when it gives one, else the middle of the visible
+    /// columns.
+    pub bearing: f64,
+    /// Half the angular width of its visible part, rad: how far the middle of the box may
+    /// sit from the centre when the bearing comes from the box.
+    pub half_width: f64,
+    /// Planar distance from the camera to its centre, m; `None` without depth.
+    pub distance: Option<f64>,
+}
+
 /// One frame's observation: per pair of [`roc_core::Map::pairs`], what was seen.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Observation {
@@ -32,6 +48,9 @@ pub struct Observation {
     pub landmarks_seen: usize,
     /// Which landmarks were detected: bit `i` for landmark `i` of map order (the first 64).
     pub seen_mask: u64,
+    /// Where each detected landmark appears, in map order (empty when the caller has only
+    /// relations).
+    pub views: Vec<LandmarkView>,
 }
 
 impl Observation {
@@ -57,6 +76,7 @@ impl Observation {
             landmarks_seen,
             // Which landmarks the pairs involve is the map's to say: callers set it if needed.
             seen_mask: 0,
+            views: Vec::new(),
         }
     }
 }

@@ -14,7 +14,10 @@ use roc_core::{PairRelation, QualitativeMap};
 
 use crate::learned::LearnedModels;
 use crate::models::ConfusionModel;
+#[cfg(doc)]
+use crate::observation::LandmarkView;
 use crate::observation::Observation;
+use crate::visibility::VisibilityGrid;
 
 /// Parameters of the particle tracker.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,6 +45,32 @@ pub struct ParticleOptions {
     /// Exponent on each frame's likelihood: frames at 30 Hz are far from independent, and
     /// counting each in full makes the particles collapse on a wrong hypothesis.
     pub evidence_weight: f64,
+    /// Which cues of each detection weigh the particles besides the relations.
+    pub cues: MetricCues,
+    /// σ of a landmark's bearing when the detector gives its centre, rad; from the middle of
+    /// the box it is this plus half the box's angular width (an occluded box is off-centre).
+    pub bearing_sigma: f64,
+    /// σ of a landmark's distance: this (m) plus `range_sigma_relative` of the distance.
+    pub range_sigma: f64,
+    /// Relative part of the distance σ (depth noise grows with distance).
+    pub range_sigma_relative: f64,
+    /// Exponent on the bearing and depth terms in place of `evidence_weight`: a detection's
+    /// bearing and depth noise is far less correlated from frame to frame than which
+    /// relations hold.
+    pub cue_weight: f64,
+}
+
+/// The cues of a detection the particle tracker checks against a particle's pose, beyond the
+/// pair relations and which landmarks are in view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MetricCues {
+    /// Relations and in-view flags only (the qualitative evidence).
+    Relations,
+    /// Also where in the image each landmark appears (its bearing): no depth needed.
+    Bearings,
+    /// Also each landmark's distance when the detector gives depth.
+    #[default]
+    RangeBearing,
 }
 
 impl Default for ParticleOptions {
@@ -54,10 +83,15 @@ impl Default for ParticleOptions {
             turn_noise_relative: 0.08,
             position_noise: 0.003,
             recovery: 0.003,
-            p_seen_in_view: 0.7,
+            p_seen_in_view: 0.85,
             p_seen_out_of_view: 0.03,
             nominal_step: 0.01,
             evidence_weight: 0.03,
+            cues: MetricCues::default(),
+            bearing_sigma: 0.035,
+            range_sigma: 0.1,
+            range_sigma_relative: 0.05,
+            cue_weight: 0.3,
         }
     }
 }
@@ -65,6 +99,14 @@ impl Default for ParticleOptions {
 /// P(a pair is observed | the map says it is not co-observable there): range and field of
 /// view are sampled on a grid and the robot's pose is uncertain, so not zero.
 const UNEXPECTED_PAIR: f64 = 0.3;
+
+/// A bearing or distance more than this many σ off costs no more than at this many σ: a
+/// wrong detection must not wipe out the particles at the true pose.
+const CUE_CUTOFF_SIGMAS: f64 = 3.0;
+
+/// How close to `camera.max_range` a landmark's distance may be and say nothing about
+/// whether it is detected, m.
+const RANGE_MARGIN: f64 = 0.3;
 
 /// Beyond a landmark's half-width, how close to the image border its centre may be and still
 /// count as "maybe in view", rad (2°).
@@ -130,6 +172,8 @@ pub struct ParticleFilter {
     half_fov_sin: f64,
     half_fov_cos: f64,
     camera_yaw: f64,
+    /// The sensor's range (`camera.max_range`), m.
+    max_range: f64,
     camera_sin: f64,
     camera_cos: f64,
     bounds: (Point2<f64>, Point2<f64>),
@@ -146,6 +190,29 @@ pub struct ParticleFilter {
     signature_ll: std::collections::HashMap<u32, f64>,
     mass: Vec<f64>,
     best: usize,
+    /// This frame's metric cues, prepared once for every particle.
+    cues: Vec<PreparedView>,
+    /// Which landmarks are in range and not hidden behind others, per coarse cell.
+    visibility: VisibilityGrid,
+    /// This frame's ln P(detections) if every one of the first 64 landmarks were out of view.
+    absent_ll: f64,
+    /// The floor of one cue's term this frame (scaled as the cues are).
+    cue_cap: f64,
+    /// Reset and not yet seeded from a detection.
+    fresh: bool,
+}
+
+/// One [`LandmarkView`] ready for many particles.
+#[derive(Debug, Clone, Copy)]
+struct PreparedView {
+    landmark: usize,
+    /// cos and sin of the bearing.
+    cos_b: f64,
+    sin_b: f64,
+    /// 1/σ² of the bearing, rad⁻².
+    bearing_precision: f64,
+    /// Observed distance and 1/(2σ²), or `None`.
+    distance: Option<(f64, f64)>,
 }
 
 impl ParticleFilter {
@@ -199,6 +266,7 @@ impl ParticleFilter {
             half_fov_sin: (0.5 * map.camera.hfov).sin(),
             half_fov_cos: (0.5 * map.camera.hfov).cos(),
             camera_yaw: map.camera.yaw,
+            max_range: map.camera.max_range,
             camera_sin: map.camera.yaw.sin(),
             camera_cos: map.camera.yaw.cos(),
             bounds: (map.bounds.min, map.bounds.max),
@@ -212,6 +280,11 @@ impl ParticleFilter {
             signature_ll: std::collections::HashMap::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
             best: 0,
+            cues: Vec::new(),
+            visibility: VisibilityGrid::new(map, RANGE_MARGIN),
+            absent_ll: 0.0,
+            cue_cap: 0.0,
+            fresh: true,
         };
         f.reset();
         f
@@ -225,6 +298,7 @@ impl ParticleFilter {
             let p = self.random_particle(1.0 / n as f64);
             self.particles.push(p);
         }
+        self.fresh = true;
         self.tally();
     }
 
@@ -295,8 +369,8 @@ impl ParticleFilter {
     /// Weighs the particles by the frame, resamples when the weights degenerate, redraws a
     /// few uniformly, and returns the mapped region holding the most weight.
     pub fn update(&mut self, observation: &Observation) -> usize {
-        self.region_ll.fill(f64::NAN);
-        self.signature_ll.clear();
+        self.prepare(observation);
+        self.seed_from_first_detection();
         let o = self.options;
         let mut lls = Vec::with_capacity(self.particles.len());
         let mut max = f64::NEG_INFINITY;
@@ -328,9 +402,10 @@ impl ParticleFilter {
         self.best
     }
 
-    /// ln P(frame | the robot at `(x, y)` with `heading`), before tempering: the soft evidence
-    /// of the region there and which landmarks its camera has in view. −∞ inside a footprint
-    /// or off the map.
+    /// ln P(frame | the robot at `(x, y)` with `heading`), before tempering by
+    /// `evidence_weight` (the bearing and depth terms carry `cue_weight / evidence_weight`):
+    /// the soft evidence of the relations there, which landmarks its camera should detect,
+    /// and where the detected ones are. −∞ inside a footprint or off the map.
     pub fn log_likelihood_at(
         &mut self,
         x: f64,
@@ -338,10 +413,57 @@ impl ParticleFilter {
         heading: f64,
         observation: &Observation,
     ) -> f64 {
-        self.region_ll.fill(f64::NAN);
-        self.signature_ll.clear();
+        self.prepare(observation);
         let (hs, hc) = heading.sin_cos();
         self.weigh(x, y, hc, hs, observation)
+    }
+
+    /// Clears the per-frame caches and prepares the frame's metric cues.
+    fn prepare(&mut self, observation: &Observation) {
+        self.region_ll.fill(f64::NAN);
+        self.signature_ll.clear();
+        self.absent_ll = (0..self.landmarks.len().min(64))
+            .map(|i| self.ln_seen[usize::from(observation.seen_mask & (1 << i) != 0)])
+            .sum();
+        let o = self.options;
+        let (bearings, ranges) = match o.cues {
+            MetricCues::Relations => (false, false),
+            MetricCues::Bearings => (true, false),
+            MetricCues::RangeBearing => (true, true),
+        };
+        self.cues.clear();
+        if !bearings {
+            return;
+        }
+        // Every term is tempered by `evidence_weight` at the end; the cues by `cue_weight`.
+        let scale = if o.evidence_weight > 0.0 {
+            o.cue_weight / o.evidence_weight
+        } else {
+            1.0
+        };
+        self.cue_cap = -0.5 * CUE_CUTOFF_SIGMAS * CUE_CUTOFF_SIGMAS * scale;
+        for v in &observation.views {
+            if v.landmark >= self.landmarks.len() || !v.bearing.is_finite() {
+                continue;
+            }
+            let distance = v.distance.filter(|d| d.is_finite() && *d > 0.0);
+            let sigma = if distance.is_some() {
+                o.bearing_sigma
+            } else {
+                o.bearing_sigma + v.half_width.max(0.0)
+            };
+            let (sin_b, cos_b) = v.bearing.sin_cos();
+            self.cues.push(PreparedView {
+                landmark: v.landmark,
+                cos_b,
+                sin_b,
+                bearing_precision: scale / (sigma * sigma),
+                distance: distance.filter(|_| ranges).map(|d| {
+                    let s = o.range_sigma + o.range_sigma_relative * d;
+                    (d, 0.5 * scale / (s * s))
+                }),
+            });
+        }
     }
 
     /// This frame's soft evidence for region `r`, computed once per frame.
@@ -392,36 +514,95 @@ impl ParticleFilter {
             Some(id) => self.signature_log_likelihood(id, observation),
             None => self.region_log_likelihood(r, observation),
         };
-        // In view or not by cosines against the camera axis: no arc tangent per landmark.
         let (ax, ay) = (
             hc * self.camera_cos - hs * self.camera_sin,
             hs * self.camera_cos + hc * self.camera_sin,
         );
-        let (sin_h, cos_h) = (self.half_fov_sin, self.half_fov_cos);
-        for (i, c) in self.landmarks.iter().enumerate() {
+        // Landmarks out of range or hidden from here count as out of view: start from "all
+        // out of view" and correct for the few that could be detected (not O(landmarks)).
+        let n = self.landmarks.len();
+        let all = if n >= 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let (clear, partly) = self
+            .visibility
+            .cell(x, y)
+            .map_or((all, 0), |cell| self.visibility.masks(cell));
+        ll += self.absent_ll;
+        let mut bits = (clear | partly) & all;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let seen = observation.seen_mask & (1 << i) != 0;
+            ll -= self.ln_seen[usize::from(seen)];
+            ll += self.view_term(i, x, y, (ax, ay), seen, partly & (1 << i) != 0);
+        }
+        for i in 64..n {
+            ll += self.view_term(i, x, y, (ax, ay), false, false);
+        }
+        // Bearing by von Mises, (cos e − 1)/σ² ≈ −e²/2σ² for small errors e: a dot product
+        // against the observed direction, no arc tangent. Both terms are capped (robust).
+        let cap = self.cue_cap;
+        for v in &self.cues {
+            let c = self.landmarks[v.landmark];
             let (dx, dy) = (c.x - x, c.y - y);
             let dist = (dx * dx + dy * dy).sqrt().max(1e-3);
-            let cos_rel = (ax * dx + ay * dy) / dist;
-            let seen = i < 64 && observation.seen_mask & (1 << i) != 0;
-            // A landmark straddling the image border may or may not be detected: within its
-            // angular half-width (plus a margin) of the border, it says nothing.
-            let w = (self.radii[i] / dist).min(1.0) + EDGE_MARGIN;
-            let (sw, cw) = (
-                w - w * w * w / 6.0,
-                1.0 - 0.5 * w * w + w * w * w * w / 24.0,
-            );
-            let inner = cos_h * cw + sin_h * sw; // cos(half_fov − w)
-            let outer = cos_h * cw - sin_h * sw; // cos(half_fov + w)
-            let in_view = if cos_rel > inner {
-                true
-            } else if cos_rel < outer {
-                false
-            } else {
-                continue;
-            };
-            ll += self.ln_seen[usize::from(in_view) * 2 + usize::from(seen)];
+            let (ux, uy) = (ax * v.cos_b - ay * v.sin_b, ax * v.sin_b + ay * v.cos_b);
+            let cos_e = (ux * dx + uy * dy) / dist;
+            ll += ((cos_e - 1.0) * v.bearing_precision).max(cap);
+            if let Some((d, half_precision)) = v.distance {
+                let e = d - dist;
+                ll += (-e * e * half_precision).max(cap);
+            }
         }
         ll
+    }
+
+    /// ln P(landmark `i` detected or not) from `(x, y)` with camera axis `axis` (unit), for
+    /// a landmark in range and not hidden (`partly`: partly hidden, so detection says nothing
+    /// when it is in view).
+    #[inline]
+    fn view_term(
+        &self,
+        i: usize,
+        x: f64,
+        y: f64,
+        (ax, ay): (f64, f64),
+        seen: bool,
+        partly: bool,
+    ) -> f64 {
+        let c = self.landmarks[i];
+        let (dx, dy) = (c.x - x, c.y - y);
+        let dist = (dx * dx + dy * dy).sqrt().max(1e-3);
+        // Beyond the sensor's range a landmark is not detected; near the limit, where the
+        // particle's distance is uncertain, it says nothing.
+        if (dist - self.max_range).abs() < RANGE_MARGIN {
+            return 0.0;
+        }
+        if dist > self.max_range {
+            return self.ln_seen[usize::from(seen)];
+        }
+        // In view or not by cosines against the camera axis: no arc tangent. A landmark
+        // straddling the image border may or may not be detected: within its angular
+        // half-width (plus a margin) of the border, it says nothing.
+        let cos_rel = (ax * dx + ay * dy) / dist;
+        let (sin_h, cos_h) = (self.half_fov_sin, self.half_fov_cos);
+        let w = (self.radii[i] / dist).min(1.0) + EDGE_MARGIN;
+        let (sw, cw) = (
+            w - w * w * w / 6.0,
+            1.0 - 0.5 * w * w + w * w * w * w / 24.0,
+        );
+        let inner = cos_h * cw + sin_h * sw; // cos(half_fov − w)
+        let outer = cos_h * cw - sin_h * sw; // cos(half_fov + w)
+        if cos_rel > inner {
+            if partly {
+                0.0
+            } else {
+                self.ln_seen[2 + usize::from(seen)]
+            }
+        } else if cos_rel < outer {
+            self.ln_seen[usize::from(seen)]
+        } else {
+            0.0
+        }
     }
 
     /// The particles as `(x, y, heading, weight)` (diagnostics, pictures).
@@ -481,6 +662,9 @@ impl ParticleFilter {
     }
 
     fn particle_from(&mut self, observation: &Observation, max_ll: f64, weight: f64) -> Particle {
+        if let Some(p) = self.particle_from_range_bearing(weight) {
+            return p;
+        }
         let mut p = self.random_particle(weight);
         if max_ll.is_finite() {
             for _ in 0..64 {
@@ -505,6 +689,63 @@ impl ParticleFilter {
             p.set_heading((c.y - p.y).atan2(c.x - p.x) - self.camera_yaw - rel);
         }
         p
+    }
+
+    /// After a reset, the first frame with a ranged detection places most particles where it
+    /// could have been seen from (a ring about the landmark): a uniform spread over a large
+    /// map would take many frames to find the robot. A fifth stay uniform in case the
+    /// detection is wrong.
+    fn seed_from_first_detection(&mut self) {
+        if !self.fresh || !self.cues.iter().any(|v| v.distance.is_some()) {
+            return;
+        }
+        self.fresh = false;
+        let n = self.particles.len();
+        let w = 1.0 / n as f64;
+        for k in 0..n - n / 5 {
+            if let Some(p) = self.particle_from_range_bearing(w) {
+                self.particles[k] = p;
+            }
+        }
+    }
+
+    /// A particle where one detected landmark would be at its observed distance and bearing
+    /// (a random one of those with depth, from a random side), or `None` when no view has a
+    /// distance or no try lands in free space.
+    fn particle_from_range_bearing(&mut self, weight: f64) -> Option<Particle> {
+        let ranged: Vec<(usize, f64, f64)> = self
+            .cues
+            .iter()
+            .filter_map(|v| {
+                v.distance
+                    .map(|(d, _)| (v.landmark, d, v.sin_b.atan2(v.cos_b)))
+            })
+            .collect();
+        if ranged.is_empty() {
+            return None;
+        }
+        let (landmark, d, bearing) = ranged[(self.rng.next_u64() % ranged.len() as u64) as usize];
+        let c = self.landmarks[landmark];
+        for _ in 0..16 {
+            let phi = self.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let r = d * (1.0 + self.options.range_sigma_relative * self.normal())
+                + self.options.range_sigma * self.normal();
+            let (x, y) = (c.x - r * phi.cos(), c.y - r * phi.sin());
+            if self.region_at(x, y).is_some() {
+                let mut p = Particle {
+                    x,
+                    y,
+                    hc: 1.0,
+                    hs: 0.0,
+                    weight,
+                };
+                p.set_heading(
+                    phi - self.camera_yaw - bearing + self.options.bearing_sigma * self.normal(),
+                );
+                return Some(p);
+            }
+        }
+        None
     }
 
     fn tally(&mut self) {

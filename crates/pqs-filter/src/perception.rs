@@ -16,7 +16,7 @@ use roc_core::relation::rcc8_of_intervals;
 use roc_core::{Depth, Map, Member, Occlusion, Rcc8, Side};
 
 use crate::detection::Detection;
-use crate::observation::{Observation, PairObservation};
+use crate::observation::{LandmarkView, Observation, PairObservation};
 
 /// Counts of detections skipped, by reason (never a panic, never a NaN belief).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -169,11 +169,24 @@ impl Perceiver {
             .enumerate()
             .filter(|(_, s)| s.is_some())
             .fold(0u64, |m, (i, _)| m | 1 << i);
+        let views = seen
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| {
+                s.map(|s| LandmarkView {
+                    landmark: i,
+                    bearing: s.bearing,
+                    half_width: 0.5 * (s.hi - s.lo),
+                    distance: s.distance,
+                })
+            })
+            .collect();
         self.last_seen = seen;
         Observation {
             pairs,
             landmarks_seen,
             seen_mask,
+            views,
         }
     }
 

@@ -297,6 +297,7 @@ mod tests {
             ],
             landmarks_seen: 2,
             seen_mask: 0,
+            views: Vec::new(),
         };
         assert!((phi(&rule, &obs) - 0.75).abs() < 1e-12);
     }
@@ -318,12 +319,14 @@ mod tests {
             pairs: vec![None],
             landmarks_seen: 1,
             seen_mask: 0,
+            views: Vec::new(),
         };
         assert_eq!(perceptual_procedure(rules.clone(), &empty), None);
         let occ_only = Observation {
             pairs: vec![seen(Occlusion::Disconnected, None, None)],
             landmarks_seen: 2,
             seen_mask: 0,
+            views: Vec::new(),
         };
         let e = perceptual_procedure(rules, &occ_only).expect("evidence");
         assert_eq!(e.regions, vec![0, 1]);

@@ -75,6 +75,7 @@ proptest! {
                             })).collect(),
                             landmarks_seen: 2,
                             seen_mask: 0,
+                            views: Vec::new(),
                         };
                         f.update(&obs);
                     }
@@ -217,6 +218,7 @@ fn ten_million_adversarial_steps_keep_the_belief_finite_and_normalised() {
                     pairs,
                     landmarks_seen: ((r >> 8) % 4) as usize,
                     seen_mask: (r >> 16) % 8,
+                    views: Vec::new(),
                 };
                 f.update(&obs);
             }

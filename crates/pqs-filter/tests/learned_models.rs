@@ -17,6 +17,7 @@ fn fitted_transitions_follow_the_labelled_sequence() {
     let to = q.mapped_regions()[0].neighbours[0].region;
     let obs = |r: usize| Observation {
         seen_mask: 0b111,
+        views: Vec::new(),
         ..Observation::from_signature(&q.mapped_regions()[r].signature, 3)
     };
     for k in 0..100 {

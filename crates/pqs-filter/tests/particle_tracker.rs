@@ -163,6 +163,7 @@ fn observable_particles_are_weighed_by_the_relations_of_their_own_cell() {
                 pairs: vec![None; q.map().pairs().len()],
                 landmarks_seen: 2,
                 seen_mask: 0,
+                views: Vec::new(),
             };
             for (k, rel) in &pairs_a {
                 obs.pairs[*k] = Some(PairObservation {
@@ -184,4 +185,96 @@ fn observable_particles_are_weighed_by_the_relations_of_their_own_cell() {
         }
     }
     assert!(checked > 0, "no pair of cells to compare");
+}
+
+/// The frame of [`frame`] plus where each landmark in view is: its bearing from the optical
+/// axis and its distance, exactly.
+fn ranged_frame(q: &QualitativeMap, p: Point2<f64>, heading: f64) -> Observation {
+    let map = q.map();
+    let mut o = frame(q, p, heading);
+    let axis = heading + map.camera.yaw;
+    o.views = map
+        .landmarks()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| o.seen_mask & (1 << i) != 0)
+        .map(|(i, l)| {
+            let c = l.footprint.centroid();
+            pqs_filter::LandmarkView {
+                landmark: i,
+                bearing: roc_core::angle::wrap((c.y - p.y).atan2(c.x - p.x) - axis),
+                half_width: 0.1,
+                distance: Some((c - p).norm()),
+            }
+        })
+        .collect();
+    o
+}
+
+fn two_in_view(q: &QualitativeMap) -> (Point2<f64>, f64) {
+    for i in 0..12 {
+        for j in 0..12 {
+            let p = Point2::new(-3.5 + i as f64, -3.5 + j as f64);
+            if !matches!(q.locate(p), Location::Mapped(_)) {
+                continue;
+            }
+            for k in 0..16 {
+                let heading = k as f64 * std::f64::consts::TAU / 16.0;
+                if frame(q, p, heading).seen_mask.count_ones() >= 2 {
+                    return (p, heading);
+                }
+            }
+        }
+    }
+    panic!("no pose sees two landmarks")
+}
+
+#[test]
+fn ranged_detections_find_a_standing_robot_within_a_second() {
+    let q = qmap();
+    let mut f = tracker(&q, 9);
+    // The first pose on a coarse search from which two landmarks are in view.
+    let (p, heading) = two_in_view(&q);
+    let o = ranged_frame(&q, p, heading);
+    for k in 0..30 {
+        if k > 0 {
+            f.predict(Some((0.0, 0.0)));
+        }
+        f.update(&o);
+    }
+    let (mut x, mut y, mut w) = (0.0, 0.0, 0.0);
+    for (px, py, _, pw) in f.particles() {
+        (x, y, w) = (x + px * pw, y + py * pw, w + pw);
+    }
+    let error = (Point2::new(x / w, y / w) - p).norm();
+    assert!(error < 0.2, "mean particle {error:.2} m from the robot");
+    let Location::Mapped(truth) = q.locate(p) else {
+        panic!("{p:?} is not in a mapped region")
+    };
+    assert_eq!(f.best(), truth);
+}
+
+#[test]
+fn without_metric_cues_a_single_frame_leaves_the_robot_unplaced() {
+    // The same frame with relations only: the check above is the cues' doing.
+    let q = qmap();
+    let options = ParticleOptions {
+        seed: 9,
+        cues: pqs_filter::MetricCues::Relations,
+        ..ParticleOptions::default()
+    };
+    let mut f = ParticleFilter::new(
+        &q,
+        options,
+        ConfusionModel::from_neighbourhood(0.85, 0.25),
+        None,
+    );
+    let (p, heading) = two_in_view(&q);
+    let o = ranged_frame(&q, p, heading);
+    f.update(&o);
+    let (mut x, mut y, mut w) = (0.0, 0.0, 0.0);
+    for (px, py, _, pw) in f.particles() {
+        (x, y, w) = (x + px * pw, y + py * pw, w + pw);
+    }
+    assert!((Point2::new(x / w, y / w) - p).norm() > 0.5);
 }

@@ -47,6 +47,7 @@ fn observation(pairs: usize) -> impl Strategy<Value = Observation> {
             .collect(),
         landmarks_seen: 3,
         seen_mask: 0,
+        views: Vec::new(),
     })
 }
 
@@ -106,6 +107,7 @@ fn an_observable_rule_is_satisfied_by_any_of_its_alternatives() {
             pairs: vec![None; q.map().pairs().len()],
             landmarks_seen: 2,
             seen_mask: 0,
+            views: Vec::new(),
         };
         for p in &region.rule {
             let seen = if p.pair == alt.pair {

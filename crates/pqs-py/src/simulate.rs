@@ -16,9 +16,10 @@ use crate::map::PyMap;
 /// Simulates the robot on `map` (a `Map`, or a map file derived at 0.05 m as the CLI's
 /// default) as `pqs simulate` does and writes the MCAP log to `path`;
 /// the same seed writes the same bytes. Returns a summary: `frames`, `messages`, `objects`
-/// (frames with 0/1/2/3+ landmarks), `bytes`.
+/// (frames with 0/1/2/3+ landmarks), `bytes`. `route` is `"tour"` (default) or `"loops"`
+/// (the paper's); anything else raises `ValueError`.
 #[pyfunction]
-#[pyo3(signature = (map, path, seed = 1, runs = 1, duration = 60.0, people_per_minute = 2.0, loop_radius = None, veer_deg = None, miss_rate = None, min_visible = None, trajectory = None, progress = false))]
+#[pyo3(signature = (map, path, seed = 1, runs = 1, duration = 60.0, people_per_minute = 2.0, loop_radius = None, veer_deg = None, miss_rate = None, min_visible = None, trajectory = None, progress = false, route = "tour"))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate<'py>(
     py: Python<'py>,
@@ -34,8 +35,13 @@ pub fn simulate<'py>(
     min_visible: Option<f64>,
     trajectory: Option<PathBuf>,
     progress: bool,
+    route: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let route = route
+        .parse()
+        .map_err(pyo3::exceptions::PyValueError::new_err)?;
     let flags = SimFlags {
+        route,
         seed,
         runs,
         duration,
@@ -45,7 +51,6 @@ pub fn simulate<'py>(
         veer_deg,
         miss_rate,
         min_visible,
-        ..SimFlags::default()
     };
     let qmap = match map.cast::<PyMap>() {
         Ok(m) => Arc::clone(&m.get().qmap),

@@ -91,7 +91,7 @@ pub use relation::{
 };
 pub use rule::{PairRule, predicates_of};
 pub use spec::RelationModel;
-pub use viewpoint::{View, observe};
+pub use viewpoint::{View, observe, visible_fractions};
 
 /// The paper's experiment map (three boxes), compiled into the crate.
 pub const THREE_BOXES_TOML: &str = include_str!("../../../maps/three_boxes.toml");

@@ -100,11 +100,12 @@ pub struct PerceptionSpec {
 pub enum RelationModel {
     /// A pair's relations only where it is co-observable (both landmarks within
     /// `camera.max_range`, both images within one horizontal field of view), else
-    /// "unobserved"; regions too thin for the robot are absorbed into a neighbour.
-    Observable,
-    /// The paper's signature: every pair everywhere; thin regions stay negligible. The
-    /// default until observable regions localise as well on the three-box map.
+    /// "unobserved"; regions too thin for the robot are absorbed into a neighbour. The
+    /// default.
     #[default]
+    Observable,
+    /// The paper's signature: every pair everywhere; thin regions stay negligible (the
+    /// paper's experiment).
     Full,
 }
 
@@ -142,7 +143,7 @@ impl Default for PerceptionSpec {
         PerceptionSpec {
             angular_tolerance_deg: 1.0,
             depth_tolerance_m: 0.05,
-            relations: RelationModel::Full,
+            relations: RelationModel::default(),
         }
     }
 }

@@ -48,6 +48,52 @@ pub fn images_from(map: &Map, p: Point2<f64>, out: &mut Vec<AngularImage>) -> Re
     Ok(())
 }
 
+/// Per landmark, the share of its angular image from `p` that no nearer footprint (by
+/// centroid distance) covers, in `[0, 1]`, written to `out` (0 for a footprint containing
+/// `p`, 1 for every footprint of a one-landmark map). Heading-free: the field of view is the
+/// caller's.
+pub fn visible_fractions(map: &Map, p: Point2<f64>, out: &mut Vec<f64>) {
+    out.clear();
+    let images: Vec<Option<AngularImage>> = map
+        .landmarks()
+        .iter()
+        .map(|l| l.footprint.image_from(p))
+        .collect();
+    let mut covered: Vec<(f64, f64)> = Vec::new();
+    for x in &images {
+        let Some(x) = x else {
+            out.push(0.0);
+            continue;
+        };
+        covered.clear();
+        for y in images.iter().flatten() {
+            if y.centroid_distance >= x.centroid_distance {
+                continue;
+            }
+            let at = wrap(y.bearing - x.bearing);
+            let (lo, hi) = ((at + y.lo).max(x.lo), (at + y.hi).min(x.hi));
+            if lo < hi {
+                covered.push((lo, hi));
+            }
+        }
+        covered.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (mut hidden, mut reach) = (0.0, f64::NEG_INFINITY);
+        for &(lo, hi) in &covered {
+            let lo = lo.max(reach);
+            if hi > lo {
+                hidden += hi - lo;
+                reach = hi;
+            }
+        }
+        let width = x.width();
+        out.push(if width > 0.0 {
+            (1.0 - hidden / width).clamp(0.0, 1.0)
+        } else {
+            1.0
+        });
+    }
+}
+
 /// The relation of the ordered pair `(x, y)` seen from `p`, given each one's image from `p`.
 #[inline]
 pub fn relate(
@@ -198,6 +244,24 @@ height = 1.0
         assert_eq!(r[0].occlusion.name(), RocName::TotallyOccludesNtppi);
         assert_eq!(r[0].depth, Depth::Closer);
         assert_eq!(r[0].side, Side::NonLeftRight);
+    }
+
+    #[test]
+    fn visible_fractions_hide_the_small_box_behind_the_big_one_only() {
+        let m = map(SMALL_BEHIND_BIG);
+        let mut f = Vec::new();
+        // Behind the big box: the small one's whole image is covered.
+        visible_fractions(&m, Point2::new(0.0, -2.0), &mut f);
+        assert_eq!(f, vec![1.0, 0.0]);
+        // From the side both are in the clear.
+        visible_fractions(&m, Point2::new(5.0, 1.0), &mut f);
+        assert!(f.iter().all(|&v| v == 1.0), "{f:?}");
+        // Beyond the small box the big one shows on both sides of it: partly hidden.
+        visible_fractions(&m, Point2::new(0.0, 5.0), &mut f);
+        assert!(f[0] > 0.5 && f[0] < 1.0 && f[1] == 1.0, "{f:?}");
+        // Inside a footprint nothing is visible of it.
+        visible_fractions(&m, Point2::new(0.0, 0.0), &mut f);
+        assert_eq!(f[0], 0.0);
     }
 
     #[test]

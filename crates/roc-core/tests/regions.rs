@@ -7,8 +7,14 @@ use roc_core::neighbourhood::occlusion_reachable_through_bands;
 use roc_core::synthetic::random_boxes_map;
 use roc_core::{DeriveOptions, Location, Map, QualitativeMap, THREE_BOXES_TOML, View, observe};
 
+/// The paper's full signature: these are properties of its regions (the observable ones have
+/// their own tests in `observable.rs`).
 fn derive(map: Map) -> QualitativeMap {
-    QualitativeMap::derive_with(map, DeriveOptions::default()).expect("derive")
+    let options = DeriveOptions {
+        relations: Some(roc_core::RelationModel::Full),
+        ..DeriveOptions::default()
+    };
+    QualitativeMap::derive_with(map, options).expect("derive")
 }
 
 fn maps() -> Vec<QualitativeMap> {
@@ -111,7 +117,7 @@ proptest! {
     #[test]
     fn locate_and_observe_agree(u in 0.0f64..1.0, v in 0.0f64..1.0) {
         thread_local! {
-            static Q: QualitativeMap = QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("embedded")).expect("derive");
+            static Q: QualitativeMap = derive(Map::from_toml(THREE_BOXES_TOML).expect("embedded"));
         }
         Q.with(|q| {
             let b = q.map().bounds;

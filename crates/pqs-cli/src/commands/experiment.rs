@@ -194,11 +194,12 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .context("the simulated log stores its map")?;
 
     let command = format!(
-        "pqs experiment --seed {} --runs {} --duration {} --relations {}",
+        "pqs experiment --seed {} --runs {} --duration {} --relations {} --route {}",
         args.seed,
         args.runs,
         args.duration,
-        qmap.relations()
+        qmap.relations(),
+        args.route
     );
     let mut text = String::new();
     let _ = writeln!(

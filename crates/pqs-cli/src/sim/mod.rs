@@ -37,12 +37,21 @@ pub const RUN_GAP_S: f64 = 30.0;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RouteKind {
     /// A closed route through free space visiting every mapped region it can reach
-    /// ([`route::plan_route`]); loops when no region has room for the robot.
-    Tour,
-    /// Loops about the landmarks' centre with left turns only (the paper's §7). The default
-    /// until the tour keeps landmarks in view as well (see the README).
+    /// ([`route::plan_route`]), looking around on the spot when nothing has been in view for
+    /// a while; loops when no region has room for the robot. The default.
     #[default]
+    Tour,
+    /// Loops about the landmarks' centre with left turns only (the paper's §7).
     Loops,
+}
+
+impl std::fmt::Display for RouteKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RouteKind::Tour => "tour",
+            RouteKind::Loops => "loops",
+        })
+    }
 }
 
 impl std::str::FromStr for RouteKind {

@@ -382,7 +382,31 @@ pub struct RouteDriver {
     /// Arc length of each waypoint, m, ascending; the index of the next one to reach.
     stop_s: Vec<f64>,
     next_stop: usize,
+    /// Seconds since a landmark was last in the camera's view (negative: a look-around
+    /// failed, and the driver waits that much longer before the next).
+    blind_for: f64,
+    /// A look-around under way: how far it has turned, rad, and how long a landmark has been
+    /// in view during it, s.
+    look: Option<(f64, f64)>,
+    /// Distance driven since the last look-around ended, m.
+    since_look: f64,
 }
+
+/// After this long with no landmark in view the driver stops and turns left on the spot to
+/// look for one, s: a tour through free space would otherwise drive for tens of seconds with
+/// the camera facing a wall, where nothing can localise the robot.
+const LOOK_AFTER_S: f64 = 3.0;
+
+/// A look-around ends once a landmark has been in view this long, s (it sweeps past the
+/// camera at the turn rate), or after a full turn.
+const LOOK_HOLD_S: f64 = 1.5;
+
+/// How far the robot drives after a look-around before it may look again, m: where the route
+/// runs along a wall for long, looking at every stop would leave no time for the tour.
+const LOOK_SPACING_M: f64 = 2.0;
+
+/// After a full turn that found nothing, how long to drive before looking again, s.
+const LOOK_COOLDOWN_S: f64 = 15.0;
 
 /// How close the driver must come to a waypoint before heading for the next, m.
 const STOP_REACH: f64 = 0.04;
@@ -416,6 +440,10 @@ impl RouteDriver {
             veer: 0.0,
             stop_s,
             next_stop,
+            // A robot that wakes up with nothing in view looks around first.
+            blind_for: LOOK_AFTER_S,
+            look: None,
+            since_look: LOOK_SPACING_M,
         };
         let p = d.at(s);
         let q = d.at(s + 0.2);
@@ -444,6 +472,43 @@ impl RouteDriver {
         self.path[k] + (self.path[(k + 1) % n] - self.path[k]) * t
     }
 
+    /// Turns on the spot while a look-around is under way (true), starting one after
+    /// [`LOOK_AFTER_S`] without a landmark in view.
+    fn look_around(&mut self, map: &Map, dt: f64) -> bool {
+        let in_view = landmark_in_view(map, self.pose);
+        match self.look {
+            None => {
+                self.blind_for = if in_view { 0.0 } else { self.blind_for + dt };
+                if self.blind_for < LOOK_AFTER_S || self.since_look < LOOK_SPACING_M {
+                    return false;
+                }
+                self.look = Some((0.0, 0.0));
+            }
+            Some((turned, seen)) => {
+                let seen = if in_view { seen + dt } else { seen };
+                if seen >= LOOK_HOLD_S {
+                    self.look = None;
+                    self.blind_for = 0.0;
+                    self.since_look = 0.0;
+                    return false;
+                }
+                if turned >= std::f64::consts::TAU {
+                    self.look = None;
+                    self.blind_for = -LOOK_COOLDOWN_S;
+                    self.since_look = 0.0;
+                    return false;
+                }
+                self.look = Some((turned, seen));
+            }
+        }
+        let turn = self.options.max_turn_rate * dt;
+        self.pose.yaw = roc_core::angle::wrap(self.pose.yaw + turn);
+        if let Some((turned, _)) = self.look.as_mut() {
+            *turned += turn;
+        }
+        true
+    }
+
     /// The current pose.
     pub fn pose(&self) -> Pose2 {
         self.pose
@@ -453,6 +518,9 @@ impl RouteDriver {
     pub fn step(&mut self, map: &Map, dt: f64, rng: &mut SimRng) -> Pose2 {
         let o = self.options;
         self.veer = o.veer_step(self.veer, dt, rng);
+        if self.look_around(map, dt) {
+            return self.pose;
+        }
         let here = self.pose.point();
         let total = self.total().max(1e-9);
         // The next waypoint, as arc length at or after the progress; reached ones pass on.
@@ -502,9 +570,22 @@ impl RouteDriver {
             || !map.bounds.contains(next);
         self.pose.yaw = yaw;
         if !blocked {
+            self.since_look += (next - here).norm();
             self.pose.x = next.x;
             self.pose.y = next.y;
         }
         self.pose
     }
+}
+
+/// True when some landmark's centroid is within the camera's range and field of view from
+/// `pose` (occlusion aside: the driver looks, it does not see).
+fn landmark_in_view(map: &Map, pose: Pose2) -> bool {
+    let axis = pose.yaw + map.camera.yaw;
+    map.landmarks().iter().any(|l| {
+        let c = l.footprint.centroid();
+        let (dx, dy) = (c.x - pose.x, c.y - pose.y);
+        dx.hypot(dy) <= map.camera.max_range
+            && roc_core::angle::wrap(dy.atan2(dx) - axis).abs() < 0.5 * map.camera.hfov
+    })
 }

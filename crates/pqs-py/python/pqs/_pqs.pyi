@@ -179,4 +179,5 @@ def simulate(
     min_visible: Optional[float] = None,
     trajectory: Optional[_Path] = None,
     progress: bool = False,
+    route: str = "tour",
 ) -> Dict[str, Any]: ...

@@ -1,0 +1,159 @@
+//! Which landmarks a camera could detect from a point whatever its heading: within range and
+//! not mostly hidden behind nearer footprints. Heading-free, so it is tabulated once per map
+//! on a coarse grid; the particle tracker adds the field of view.
+//!
+//! Why: a landmark in the field of view but hidden behind another is not detected, and a
+//! tracker that expects it anyway drifts towards poses from which nothing would be hidden
+//! (in aisles, most landmarks hide behind their neighbours).
+
+use nalgebra::Point2;
+use roc_core::Map;
+use roc_core::viewpoint::visible_fractions;
+
+/// Grid step, m: visibility changes over a footprint's width, not over a region's cell.
+const STEP: f64 = 0.25;
+
+/// A landmark showing at least this share of its image is expected to be detected.
+pub(crate) const CLEAR_FRACTION: f64 = 0.5;
+
+/// Below this share it is not expected to be detected at all (the detector needs a few
+/// pixels); in between, whether it is says nothing.
+pub(crate) const HIDDEN_FRACTION: f64 = 0.1;
+
+/// How a landmark shows from a point.
+#[cfg(test)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Showing {
+    /// Mostly in the clear.
+    Clear,
+    /// Partly hidden: detection is a toss-up.
+    Partly,
+    /// Hidden (or out of range).
+    Hidden,
+}
+
+/// Per coarse cell, bit masks of the first 64 landmarks in the clear and partly hidden.
+#[derive(Debug, Clone)]
+pub(crate) struct VisibilityGrid {
+    origin: Point2<f64>,
+    nx: usize,
+    ny: usize,
+    clear: Vec<u64>,
+    partly: Vec<u64>,
+}
+
+impl VisibilityGrid {
+    /// Tabulates `map` over its bounds at cell centres; landmarks farther than
+    /// `camera.max_range + range_pad` from every point of a cell count as hidden there.
+    pub(crate) fn new(map: &Map, range_pad: f64) -> VisibilityGrid {
+        let reach = map.camera.max_range + range_pad + STEP * std::f64::consts::FRAC_1_SQRT_2;
+        let (lo, hi) = (map.bounds.min, map.bounds.max);
+        let nx = (((hi.x - lo.x) / STEP).ceil() as usize).max(1);
+        let ny = (((hi.y - lo.y) / STEP).ceil() as usize).max(1);
+        let centroids: Vec<Point2<f64>> = map
+            .landmarks()
+            .iter()
+            .map(|l| l.footprint.centroid())
+            .collect();
+        let mut clear = vec![0u64; nx * ny];
+        let mut partly = vec![0u64; nx * ny];
+        let mut fractions = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = Point2::new(
+                    lo.x + (i as f64 + 0.5) * STEP,
+                    lo.y + (j as f64 + 0.5) * STEP,
+                );
+                visible_fractions(map, p, &mut fractions);
+                let (mut c, mut q) = (0u64, 0u64);
+                for (k, &f) in fractions.iter().enumerate().take(64) {
+                    if (centroids[k] - p).norm() > reach {
+                        continue;
+                    }
+                    if f >= CLEAR_FRACTION {
+                        c |= 1 << k;
+                    } else if f >= HIDDEN_FRACTION {
+                        q |= 1 << k;
+                    }
+                }
+                clear[j * nx + i] = c;
+                partly[j * nx + i] = q;
+            }
+        }
+        VisibilityGrid {
+            origin: lo,
+            nx,
+            ny,
+            clear,
+            partly,
+        }
+    }
+
+    /// The coarse cell of `(x, y)`, `None` off the grid.
+    #[inline]
+    pub(crate) fn cell(&self, x: f64, y: f64) -> Option<usize> {
+        let (u, v) = ((x - self.origin.x) / STEP, (y - self.origin.y) / STEP);
+        if u < 0.0 || v < 0.0 {
+            return None;
+        }
+        let (i, j) = (u as usize, v as usize);
+        (i < self.nx && j < self.ny).then(|| j * self.nx + i)
+    }
+
+    /// Bit masks of the first 64 landmarks in the clear and partly hidden from `cell`.
+    #[inline]
+    pub(crate) fn masks(&self, cell: usize) -> (u64, u64) {
+        (self.clear[cell], self.partly[cell])
+    }
+
+    /// How landmark `k` shows from coarse cell `cell` (landmarks past the 64th: clear).
+    #[cfg(test)]
+    pub(crate) fn showing(&self, cell: usize, k: usize) -> Showing {
+        if k >= 64 {
+            return Showing::Clear;
+        }
+        let bit = 1u64 << k;
+        if self.clear[cell] & bit != 0 {
+            Showing::Clear
+        } else if self.partly[cell] & bit != 0 {
+            Showing::Partly
+        } else {
+            Showing::Hidden
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_box_behind_another_is_hidden_and_beside_it_clear() {
+        let map = Map::from_toml(
+            r#"
+name = "t"
+[bounds]
+min = [-4.0, -4.0]
+max = [4.0, 6.0]
+[[landmark]]
+id = "big"
+center = [0.0, 0.0]
+size = [2.0, 0.4]
+height = 1.0
+[[landmark]]
+id = "small"
+center = [0.0, 2.0]
+size = [0.4, 0.4]
+height = 1.0
+"#,
+        )
+        .expect("map");
+        let g = VisibilityGrid::new(&map, 0.0);
+        let behind = g.cell(0.1, -2.9).expect("on the grid");
+        assert_eq!(g.showing(behind, 0), Showing::Clear);
+        assert_eq!(g.showing(behind, 1), Showing::Hidden);
+        let beside = g.cell(3.6, 1.1).expect("on the grid");
+        assert_eq!(g.showing(beside, 1), Showing::Clear);
+        assert_eq!(g.cell(-5.0, 0.0), None);
+    }
+}
