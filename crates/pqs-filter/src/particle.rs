@@ -447,10 +447,13 @@ impl ParticleFilter {
                 continue;
             }
             let distance = v.distance.filter(|d| d.is_finite() && *d > 0.0);
-            let sigma = if distance.is_some() {
-                o.bearing_sigma
-            } else {
-                o.bearing_sigma + v.half_width.max(0.0)
+            // A centre estimated from what the camera sees of a landmark (its near faces, the
+            // unoccluded part) may sit up to about its radius from the footprint centroid the
+            // particle predicts (segmented RGB-D frames: see pqs-cli's images test).
+            let offset = self.radii[v.landmark];
+            let sigma = match distance {
+                Some(d) => o.bearing_sigma + (offset / d).min(0.5),
+                None => o.bearing_sigma + v.half_width.max(0.0),
             };
             let (sin_b, cos_b) = v.bearing.sin_cos();
             self.cues.push(PreparedView {
@@ -459,7 +462,7 @@ impl ParticleFilter {
                 sin_b,
                 bearing_precision: scale / (sigma * sigma),
                 distance: distance.filter(|_| ranges).map(|d| {
-                    let s = o.range_sigma + o.range_sigma_relative * d;
+                    let s = o.range_sigma + o.range_sigma_relative * d + offset;
                     (d, 0.5 * scale / (s * s))
                 }),
             });
