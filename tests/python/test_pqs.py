@@ -65,7 +65,9 @@ def test_map_regions_and_landmarks(three_boxes):
         assert r.outline.shape == (len(j["outline"]), 2)
         assert np.allclose(r.outline, np.array(j["outline"]), atol=1e-6)
         assert abs(r.area - j["area"]) < 1e-6
-        assert all(re.match(r"^[A-Za-z]+\(\w+,\w+\)$", p) for p in r.rule)
+        # A predicate, or (observable rules) alternatives of one pair: "(A ∨ B)".
+        pred = r"[A-Za-z]+\(\w+,\w+\)"
+        assert all(re.match(rf"^({pred}|\({pred}( ∨ {pred})+\))$", p) for p in r.rule), r.rule
 
 
 def test_relations_switch_observable_or_full(three_boxes):
@@ -187,7 +189,9 @@ def test_bad_arguments(three_boxes):
 # --- the filter -----------------------------------------------------------------------
 
 
-def test_filter_steps(three_boxes):
+def test_filter_steps():
+    # Paper mode on the paper's map: the end-of-loop check below is a claim about its regions.
+    three_boxes = pqs.Map.load(MAP, relations="full")
     f = pqs.Filter(three_boxes)
     n = len(three_boxes.region_ids)
     assert f.belief.shape == (n,) and np.allclose(f.belief, 1.0 / n)

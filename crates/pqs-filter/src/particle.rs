@@ -1,8 +1,9 @@
 //! A metric tracker on the qualitative map: particles (position and heading) moved by odometry
 //! and weighted by how well each frame's relations fit the signature of the region a particle
-//! is in (with observable relations: the sampled signature of its own cell), and by which
-//! landmarks its camera should have in view. Its answer is still a region:
-//! the mapped region holding the most weight.
+//! is in (with observable relations: the sampled signature of its own cell), by which
+//! landmarks its camera should detect (in range, in view, not hidden behind a nearer
+//! footprint), and by where each detected landmark is: its bearing in the image and its depth
+//! ([`MetricCues`]). Its answer is still a region: the mapped region holding the most weight.
 //!
 //! Why: regions that differ only in a relation between landmarks the camera rarely has in
 //! view together look the same frame after frame; a region-level Markov chain cannot tell how
@@ -47,10 +48,12 @@ pub struct ParticleOptions {
     pub evidence_weight: f64,
     /// Which cues of each detection weigh the particles besides the relations.
     pub cues: MetricCues,
-    /// σ of a landmark's bearing when the detector gives its centre, rad; from the middle of
+    /// σ of a landmark's bearing when the detector gives its centre, rad, plus the angle its
+    /// radius subtends (an estimated centre sits on what is seen of it); from the middle of
     /// the box it is this plus half the box's angular width (an occluded box is off-centre).
     pub bearing_sigma: f64,
-    /// σ of a landmark's distance: this (m) plus `range_sigma_relative` of the distance.
+    /// σ of a landmark's distance: this (m) plus `range_sigma_relative` of the distance plus
+    /// the landmark's radius.
     pub range_sigma: f64,
     /// Relative part of the distance σ (depth noise grows with distance).
     pub range_sigma_relative: f64,
