@@ -509,13 +509,19 @@ impl ParticleFilter {
     }
 
     fn weigh(&mut self, x: f64, y: f64, hc: f64, hs: f64, observation: &Observation) -> f64 {
-        let Some(r) = self.region_at(x, y) else {
-            return f64::NEG_INFINITY;
-        };
-        let cell_signature = self
+        // One grid lookup serves the region and the cell's signature.
+        let Some(cell) = self
             .grid
             .cell_of(Point2::new(x, y))
-            .and_then(|(i, j)| self.cell_signatures.get(self.grid.index(i, j)).copied());
+            .map(|(i, j)| self.grid.index(i, j))
+        else {
+            return f64::NEG_INFINITY;
+        };
+        let r = match self.cells.get(cell) {
+            Some(&label) if label != u32::MAX => label as usize,
+            _ => return f64::NEG_INFINITY,
+        };
+        let cell_signature = self.cell_signatures.get(cell).copied();
         let mut ll = match cell_signature {
             Some(id) => self.signature_log_likelihood(id, observation),
             None => self.region_log_likelihood(r, observation),
@@ -719,18 +725,18 @@ impl ParticleFilter {
     /// (a random one of those with depth, from a random side), or `None` when no view has a
     /// distance or no try lands in free space.
     fn particle_from_range_bearing(&mut self, weight: f64) -> Option<Particle> {
-        let ranged: Vec<(usize, f64, f64)> = self
-            .cues
-            .iter()
-            .filter_map(|v| {
-                v.distance
-                    .map(|(d, _)| (v.landmark, d, v.sin_b.atan2(v.cos_b)))
-            })
-            .collect();
-        if ranged.is_empty() {
+        let ranged = self.cues.iter().filter(|v| v.distance.is_some()).count();
+        if ranged == 0 {
             return None;
         }
-        let (landmark, d, bearing) = ranged[(self.rng.next_u64() % ranged.len() as u64) as usize];
+        let pick = (self.rng.next_u64() % ranged as u64) as usize;
+        let v = *self
+            .cues
+            .iter()
+            .filter(|v| v.distance.is_some())
+            .nth(pick)?;
+        let (landmark, bearing) = (v.landmark, v.sin_b.atan2(v.cos_b));
+        let d = v.distance.map_or(0.0, |(d, _)| d);
         let c = self.landmarks[landmark];
         for _ in 0..16 {
             let phi = self.uniform(-std::f64::consts::PI, std::f64::consts::PI);

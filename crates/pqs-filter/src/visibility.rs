@@ -20,18 +20,6 @@ pub(crate) const CLEAR_FRACTION: f64 = 0.5;
 /// pixels); in between, whether it is says nothing.
 pub(crate) const HIDDEN_FRACTION: f64 = 0.1;
 
-/// How a landmark shows from a point.
-#[cfg(test)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Showing {
-    /// Mostly in the clear.
-    Clear,
-    /// Partly hidden: detection is a toss-up.
-    Partly,
-    /// Hidden (or out of range).
-    Hidden,
-}
-
 /// Per coarse cell, bit masks of the first 64 landmarks in the clear and partly hidden.
 #[derive(Debug, Clone)]
 pub(crate) struct VisibilityGrid {
@@ -105,22 +93,6 @@ impl VisibilityGrid {
     pub(crate) fn masks(&self, cell: usize) -> (u64, u64) {
         (self.clear[cell], self.partly[cell])
     }
-
-    /// How landmark `k` shows from coarse cell `cell` (landmarks past the 64th: clear).
-    #[cfg(test)]
-    pub(crate) fn showing(&self, cell: usize, k: usize) -> Showing {
-        if k >= 64 {
-            return Showing::Clear;
-        }
-        let bit = 1u64 << k;
-        if self.clear[cell] & bit != 0 {
-            Showing::Clear
-        } else if self.partly[cell] & bit != 0 {
-            Showing::Partly
-        } else {
-            Showing::Hidden
-        }
-    }
 }
 
 #[cfg(test)]
@@ -149,11 +121,11 @@ height = 1.0
         )
         .expect("map");
         let g = VisibilityGrid::new(&map, 0.0);
+        // (clear, partly hidden) masks: bit 0 the big box, bit 1 the small one.
         let behind = g.cell(0.1, -2.9).expect("on the grid");
-        assert_eq!(g.showing(behind, 0), Showing::Clear);
-        assert_eq!(g.showing(behind, 1), Showing::Hidden);
+        assert_eq!(g.masks(behind), (0b01, 0b00));
         let beside = g.cell(3.6, 1.1).expect("on the grid");
-        assert_eq!(g.showing(beside, 1), Showing::Clear);
+        assert_eq!(g.masks(beside).0 & 0b10, 0b10);
         assert_eq!(g.cell(-5.0, 0.0), None);
     }
 }
