@@ -2,7 +2,8 @@
 //!
 //! `replay/three-boxes/10000`: decode every record, perceive, PP and the paper-mode filter,
 //! i.e. everything `pqs replay --filter pqs` does per frame; the map's derivation is done once
-//! outside the timed loop. `replay-best/three-boxes/10000`: the same with the particle tracker
+//! outside the timed loop. `replay/warehouse-24/10000`: the same on the shipped warehouse map
+//! (396 observable regions), where PP and the prediction dominate. `replay-best/three-boxes/10000`: the same with the particle tracker
 //! of the best mode added (what `pqs replay` runs by default). `decode/three-boxes/10000`:
 //! MCAP and CDR decoding alone.
 //! The log is also written to `target/bench-replay-10000.mcap` for `scripts/bench_replay.sh`,
@@ -22,35 +23,63 @@ use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 const FRAMES: u64 = 10_000;
 
-fn log_bytes() -> Vec<u8> {
-    let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
-    let qmap = QualitativeMap::derive(map).expect("regions");
+/// The shipped warehouse map.
+const WAREHOUSE_TOML: &str = include_str!("../../../maps/warehouse_24.toml");
+
+fn log_bytes(qmap: &QualitativeMap) -> Vec<u8> {
     let options = SimOptions {
         seed: 42,
         duration: FRAMES as f64 / 30.0,
         ..SimOptions::default()
     };
     let writer = LogWriter::new(Cursor::new(Vec::new()), "bench").expect("writer");
-    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    let (out, summary) = simulate(qmap, &options, writer, |_| {}).expect("simulate");
     assert_eq!(summary.frames, FRAMES);
     out.into_inner()
 }
 
 fn bench_replay(c: &mut Criterion) {
-    let bytes = log_bytes();
+    let derive = |toml: &str| {
+        let map = Map::from_toml(toml).expect("shipped map");
+        std::sync::Arc::new(QualitativeMap::derive(map).expect("regions"))
+    };
+    let qmap = derive(THREE_BOXES_TOML);
+    let bytes = log_bytes(&qmap);
     let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target");
     let _ = std::fs::write(target.join("bench-replay-10000.mcap"), &bytes);
-    let map = Map::from_toml(THREE_BOXES_TOML).expect("embedded map");
-    let qmap = std::sync::Arc::new(QualitativeMap::derive(map).expect("regions"));
+    let warehouse = derive(WAREHOUSE_TOML);
+    let warehouse_bytes = log_bytes(&warehouse);
 
-    for (group_name, modes, samples) in [
-        ("replay", vec![Mode::Paper], 20),
-        ("replay-best", vec![Mode::Paper, Mode::Best], 10),
+    for (group_name, case, qmap, bytes, modes, samples) in [
+        (
+            "replay",
+            "three-boxes",
+            &qmap,
+            &bytes,
+            vec![Mode::Paper],
+            20,
+        ),
+        (
+            "replay",
+            "warehouse-24",
+            &warehouse,
+            &warehouse_bytes,
+            vec![Mode::Paper],
+            10,
+        ),
+        (
+            "replay-best",
+            "three-boxes",
+            &qmap,
+            &bytes,
+            vec![Mode::Paper, Mode::Best],
+            10,
+        ),
     ] {
         let mut group = c.benchmark_group(group_name);
         group.throughput(Throughput::Elements(FRAMES));
         group.sample_size(samples);
-        group.bench_function("three-boxes/10000", |b| {
+        group.bench_function(format!("{case}/{FRAMES}"), |b| {
             b.iter_batched(
                 || {
                     Replay::new(ReplayOptions {

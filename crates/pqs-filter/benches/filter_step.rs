@@ -1,5 +1,6 @@
 //! `filter/step/<graph>/<regions>`: one PQS step (predict + update with PP's evidence) on the
-//! three-box map and on a 10,000-region lattice; `filter/frame/three-boxes/<n>` adds PP.
+//! three-box map and on a 10,000-region lattice; `filter/frame/three-boxes/<n>` adds PP;
+//! `filter/{predict,frame-paper}/warehouse-24/<n>` are the same on the shipped warehouse map.
 //!
 //! Also writes the same matrices to `target/pqs-bench/filter_step.json` for
 //! `benches/filter_step_numpy.py`, which times dense and sparse NumPy versions of the step
@@ -73,6 +74,22 @@ fn filter_step(c: &mut Criterion) {
             },
         );
     }
+    let warehouse = QualitativeMap::derive(
+        Map::from_toml(include_str!("../../../maps/warehouse_24.toml")).expect("shipped map"),
+    )
+    .expect("derive");
+    let n = warehouse.mapped_regions().len();
+    let mut f = Filter::new(&warehouse, Mode::Paper.options());
+    group.bench_function(BenchmarkId::new("predict/warehouse-24", n), |b| {
+        b.iter(|| f.predict(None))
+    });
+    let obs = Observation::from_signature(&warehouse.mapped_regions()[n / 2].signature, 3);
+    group.bench_function(BenchmarkId::new("frame-paper/warehouse-24", n), |b| {
+        b.iter(|| {
+            let evidence = f.rule_set().evidence(black_box(&obs));
+            black_box(f.step(Some(0.01), &obs, evidence.as_ref()))
+        })
+    });
     let lattice = RegionGraph::lattice(100, 1.0, 7);
     let mut f = Filter::with_graph(&lattice, Vec::new(), Mode::Paper.options());
     let evidence = [5050];

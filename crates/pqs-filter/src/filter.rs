@@ -176,8 +176,11 @@ pub struct Filter {
     belief: Vec<f64>,
     scratch: Vec<f64>,
     likelihood: Vec<f64>,
-    /// Leave probabilities for the step length `leave_for` (recomputed when it changes).
+    /// [`TransitionModel::step_factors`] for the step length `leave_for` (recomputed when it
+    /// changes).
     leave: Vec<f64>,
+    /// Scratch of [`TransitionModel::predict_with`].
+    masses: Vec<f64>,
     leave_for: f64,
     /// Small maps: the transition matrix for `leave_for`, dense, row i = from region i,
     /// rows `dense_stride` long (zero-padded for the SIMD kernel).
@@ -239,6 +242,7 @@ impl Filter {
             scratch: vec![0.0; padded_stride(graph.len())],
             likelihood: vec![0.0; graph.len()],
             leave: Vec::new(),
+            masses: Vec::new(),
             leave_for: f64::NAN,
             dense_transitions: Vec::new(),
             dense_stride: padded_stride(graph.len()),
@@ -321,7 +325,7 @@ impl Filter {
         if self.dense_transitions.is_empty() {
             let out = &mut self.scratch[..n];
             self.transitions
-                .predict_with(&self.belief, &self.leave, out);
+                .predict_with(&self.belief, &self.leave, &mut self.masses, out);
             self.belief.copy_from_slice(out);
             self.normalise_or_reset();
         } else if !self.kernels.predict(
@@ -344,7 +348,7 @@ impl Filter {
             return;
         }
         let n = self.belief.len();
-        self.transitions.leave_probabilities(step, &mut self.leave);
+        self.transitions.step_factors(step, &mut self.leave);
         self.leave_for = step;
         self.dense_transitions.clear();
         // A matrix pays off only when the step length repeats (nominal motion); with
@@ -357,7 +361,7 @@ impl Filter {
                 e.fill(0.0);
                 e[i] = 1.0;
                 self.transitions
-                    .predict_with(&e, &self.leave, &mut row[..n]);
+                    .predict_with(&e, &self.leave, &mut self.masses, &mut row[..n]);
             }
         }
     }

@@ -107,6 +107,8 @@ pub struct TransitionModel {
     row_start: Vec<u32>,
     cols: Vec<u32>,
     shares: Vec<f64>,
+    /// The same entries gathered by destination, for [`TransitionModel::predict_with`].
+    gather: Gather,
 }
 
 impl TransitionModel {
@@ -148,11 +150,13 @@ impl TransitionModel {
             }
             row_start.push(cols.len() as u32);
         }
+        let gather = Gather::new(n, &row_start, &cols, &shares);
         TransitionModel {
             rate,
             row_start,
             cols,
             shares,
+            gather,
         }
     }
 
@@ -171,41 +175,63 @@ impl TransitionModel {
         1.0 - (-self.rate[i] * distance.max(0.0)).exp()
     }
 
-    /// Per region, the probability of leaving it over `distance` m (0 for isolated regions).
-    pub fn leave_probabilities(&self, distance: f64, out: &mut Vec<f64>) {
+    /// The factors of a step of `distance` m for [`TransitionModel::predict_with`]: per region
+    /// the probability of leaving it (0 for isolated regions), then per region the probability
+    /// of staying (1 − leaving), then a 0 (2N + 1 values).
+    pub fn step_factors(&self, distance: f64, out: &mut Vec<f64>) {
         let d = distance.max(0.0);
+        let n = self.rate.len();
         out.clear();
-        out.extend((0..self.rate.len()).map(|i| {
+        out.extend((0..n).map(|i| {
             if self.row_start[i] == self.row_start[i + 1] {
                 0.0
             } else {
                 1.0 - (-self.rate[i] * d).exp()
             }
         }));
+        out.extend_from_within(..n);
+        out[n..].iter_mut().for_each(|l| *l = 1.0 - *l);
+        out.push(0.0);
     }
 
     /// Prediction: `out = Tᵀ · belief` for a step of `distance` metres.
     pub fn predict(&self, belief: &[f64], distance: f64, out: &mut [f64]) {
-        let mut leave = Vec::new();
-        self.leave_probabilities(distance, &mut leave);
-        self.predict_with(belief, &leave, out);
+        let mut factors = Vec::new();
+        self.step_factors(distance, &mut factors);
+        self.predict_with(belief, &factors, &mut Vec::new(), out);
     }
 
-    /// Prediction with leave probabilities from [`TransitionModel::leave_probabilities`]
-    /// (cached by the filter while the step length does not change).
-    pub fn predict_with(&self, belief: &[f64], leave: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        for i in 0..self.rate.len() {
-            let b = belief[i];
-            if b == 0.0 {
-                continue;
+    /// Prediction with the factors of [`TransitionModel::step_factors`] (cached by the filter
+    /// while the step length does not change); `masses` is scratch space reused between calls.
+    /// Every region's inflow is summed over its sources in ascending order with its own
+    /// staying mass at its place, as scattering row by row adds it, so the result is the same
+    /// bit for bit; four regions are summed at once so their additions overlap.
+    pub fn predict_with(
+        &self,
+        belief: &[f64],
+        factors: &[f64],
+        masses: &mut Vec<f64>,
+        out: &mut [f64],
+    ) {
+        let n = self.rate.len();
+        // Moving masses, then staying masses, then the padding's 0.
+        masses.clear();
+        masses.extend(factors[..n].iter().zip(belief).map(|(l, b)| l * b));
+        masses.extend(factors[n..2 * n].iter().zip(belief).map(|(s, b)| s * b));
+        masses.push(0.0);
+        let g = &self.gather;
+        for (lanes, range) in g.destinations.iter().zip(g.starts.windows(2)) {
+            let mut acc = [0.0f64; LANES];
+            let (s, e) = (range[0] as usize, range[1] as usize);
+            for (from, w) in g.sources[s..e].iter().zip(&g.weights[s..e]) {
+                for l in 0..LANES {
+                    acc[l] += masses[from[l] as usize] * w[l];
+                }
             }
-            let (s, e) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
-            let leave = leave[i];
-            out[i] += (1.0 - leave) * b;
-            let moving = leave * b;
-            for k in s..e {
-                out[self.cols[k] as usize] += moving * self.shares[k];
+            for (&j, a) in lanes.iter().zip(acc) {
+                if let Some(o) = out.get_mut(j as usize) {
+                    *o = a;
+                }
             }
         }
     }
@@ -238,6 +264,70 @@ impl TransitionModel {
                 out
             })
             .collect()
+    }
+}
+
+/// Regions summed together by [`TransitionModel::predict_with`].
+const LANES: usize = 4;
+
+/// The transition entries by destination, in groups of [`LANES`] destinations of similar
+/// inflow count, padded to the longest: entry k of a group holds, per lane, the index of the
+/// mass it moves (source i's moving mass is i, region j's own staying mass N + j, padding
+/// 2N, which adds an exact 0) and its share of it.
+#[derive(Debug, Clone, Default)]
+struct Gather {
+    /// Per group, the destination of each lane (`u32::MAX` for an empty lane).
+    destinations: Vec<[u32; LANES]>,
+    /// Group g's entries are `starts[g]..starts[g + 1]`.
+    starts: Vec<u32>,
+    sources: Vec<[u32; LANES]>,
+    weights: Vec<[f64; LANES]>,
+}
+
+impl Gather {
+    fn new(n: usize, row_start: &[u32], cols: &[u32], shares: &[f64]) -> Gather {
+        // Per destination, (source region, mass index, weight) in ascending source order, its
+        // own staying mass at its place.
+        let mut inflow: Vec<Vec<(u32, u32, f64)>> = (0..n)
+            .map(|j| vec![(j as u32, (n + j) as u32, 1.0)])
+            .collect();
+        for i in 0..n {
+            for k in row_start[i] as usize..row_start[i + 1] as usize {
+                inflow[cols[k] as usize].push((i as u32, i as u32, shares[k]));
+            }
+        }
+        inflow
+            .iter_mut()
+            .for_each(|e| e.sort_by_key(|&(i, _, _)| i));
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&j| std::cmp::Reverse(inflow[j].len()));
+        let mut g = Gather {
+            starts: vec![0],
+            ..Gather::default()
+        };
+        let padding = (0, (2 * n) as u32, 0.0);
+        for chunk in order.chunks(LANES) {
+            let mut lanes = [u32::MAX; LANES];
+            for (l, &j) in chunk.iter().enumerate() {
+                lanes[l] = j as u32;
+            }
+            let longest = chunk.iter().map(|&j| inflow[j].len()).max().unwrap_or(0);
+            for k in 0..longest {
+                let entry = |l: usize| {
+                    chunk
+                        .get(l)
+                        .and_then(|&j| inflow[j].get(k))
+                        .copied()
+                        .unwrap_or(padding)
+                };
+                let e: [(u32, u32, f64); LANES] = std::array::from_fn(entry);
+                g.sources.push(e.map(|x| x.1));
+                g.weights.push(e.map(|x| x.2));
+            }
+            g.destinations.push(lanes);
+            g.starts.push(g.sources.len() as u32);
+        }
+        g
     }
 }
 
@@ -367,6 +457,43 @@ fn depth_index(d: Depth) -> usize {
 mod tests {
     use super::*;
     use crate::graph::chain;
+
+    /// The prediction as it was first written: row by row, scattering into `out`.
+    fn scattered(t: &TransitionModel, belief: &[f64], leave: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; belief.len()];
+        for i in 0..t.len() {
+            let (s, e) = (t.row_start[i] as usize, t.row_start[i + 1] as usize);
+            out[i] += (1.0 - leave[i]) * belief[i];
+            for k in s..e {
+                out[t.cols[k] as usize] += leave[i] * belief[i] * t.shares[k];
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn gathered_prediction_equals_the_row_scatter_bit_for_bit() {
+        let graph = RegionGraph::lattice(12, 0.7, 3);
+        let t = TransitionModel::new(&graph, 0.1);
+        let n = t.len();
+        // Uneven beliefs with exact zeros, as after evidence updates.
+        let belief: Vec<f64> = (0..n)
+            .map(|i| {
+                if i % 7 == 3 {
+                    0.0
+                } else {
+                    ((i * 37 % 101) as f64 + 0.5) / 5e3
+                }
+            })
+            .collect();
+        let mut factors = Vec::new();
+        t.step_factors(0.37, &mut factors);
+        let mut out = vec![f64::NAN; n];
+        t.predict_with(&belief, &factors, &mut Vec::new(), &mut out);
+        let want = scattered(&t, &belief, &factors[..n]);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&out), bits(&want));
+    }
 
     #[test]
     fn transition_step_by_hand() {

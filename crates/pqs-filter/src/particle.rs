@@ -189,8 +189,10 @@ pub struct ParticleFilter {
     /// cell, not their region's: a region holds many cells' worth of distinctions.
     cell_signatures: Vec<u32>,
     signature_pairs: Vec<Vec<(usize, PairRelation)>>,
-    /// This frame's log-likelihood per signature id (computed once each).
-    signature_ll: std::collections::HashMap<u32, f64>,
+    /// This frame's log-likelihood per signature id (NaN until needed), and the ids computed
+    /// this frame (so clearing costs what the frame touched, not every signature).
+    signature_ll: Vec<f64>,
+    signature_ll_set: Vec<u32>,
     mass: Vec<f64>,
     best: usize,
     /// This frame's metric cues, prepared once for every particle.
@@ -280,7 +282,8 @@ impl ParticleFilter {
             signature_pairs: (0..qmap.signature_count() as u32)
                 .map(|id| qmap.signature_pairs(id).collect())
                 .collect(),
-            signature_ll: std::collections::HashMap::new(),
+            signature_ll: vec![f64::NAN; qmap.signature_count()],
+            signature_ll_set: Vec::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
             best: 0,
             cues: Vec::new(),
@@ -424,7 +427,9 @@ impl ParticleFilter {
     /// Clears the per-frame caches and prepares the frame's metric cues.
     fn prepare(&mut self, observation: &Observation) {
         self.region_ll.fill(f64::NAN);
-        self.signature_ll.clear();
+        for id in self.signature_ll_set.drain(..) {
+            self.signature_ll[id as usize] = f64::NAN;
+        }
         self.absent_ll = (0..self.landmarks.len().min(64))
             .map(|i| self.ln_seen[usize::from(observation.seen_mask & (1 << i) != 0)])
             .sum();
@@ -489,7 +494,9 @@ impl ParticleFilter {
     /// its relation there, or, where the map says the pair is not co-observable, the chance
     /// of seeing it anyway ([`UNEXPECTED_PAIR`]).
     fn signature_log_likelihood(&mut self, id: u32, observation: &Observation) -> f64 {
-        if let Some(&ll) = self.signature_ll.get(&id) {
+        if let Some(&ll) = self.signature_ll.get(id as usize)
+            && !ll.is_nan()
+        {
             return ll;
         }
         let pairs = self
@@ -504,7 +511,10 @@ impl ParticleFilter {
                 Err(_) => UNEXPECTED_PAIR.ln(),
             };
         }
-        self.signature_ll.insert(id, ll);
+        if let Some(slot) = self.signature_ll.get_mut(id as usize) {
+            *slot = ll;
+            self.signature_ll_set.push(id);
+        }
         ll
     }
 

@@ -120,18 +120,20 @@ fn depth_index(depth: Depth) -> usize {
     }
 }
 
-/// The rules of a map's regions compiled for PP: each rule a bit mask over (pair, relation)
-/// atoms, so Φ is a popcount of the rule's mask and the frame's (a frame sets at most one
-/// atom per pair and kind, so alternatives of one predicate count once). Gives exactly what
-/// [`perceptual_procedure`] gives over the same rules, an order of magnitude faster.
+/// The rules of a map's regions compiled for PP: for every (pair, relation) atom, the rules
+/// that name it. A frame sets at most one atom per pair and kind, so a rule's hits are the
+/// predicates it satisfies (alternatives of one predicate count once) and Φ is hits over the
+/// rule's length. Only the rules of the frame's few atoms are touched, so a frame costs what it
+/// observes, not the size of the map. Gives exactly what [`perceptual_procedure`] gives over
+/// the same rules.
 #[derive(Debug, Clone, Default)]
 pub struct RuleSet {
-    /// Mask words per rule.
-    words: usize,
-    /// Pairs the masks cover.
+    /// Pairs the atoms cover.
     pairs: usize,
-    /// `rules × words` masks.
-    masks: Vec<u64>,
+    /// `atom_start[a]..atom_start[a + 1]` indexes `postings` for atom `a`.
+    atom_start: Vec<u32>,
+    /// The rules naming each atom, ascending, each rule once per atom.
+    postings: Vec<u32>,
     /// Predicates per rule, alternatives counted once (Φ's denominator).
     lengths: Vec<u32>,
 }
@@ -145,27 +147,35 @@ impl RuleSet {
             .flat_map(|r| r.iter().map(Predicate::pair))
             .max()
             .map_or(0, |p| p + 1);
-        let words = (pairs * ATOMS_PER_PAIR).div_ceil(64).max(1);
-        let mut set = RuleSet {
-            words,
-            pairs,
-            masks: vec![0; rules.len() * words],
-            lengths: Vec::with_capacity(rules.len()),
-        };
+        let mut entries: Vec<(u32, u32)> = Vec::new();
+        let mut lengths = Vec::with_capacity(rules.len());
+        let mut slots: Vec<(usize, u8)> = Vec::new();
         for (i, rule) in rules.iter().enumerate() {
-            let mask = &mut set.masks[i * words..(i + 1) * words];
-            let mut slots: Vec<(usize, u8)> = Vec::with_capacity(rule.len());
+            slots.clear();
             for p in rule.iter() {
-                let a = atom(p);
-                mask[a / 64] |= 1 << (a % 64);
-                let slot = (p.pair(), kind(p));
-                if !slots.contains(&slot) {
-                    slots.push(slot);
-                }
+                entries.push((atom(p) as u32, i as u32));
+                slots.push((p.pair(), kind(p)));
             }
-            set.lengths.push(slots.len() as u32);
+            // Sorted, not searched: observable rules run to thousands of predicates.
+            slots.sort_unstable();
+            slots.dedup();
+            lengths.push(slots.len() as u32);
         }
-        set
+        entries.sort_unstable();
+        entries.dedup();
+        let mut atom_start = vec![0u32; pairs * ATOMS_PER_PAIR + 1];
+        for &(a, _) in &entries {
+            atom_start[a as usize + 1] += 1;
+        }
+        for a in 1..atom_start.len() {
+            atom_start[a] += atom_start[a - 1];
+        }
+        RuleSet {
+            pairs,
+            atom_start,
+            postings: entries.into_iter().map(|(_, r)| r).collect(),
+            lengths,
+        }
     }
 
     /// The rules of `qmap`'s mapped regions, in region order.
@@ -193,55 +203,46 @@ impl RuleSet {
         if !observation.has_pairs() {
             return None;
         }
-        let mut seen = [0u64; 16];
-        let mut seen_heap = Vec::new();
-        let frame: &mut [u64] = if self.words <= seen.len() {
-            &mut seen[..self.words]
+        // Counts on the stack for maps of up to 1,024 regions (no allocation per frame).
+        let mut on_stack = [0u32; 1024];
+        let mut on_heap = Vec::new();
+        let hits: &mut [u32] = if self.lengths.len() <= on_stack.len() {
+            &mut on_stack[..self.lengths.len()]
         } else {
-            seen_heap.resize(self.words, 0);
-            &mut seen_heap
+            on_heap.resize(self.lengths.len(), 0);
+            &mut on_heap
         };
         for (pair, o) in observation.pairs.iter().enumerate().take(self.pairs) {
             let Some(o) = o else { continue };
             let base = pair * ATOMS_PER_PAIR;
-            let mut set =
-                |offset: usize| frame[(base + offset) / 64] |= 1 << ((base + offset) % 64);
-            if let Some(r) = o.occlusion {
-                set(r.code() as usize);
-            }
-            if let Some(s) = o.side {
-                set(14 + side_index(s));
-            }
-            if let Some(d) = o.depth {
-                set(17 + depth_index(d));
+            let offsets = [
+                o.occlusion.map(|r| r.code() as usize),
+                o.side.map(|s| 14 + side_index(s)),
+                o.depth.map(|d| 17 + depth_index(d)),
+            ];
+            for offset in offsets.into_iter().flatten() {
+                let a = base + offset;
+                let (s, e) = (self.atom_start[a] as usize, self.atom_start[a + 1] as usize);
+                for &rule in &self.postings[s..e] {
+                    hits[rule as usize] += 1;
+                }
             }
         }
         let mut best = Evidence {
             regions: Vec::new(),
             phi: 0.0,
         };
-        for (i, (&len, mask)) in self
-            .lengths
-            .iter()
-            .zip(self.masks.chunks_exact(self.words))
-            .enumerate()
-        {
-            let v = match len {
-                0 => 0.0,
-                _ => {
-                    let hits: u32 = mask
-                        .iter()
-                        .zip(frame.iter())
-                        .map(|(m, f)| (m & f).count_ones())
-                        .sum();
-                    f64::from(hits) / f64::from(len)
-                }
-            };
+        // A rule without hits scores 0, which never enters the tie set.
+        for (i, (&h, &len)) in hits.iter().zip(&self.lengths).enumerate() {
+            if h == 0 {
+                continue;
+            }
+            let v = f64::from(h) / f64::from(len);
             if v > best.phi + 1e-12 {
                 best.regions.clear();
                 best.regions.push(i);
                 best.phi = v;
-            } else if (v - best.phi).abs() <= 1e-12 && v > 0.0 {
+            } else if (v - best.phi).abs() <= 1e-12 {
                 best.regions.push(i);
             }
         }
