@@ -31,7 +31,8 @@ trap 'rm -rf "$pylogs"' EXIT
 target/debug/pqs simulate maps/three_boxes.toml -o "$pylogs/sim.mcap" --duration 20 --seed 11
 target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/null
 .venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
-.venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600
+.venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600 --annotated \
+  --layout docs/foxglove-layout.json
 
 step "live: Cyclone DDS (Python) as the peer of pqs live, in a network namespace of lo only"
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then

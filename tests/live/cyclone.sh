@@ -2,7 +2,8 @@
 # `pqs live` with Eclipse Cyclone DDS (Python) as the peer, in a network namespace holding
 # only lo; Cyclone on lo without multicast (cyclone_lo.xml), RustDDS --loopback-only, a random
 # domain. The peer publishes a simulated log's detections and checks /pqs/region frame for
-# frame against `pqs replay --csv` (no odometry on either side), then sends a reset.
+# frame against `pqs replay --csv` (no odometry on either side), checks the belief markers and
+# that a /pqs/map reader joining after the last frame still gets the map, then sends a reset.
 #   tests/live/cyclone.sh PQS_BIN [PYTHON]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -36,4 +37,4 @@ grep -q "reset to the uniform belief (service)" "$work/live.log" || {
   exit 1
 }
 [ "$(cat "$work/live.rc")" = 0 ] || { echo "node exit code $(cat "$work/live.rc")" >&2; exit 1; }
-echo "cyclone: 300 frames equal to replay, reset topic and service seen, node stopped cleanly"
+echo "cyclone: 300 frames equal to replay, belief markers, the map to a late reader, reset topic and service seen, node stopped cleanly"

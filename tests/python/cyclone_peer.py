@@ -23,7 +23,7 @@ from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.annotations import final
-from cyclonedds.idl.types import array, float64, int32, sequence, uint8, uint32
+from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -166,6 +166,91 @@ class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiAr
     data: sequence[float64] = field(default_factory=list)
 
 
+@final
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@final
+@dataclass
+class ColorRGBA(IdlStruct, typename="std_msgs::msg::dds_::ColorRGBA_"):
+    r: float32 = 0.0
+    g: float32 = 0.0
+    b: float32 = 0.0
+    a: float32 = 0.0
+
+
+@final
+@dataclass
+class CompressedImage(IdlStruct, typename="sensor_msgs::msg::dds_::CompressedImage_"):
+    header: Header = field(default_factory=Header)
+    format: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@final
+@dataclass
+class UVCoordinate(IdlStruct, typename="visualization_msgs::msg::dds_::UVCoordinate_"):
+    u: float32 = 0.0
+    v: float32 = 0.0
+
+
+@final
+@dataclass
+class MeshFile(IdlStruct, typename="visualization_msgs::msg::dds_::MeshFile_"):
+    filename: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
+@final
+@dataclass
+class Marker(IdlStruct, typename="visualization_msgs::msg::dds_::Marker_"):
+    header: Header = field(default_factory=Header)
+    ns: str = ""
+    id: int32 = 0
+    type: int32 = 0
+    action: int32 = 0
+    pose: Pose = field(default_factory=Pose)
+    scale: Point = field(default_factory=Point)
+    color: ColorRGBA = field(default_factory=ColorRGBA)
+    lifetime: Duration = field(default_factory=Duration)
+    frame_locked: bool = False
+    points: sequence[Point] = field(default_factory=list)
+    colors: sequence[ColorRGBA] = field(default_factory=list)
+    texture_resource: str = ""
+    texture: CompressedImage = field(default_factory=CompressedImage)
+    uv_coordinates: sequence[UVCoordinate] = field(default_factory=list)
+    text: str = ""
+    mesh_resource: str = ""
+    mesh_file: MeshFile = field(default_factory=MeshFile)
+    mesh_use_embedded_materials: bool = False
+
+
+@final
+@dataclass
+class MarkerArray(IdlStruct, typename="visualization_msgs::msg::dds_::MarkerArray_"):
+    markers: sequence[Marker] = field(default_factory=list)
+
+
+def late_map(dp, reliable, timeout: float):
+    """The map's markers as a reader created now, long after the node published them, gets
+    them: reliable and transient local on both sides."""
+    reader = DataReader(
+        dp,
+        Topic(dp, "rt/pqs/map", MarkerArray),
+        qos=Qos(reliable, Policy.Durability.TransientLocal, Policy.History.KeepLast(1)),
+    )
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        samples = reader.take(N=1)
+        if samples:
+            return samples[0]
+        time.sleep(0.01)
+    return None
+
+
 # std_srvs/srv/Empty as rmw_cyclonedds carries it: the request id in-band, before the body
 # (the client GUID's last 8 bytes, then the sequence number).
 @final
@@ -266,6 +351,11 @@ def main() -> int:
     region_topic = Topic(dp, "rt/pqs/region", String)
     reset_topic = Topic(dp, "rt/pqs/reset", Empty)
     belief_topic = Topic(dp, "rt/pqs/belief", Float64MultiArray)
+    belief_markers_reader = DataReader(
+        dp,
+        Topic(dp, "rt/pqs/belief/markers", MarkerArray),
+        qos=Qos(reliable, Policy.History.KeepLast(100000)),
+    )
     belief_reader = DataReader(
         dp, belief_topic, qos=Qos(reliable, Policy.History.KeepLast(100000))
     )
@@ -336,6 +426,21 @@ def main() -> int:
         return 1
     if ids[max(range(len(ids)), key=lambda i: last.data[i])] != regions[-1]:
         print("cyclone_peer: the belief's best region is not the region published", file=sys.stderr)
+        return 1
+    belief_markers = belief_markers_reader.take(N=100000)
+    summary["belief_markers"] = len(belief_markers)
+    if not belief_markers or not any(m.ns == "belief" for b in belief_markers for m in b.markers):
+        print("cyclone_peer: no belief markers received", file=sys.stderr)
+        return 1
+    late = late_map(dp, reliable, args.timeout)
+    if late is None:
+        print("cyclone_peer: a late reader of /pqs/map got nothing", file=sys.stderr)
+        return 1
+    kinds = {m.ns for m in late.markers}
+    summary["map_markers"] = len(late.markers)
+    labels = sum(m.ns == "region_labels" for m in late.markers)
+    if not {"landmarks", "region_outlines", "region_labels"} <= kinds or labels != len(ids):
+        print(f"cyclone_peer: map markers {kinds}, {labels} region labels", file=sys.stderr)
         return 1
     if args.call_reset_service:
         req_topic = Topic(dp, "rq/pqs/resetRequest", EmptyRequest)

@@ -23,8 +23,15 @@ fn messages(path: &Path) -> BTreeMap<(String, u64, u32), Vec<u8>> {
         .collect()
 }
 
-/// The topics replay adds to an annotated log.
-const ADDED: [&str; 3] = ["/pqs/region", "/pqs/belief", "/pqs/pose"];
+/// The topics replay adds to an annotated log (the true path is in the simulated input).
+const ADDED: [&str; 6] = [
+    "/pqs/region",
+    "/pqs/belief",
+    "/pqs/pose",
+    "/pqs/accuracy",
+    "/pqs/map",
+    "/pqs/belief/markers",
+];
 
 #[test]
 fn annotated_log_holds_every_input_message_unchanged() {
@@ -50,11 +57,15 @@ fn annotated_log_holds_every_input_message_unchanged() {
     let copied_bytes: usize = copied.values().map(Vec::len).sum();
     assert_eq!(copied_bytes, in_bytes, "message bytes");
     assert!(copied == input, "every input message, byte for byte");
-    let added = output.len() - copied.len();
-    assert_eq!(
-        added,
-        3 * 600,
-        "/pqs/region, /pqs/belief, /pqs/pose per frame"
+    let per_topic = |topic: &str| output.keys().filter(|(t, _, _)| t == topic).count();
+    for topic in ["/pqs/region", "/pqs/belief", "/pqs/pose", "/pqs/accuracy"] {
+        assert_eq!(per_topic(topic), 600, "{topic}: one per frame");
+    }
+    assert_eq!(per_topic("/pqs/map"), 1, "the map's markers once");
+    let belief_markers = per_topic("/pqs/belief/markers");
+    assert!(
+        (1..=600).contains(&belief_markers),
+        "belief markers: {belief_markers}, at most one per frame"
     );
 }
 

@@ -209,7 +209,12 @@ fn truncated_log_reports_frames_then_the_offset() {
     let log = simulate(&dir, "sim.mcap", &["--seed", "8"]);
     let bytes = std::fs::read(&log).expect("log");
     let cut = dir.join("cut.mcap");
-    let at = bytes.len() * 2 / 3;
+    // Two thirds into the last chunk: the frames of the chunks before it are whole.
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary")
+        .expect("indexed");
+    let last = summary.chunk_indexes.last().expect("a chunk");
+    let at = (last.chunk_start_offset + last.chunk_length * 2 / 3) as usize;
     std::fs::write(&cut, &bytes[..at]).expect("write");
     let report = dir.join("report.json");
     let o = pqs(&[

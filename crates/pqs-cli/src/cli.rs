@@ -114,6 +114,14 @@ pub struct LiveArgs {
     /// covariance from the regions' extent), to seed AMCL-style localisers.
     #[arg(long, default_value = "/pqs/pose")]
     pub pose_topic: String,
+    /// The map out (visualization_msgs/msg/MarkerArray in `map`: landmark prisms, region
+    /// outlines and ids), published once, reliable and transient local.
+    #[arg(long, default_value = "/pqs/map")]
+    pub map_topic: String,
+    /// The belief out as markers (visualization_msgs/msg/MarkerArray: regions filled by
+    /// belief, the answer outlined), when it changes visibly.
+    #[arg(long, default_value = "/pqs/belief/markers")]
+    pub belief_markers_topic: String,
     /// Reset to the uniform belief on a message here (std_msgs/msg/Empty).
     #[arg(long, default_value = "/pqs/reset")]
     pub reset_topic: String,

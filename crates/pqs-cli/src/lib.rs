@@ -11,6 +11,7 @@ pub mod live;
 pub mod log;
 pub mod map_json;
 pub mod map_load;
+pub mod markers;
 pub mod output;
 pub mod published;
 pub mod replay;

@@ -133,6 +133,8 @@ pub struct Frame {
     pub truth: Option<usize>,
     /// True when the robot is in `truth` itself, not in a negligible region beside it.
     pub truth_exact: bool,
+    /// The true position `(x, y)` in the map frame, m, when the log has the true pose.
+    pub truth_position: Option<[f64; 2]>,
     /// True when this frame starts a new run.
     pub new_run: bool,
     /// Odometry since the previous frame: distance (m) and heading change (rad).
@@ -1074,6 +1076,7 @@ impl Replay {
             truth_id: self.truth_id.clone(),
             truth: self.truth,
             truth_exact,
+            truth_position: position,
             new_run,
             motion,
             objects,

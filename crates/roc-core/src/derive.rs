@@ -725,7 +725,7 @@ fn build(
                 .map(|lp| {
                     let pts: Vec<Point2<f64>> =
                         lp.iter().map(|&(i, j)| grid.corner(i, j)).collect();
-                    simplify_loop(&pts, 0.75 * h)
+                    simplify_loop(&pts, 0.5 * h)
                 })
                 .collect();
             let (signature, rule) = if observable {

@@ -75,6 +75,8 @@ pub fn run(args: LiveArgs) -> Result<()> {
         region_topic: args.region_topic,
         belief_topic: args.belief_topic,
         pose_topic: args.pose_topic,
+        map_topic: args.map_topic,
+        belief_markers_topic: args.belief_markers_topic,
         reset_topic: Some(args.reset_topic),
         reset_service: (!args.no_reset_service).then_some(args.reset_service),
         service_mapping: match args.service_mapping.as_str() {

@@ -9,6 +9,7 @@ use pqs_cli::LogError;
 pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::log::topics::*;
 use pqs_cli::log::{LogRecord, LogWriter};
+use pqs_cli::markers::{BeliefMarkers, PathMarkers, map_markers};
 use pqs_cli::published::{belief_label, belief_message, belief_pose, region_message};
 use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
 use pqs_filter::evaluation::Report;
@@ -119,32 +120,88 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
     row
 }
 
-/// Writes `/pqs/region`, `/pqs/belief` and `/pqs/pose` for one frame.
-fn annotate(
-    out: &mut LogWriter<&mut File>,
-    replay: &Replay,
-    frame: &Frame,
-) -> std::result::Result<(), LogError> {
-    let (Some(qmap), Some(belief)) = (replay.qmap(), replay.belief(replay.modes().len() - 1))
-    else {
-        return Ok(());
-    };
-    let best = frame.outputs.last().copied().unwrap_or(0);
-    let ch_region = out.channel(REGION, STRING_TYPE)?;
-    let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE)?;
-    let ch_pose = out.channel(POSE, POSE_COV_TYPE)?;
-    out.write(ch_region, frame.time_ns, &region_message(qmap, best))?;
-    out.write(
-        ch_belief,
-        frame.time_ns,
-        &belief_message(&belief_label(qmap), belief),
-    )?;
-    out.write(
-        ch_pose,
-        frame.time_ns,
-        &belief_pose(qmap, belief, frame.time_ns),
-    )?;
-    Ok(())
+/// What an annotated log has written so far beyond the input: the map's markers (once), the
+/// belief's markers (changes only) and the true path (unless the input has it).
+#[derive(Default)]
+struct Annotation {
+    map_written: bool,
+    belief: Option<BeliefMarkers>,
+    path: PathMarkers,
+    input_has_path: bool,
+    last_time_ns: u64,
+    /// This run's frames with a known truth, and those answered exactly.
+    scored: u64,
+    correct: u64,
+}
+
+impl Annotation {
+    /// Notes what the input already carries.
+    fn saw_channel(&mut self, topic: &str) {
+        if topic == GROUND_TRUTH_PATH {
+            self.input_has_path = true;
+        }
+    }
+
+    /// Writes `/pqs/region`, `/pqs/belief`, `/pqs/pose` and the markers for one frame.
+    fn frame(
+        &mut self,
+        out: &mut LogWriter<&mut File>,
+        replay: &Replay,
+        frame: &Frame,
+    ) -> std::result::Result<(), LogError> {
+        let (Some(qmap), Some(belief)) = (replay.qmap(), replay.belief(replay.modes().len() - 1))
+        else {
+            return Ok(());
+        };
+        let t = frame.time_ns;
+        self.last_time_ns = t;
+        let best = frame.outputs.last().copied().unwrap_or(0);
+        let ch_region = out.channel(REGION, STRING_TYPE)?;
+        let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE)?;
+        let ch_pose = out.channel(POSE, POSE_COV_TYPE)?;
+        let ch_map = out.channel(MAP_MARKERS, MARKER_ARRAY_TYPE)?;
+        let ch_belief_markers = out.channel(BELIEF_MARKERS, MARKER_ARRAY_TYPE)?;
+        if !self.map_written {
+            self.map_written = true;
+            out.write(ch_map, t, &map_markers(qmap, t).array)?;
+        }
+        out.write(ch_region, t, &region_message(qmap, best))?;
+        out.write(ch_belief, t, &belief_message(&belief_label(qmap), belief))?;
+        out.write(ch_pose, t, &belief_pose(qmap, belief, t))?;
+        let markers = self.belief.get_or_insert_with(|| BeliefMarkers::new(qmap));
+        if let Some(m) = markers.update(belief, best, t) {
+            out.write(ch_belief_markers, t, &m)?;
+        }
+        if frame.new_run {
+            (self.scored, self.correct) = (0, 0);
+        }
+        if let Some(truth) = frame.truth {
+            self.scored += 1;
+            self.correct += u64::from(truth == best);
+            let ch = out.channel(ACCURACY, FLOAT64_TYPE)?;
+            let data = self.correct as f64 / self.scored as f64;
+            out.write(ch, t, &pqs_cli::ros::msgs::Float64Msg { data })?;
+        }
+        if !self.input_has_path
+            && let Some([x, y]) = frame.truth_position
+            && let Some(segment) = self.path.push(t, nalgebra::Point2::new(x, y))
+        {
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
+            out.write(ch, t, &segment)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the path's last segment.
+    fn finish(&mut self, out: &mut LogWriter<&mut File>) -> std::result::Result<(), LogError> {
+        if !self.input_has_path
+            && let Some(segment) = self.path.flush(self.last_time_ns)
+        {
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
+            out.write(ch, self.last_time_ns, &segment)?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs `pqs replay`.
@@ -182,6 +239,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         None => None,
     };
 
+    let mut annotation = Annotation::default();
     let progress = byte_progress(size);
     progress.set_message("replay");
     let fault = drive(file, &mut replay, &progress, |replay, record, frame| {
@@ -202,10 +260,10 @@ pub fn run(args: ReplayArgs) -> Result<()> {
                     ..
                 } => out.attach(name, media_type, *log_time, data)?,
                 LogRecord::Metadata(m) => out.metadata(&m.name, m.metadata.clone())?,
-                LogRecord::Channel(_) => {}
+                LogRecord::Channel(c) => annotation.saw_channel(&c.topic),
             }
             if let Some(frame) = frame {
-                annotate(out, replay, frame)?;
+                annotation.frame(out, replay, frame)?;
             }
         }
         if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
@@ -240,7 +298,8 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     if let Some(f) = csv_file {
         f.commit()?;
     }
-    if let Some(out) = annotated.take() {
+    if let Some(mut out) = annotated.take() {
+        annotation.finish(&mut out)?;
         out.finish()?;
     }
     drop(annotated);

@@ -28,13 +28,16 @@ use super::{
     topic_name,
 };
 use crate::log::topics::{
-    CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
+    BELIEF_MARKERS, CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, MAP_MARKERS,
+    MARKER_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
 };
 use crate::log::{ChannelInfo, LogRecord};
+use crate::markers::{BeliefMarkers, map_markers};
 use crate::published::{belief_label, belief_message, belief_pose, region_message};
 use crate::replay::{Frame, RUN_GAP_S, Replay};
 use crate::ros::msgs::{
-    CameraInfo, Detection2DArray, Float64MultiArray, Odometry, PoseWithCovarianceStamped, StringMsg,
+    CameraInfo, Detection2DArray, Float64MultiArray, MarkerArray, Odometry,
+    PoseWithCovarianceStamped, StringMsg,
 };
 use crate::ros::{encode, schema};
 
@@ -72,6 +75,10 @@ pub struct LiveOptions {
     pub belief_topic: String,
     /// Pose output (`geometry_msgs/msg/PoseWithCovarianceStamped`).
     pub pose_topic: String,
+    /// The map as `visualization_msgs/msg/MarkerArray`, published once, latched.
+    pub map_topic: String,
+    /// The belief as `visualization_msgs/msg/MarkerArray`, when it changes visibly.
+    pub belief_markers_topic: String,
     /// Reset topic (`std_msgs/msg/Empty`), if any.
     pub reset_topic: Option<String>,
     /// Reset service (`std_srvs/srv/Empty`), if any.
@@ -102,6 +109,8 @@ impl Default for LiveOptions {
             region_topic: "/pqs/region".into(),
             belief_topic: "/pqs/belief".into(),
             pose_topic: "/pqs/pose".into(),
+            map_topic: MAP_MARKERS.into(),
+            belief_markers_topic: BELIEF_MARKERS.into(),
             reset_topic: Some("/pqs/reset".into()),
             reset_service: Some("/pqs/reset".into()),
             service_mapping: ServiceMapping::Enhanced,
@@ -233,17 +242,21 @@ impl Inputs {
     }
 }
 
-/// The three outputs.
+/// The outputs: region, belief, pose and the belief's markers per frame (the map's markers
+/// are published once, at start).
 struct Outputs {
     region: Publisher<StringMsg>,
     belief: Publisher<Float64MultiArray>,
     pose: Publisher<PoseWithCovarianceStamped>,
+    belief_markers: Publisher<MarkerArray>,
+    markers: BeliefMarkers,
     label: String,
 }
 
 impl Outputs {
-    /// Publishes the last mode's region, belief and pose at `time_ns`.
-    fn publish(&self, replay: &Replay, best: usize, time_ns: u64, summary: &mut LiveSummary) {
+    /// Publishes the last mode's region, belief and pose at `time_ns`, and the belief's markers
+    /// when they changed visibly.
+    fn publish(&mut self, replay: &Replay, best: usize, time_ns: u64, summary: &mut LiveSummary) {
         let (Some(qmap), Some(belief)) = (
             replay.qmap(),
             replay.belief(replay.modes().len().saturating_sub(1)),
@@ -260,6 +273,13 @@ impl Outputs {
             self.pose
                 .publish(belief_pose(qmap, belief, time_ns))
                 .map_err(|e| format!("pose: {e:?}")),
+            match self.markers.update(belief, best, time_ns) {
+                Some(m) => self
+                    .belief_markers
+                    .publish(m)
+                    .map_err(|e| format!("belief markers: {e:?}")),
+                None => Ok(()),
+            },
         ];
         for r in results {
             if let Err(e) = r {
@@ -339,7 +359,13 @@ pub fn run(
         Some(t) => Some(subscription!(t, EMPTY_TYPE, Empty, reliable_qos(10))),
         None => None,
     };
-    let outputs = Outputs {
+    let map_pub = publisher!(
+        &options.map_topic,
+        MARKER_ARRAY_TYPE,
+        MarkerArray,
+        latched_qos()
+    );
+    let mut outputs = Outputs {
         region: publisher!(&options.region_topic, STRING_TYPE, StringMsg, latched_qos()),
         belief: publisher!(
             &options.belief_topic,
@@ -353,8 +379,19 @@ pub fn run(
             PoseWithCovarianceStamped,
             reliable_qos(10)
         ),
+        belief_markers: publisher!(
+            &options.belief_markers_topic,
+            MARKER_ARRAY_TYPE,
+            MarkerArray,
+            reliable_qos(10)
+        ),
+        markers: BeliefMarkers::new(&qmap),
         label: belief_label(&qmap),
     };
+    // Latched: a viewer that joins later still gets the map.
+    map_pub
+        .publish(map_markers(&qmap, now_ns()).array)
+        .map_err(LiveError::dds)?;
     let server = match &options.reset_service {
         Some(name) => Some(
             node.create_server::<Empty, Empty>(

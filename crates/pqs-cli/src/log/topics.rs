@@ -14,6 +14,10 @@ pub const POSE_STAMPED_TYPE: &str = "geometry_msgs/msg/PoseStamped";
 pub const POSE_COV_TYPE: &str = "geometry_msgs/msg/PoseWithCovarianceStamped";
 /// `std_msgs/msg/Float64MultiArray`.
 pub const FLOAT_ARRAY_TYPE: &str = "std_msgs/msg/Float64MultiArray";
+/// `std_msgs/msg/Float64`.
+pub const FLOAT64_TYPE: &str = "std_msgs/msg/Float64";
+/// `visualization_msgs/msg/MarkerArray`.
+pub const MARKER_ARRAY_TYPE: &str = "visualization_msgs/msg/MarkerArray";
 
 /// Simulated detections.
 pub const DETECTIONS: &str = "/camera/detections";
@@ -31,6 +35,15 @@ pub const REGION: &str = "/pqs/region";
 pub const BELIEF: &str = "/pqs/belief";
 /// PQS's region as a pose with covariance (annotated logs).
 pub const POSE: &str = "/pqs/pose";
+/// The qualitative map as markers (annotated logs, once; `pqs live`, latched).
+pub const MAP_MARKERS: &str = "/pqs/map";
+/// The belief as markers: regions filled by belief, the answer outlined.
+pub const BELIEF_MARKERS: &str = "/pqs/belief/markers";
+/// The chosen mode's exact accuracy so far in the run, over frames with a known truth (annotated
+/// logs of logs with ground truth), in `[0, 1]`.
+pub const ACCURACY: &str = "/pqs/accuracy";
+/// The true path as line markers (simulated and annotated logs).
+pub const GROUND_TRUTH_PATH: &str = "/pqs/ground_truth/path";
 
 /// Frame of the map.
 pub const MAP_FRAME: &str = "map";

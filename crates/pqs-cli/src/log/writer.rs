@@ -36,6 +36,7 @@ impl<W: Write + Seek> LogWriter<W> {
             .profile("ros2")
             .library(library)
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
             .chunk_size(Some(CHUNK_SIZE))
             .create(w)
             .map_err(write_error)?;
@@ -49,8 +50,19 @@ impl<W: Write + Seek> LogWriter<W> {
 
     /// The channel for `topic` of ROS type `type_name` (`pkg/msg/Type`), added on first use.
     pub fn channel(&mut self, topic: &str, type_name: &str) -> Result<u16, LogError> {
+        // Looked up before the schema text is composed: callers ask once per message.
+        if let Some(id) = self.existing(topic, type_name) {
+            return Ok(id);
+        }
         let text = schema::full_text(type_name);
         self.channel_with_schema(topic, type_name, &text)
+    }
+
+    fn existing(&self, topic: &str, type_name: &str) -> Option<u16> {
+        self.channels
+            .iter()
+            .find(|(t, ty, _)| t == topic && ty == type_name)
+            .map(|&(_, _, id)| id)
     }
 
     /// The channel for `topic` with an explicit schema text (another layout of the type).
@@ -60,11 +72,7 @@ impl<W: Write + Seek> LogWriter<W> {
         type_name: &str,
         text: &str,
     ) -> Result<u16, LogError> {
-        if let Some(&(_, _, id)) = self
-            .channels
-            .iter()
-            .find(|(t, ty, _)| t == topic && ty == type_name)
-        {
+        if let Some(id) = self.existing(topic, type_name) {
             return Ok(id);
         }
         let schema_id = self

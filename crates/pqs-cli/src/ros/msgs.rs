@@ -45,6 +45,13 @@ pub struct StringMsg {
     pub data: String,
 }
 
+/// `std_msgs/msg/Float64`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Float64Msg {
+    /// The value.
+    pub data: f64,
+}
+
 /// `sensor_msgs/msg/Image` over borrowed pixel bytes (decoded in place, written without a
 /// copy).
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -401,4 +408,124 @@ pub mod v3 {
         /// The detections.
         pub detections: Vec<Detection2D>,
     }
+}
+
+/// `builtin_interfaces/msg/Duration`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Duration {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds within the second, `< 1e9`.
+    pub nanosec: u32,
+}
+
+/// `std_msgs/msg/ColorRGBA`, each channel in `[0, 1]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ColorRgba {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+    /// Opacity (0 transparent, 1 opaque).
+    pub a: f32,
+}
+
+/// `sensor_msgs/msg/CompressedImage` (PQS writes it empty: a marker carries one whatever its
+/// type).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct CompressedImage {
+    /// Acquisition time and frame.
+    pub header: Header,
+    /// `jpeg`, `png`, ….
+    pub format: String,
+    /// The compressed bytes.
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/msg/UVCoordinate` (Humble and Jazzy: `float32`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct UvCoordinate {
+    /// Horizontal texture coordinate in `[0, 1]`.
+    pub u: f32,
+    /// Vertical texture coordinate in `[0, 1]`.
+    pub v: f32,
+}
+
+/// `visualization_msgs/msg/MeshFile` (written empty).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MeshFile {
+    /// File name (its extension picks the parser).
+    pub filename: String,
+    /// The file's bytes.
+    pub data: Vec<u8>,
+}
+
+/// `visualization_msgs/msg/Marker`: one shape RViz and Foxglove draw, named by `(ns, id)`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Marker {
+    /// Time and frame of `pose` and `points`.
+    pub header: Header,
+    /// Namespace; with `id` the marker's name (a later marker of the same name replaces it).
+    pub ns: String,
+    /// Id within the namespace.
+    pub id: i32,
+    /// Shape: one of the `Marker::*` type constants.
+    #[serde(rename = "type")]
+    pub kind: i32,
+    /// [`Marker::ADD`] (add or replace), [`Marker::DELETE`] or [`Marker::DELETEALL`].
+    pub action: i32,
+    /// Where the shape sits in `header.frame_id`.
+    pub pose: Pose,
+    /// Size, m (cubes: the box; lines: x is the width; text: z is the height of a letter).
+    pub scale: Vector3,
+    /// Colour of the whole shape.
+    pub color: ColorRgba,
+    /// How long the marker lasts; zero is forever.
+    pub lifetime: Duration,
+    /// Re-transformed into its frame every frame.
+    pub frame_locked: bool,
+    /// Vertices of lines, points and triangle lists, in the marker's frame (after `pose`).
+    pub points: Vec<Point>,
+    /// Per-vertex colours (empty: `color` for all).
+    pub colors: Vec<ColorRgba>,
+    /// Texture URI (unused).
+    pub texture_resource: String,
+    /// Embedded texture (unused).
+    pub texture: CompressedImage,
+    /// Texture coordinates (unused).
+    pub uv_coordinates: Vec<UvCoordinate>,
+    /// The text of a text marker.
+    pub text: String,
+    /// Mesh URI (unused).
+    pub mesh_resource: String,
+    /// Embedded mesh (unused).
+    pub mesh_file: MeshFile,
+    /// Use the mesh's own materials (unused).
+    pub mesh_use_embedded_materials: bool,
+}
+
+impl Marker {
+    /// A box of `scale` centred at `pose`.
+    pub const CUBE: i32 = 1;
+    /// A polyline through `points`, `scale.x` wide.
+    pub const LINE_STRIP: i32 = 4;
+    /// Text facing the viewer at `pose`, letters `scale.z` high.
+    pub const TEXT_VIEW_FACING: i32 = 9;
+    /// Filled triangles, three `points` each.
+    pub const TRIANGLE_LIST: i32 = 11;
+    /// Add the marker, or replace the one of the same `(ns, id)`.
+    pub const ADD: i32 = 0;
+    /// Delete the marker of this `(ns, id)`.
+    pub const DELETE: i32 = 2;
+    /// Delete every marker (of `ns` when it is set).
+    pub const DELETEALL: i32 = 3;
+}
+
+/// `visualization_msgs/msg/MarkerArray`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MarkerArray {
+    /// The markers, applied in order.
+    pub markers: Vec<Marker>,
 }

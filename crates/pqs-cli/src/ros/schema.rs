@@ -19,6 +19,7 @@ const DEFINITIONS: &[(&str, &str)] = &[
          string frame_id\n",
     ),
     ("std_msgs/String", "string data\n"),
+    ("std_msgs/Float64", "float64 data\n"),
     (
         "std_msgs/MultiArrayDimension",
         "string label\nuint32 size\nuint32 stride\n",
@@ -97,6 +98,49 @@ const DEFINITIONS: &[(&str, &str)] = &[
          uint32 step\n\
          uint8[] data\n",
     ),
+    ("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n"),
+    (
+        "std_msgs/ColorRGBA",
+        "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
+    ),
+    (
+        "sensor_msgs/CompressedImage",
+        "std_msgs/Header header\nstring format\nuint8[] data\n",
+    ),
+    ("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n"),
+    (
+        "visualization_msgs/MeshFile",
+        "string filename\nuint8[] data\n",
+    ),
+    (
+        "visualization_msgs/Marker",
+        "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\n\
+         int32 LINE_LIST=5\nint32 CUBE_LIST=6\nint32 SPHERE_LIST=7\nint32 POINTS=8\n\
+         int32 TEXT_VIEW_FACING=9\nint32 MESH_RESOURCE=10\nint32 TRIANGLE_LIST=11\n\
+         \n\
+         int32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\n\
+         \n\
+         std_msgs/Header header\n\
+         string ns\n\
+         int32 id\n\
+         int32 type\n\
+         int32 action\n\
+         geometry_msgs/Pose pose\n\
+         geometry_msgs/Vector3 scale\n\
+         std_msgs/ColorRGBA color\n\
+         builtin_interfaces/Duration lifetime\n\
+         bool frame_locked\n\
+         geometry_msgs/Point[] points\n\
+         std_msgs/ColorRGBA[] colors\n\
+         string texture_resource\n\
+         sensor_msgs/CompressedImage texture\n\
+         UVCoordinate[] uv_coordinates\n\
+         string text\n\
+         string mesh_resource\n\
+         MeshFile mesh_file\n\
+         bool mesh_use_embedded_materials\n",
+    ),
+    ("visualization_msgs/MarkerArray", "Marker[] markers\n"),
     ("vision_msgs/Point2D", "float64 x\nfloat64 y\n"),
     (
         "vision_msgs/Pose2D",

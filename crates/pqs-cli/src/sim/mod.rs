@@ -18,6 +18,7 @@ use roc_core::{Location, QualitativeMap};
 use crate::error::LogError;
 use crate::log::topics::*;
 use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use crate::markers::PathMarkers;
 use crate::ros::msgs::*;
 use motion::{DriveOptions, LoopDriver, Pose2, Trajectory, landmarks_center};
 use people::{People, PeopleOptions};
@@ -260,6 +261,9 @@ pub fn simulate<W: Write + Seek>(
     let ch_odom = writer.channel(ODOMETRY, ODOMETRY_TYPE)?;
     let ch_region = writer.channel(GROUND_TRUTH_REGION, STRING_TYPE)?;
     let ch_pose = writer.channel(GROUND_TRUTH_POSE, POSE_STAMPED_TYPE)?;
+    let ch_path = writer.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
+    let mut path = PathMarkers::new();
+    let mut last_time_ns = 0;
     let image_channels = match options.images {
         Some(_) => Some((
             writer.channel(render::COLOR_TOPIC, IMAGE_TYPE)?,
@@ -353,6 +357,11 @@ pub fn simulate<W: Write + Seek>(
                 },
             )?;
             summary.messages += 2;
+            last_time_ns = time_ns;
+            if let Some(segment) = path.push(time_ns, truth.point()) {
+                writer.write(ch_path, time_ns, &segment)?;
+                summary.messages += 1;
+            }
             if frame % info_every == 0 {
                 writer.write(ch_info, time_ns, &camera_info(&k, time_ns))?;
                 summary.messages += 1;
@@ -443,6 +452,10 @@ pub fn simulate<W: Write + Seek>(
             if summary.frames % 256 == 0 && total > 0 {
                 progress(summary.frames as f64 / total as f64);
             }
+        }
+        if let Some(segment) = path.end_run(last_time_ns) {
+            writer.write(ch_path, last_time_ns, &segment)?;
+            summary.messages += 1;
         }
         run_start += ((duration + RUN_GAP_S) * 1e9).round() as u64;
     }
