@@ -20,11 +20,12 @@ step "cargo test"
 # The end-to-end tests use the pqs binary this same build makes for pqs-cli's tests.
 PQS_TEST_BIN="$PWD/target/debug/pqs" cargo test --workspace
 
-step "python: mcap-ros2-support decodes a simulated and an annotated log"
+step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q mcap-ros2-support
+.venv/bin/python -c "import rosbags" 2>/dev/null || .venv/bin/pip install -q rosbags
 test -x target/debug/pqs # built by cargo test above
 pylogs=$(mktemp -d)
 trap 'rm -rf "$pylogs"' EXIT
@@ -33,6 +34,7 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
 .venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
 .venv/bin/python tests/python/decode_log.py "$pylogs/annotated.mcap" --expect-frames 600 --annotated \
   --layout docs/foxglove-layout.json
+.venv/bin/python tests/python/decode_rosbags.py "$pylogs/annotated.mcap"
 
 step "live: Cyclone DDS (Python) as the peer of pqs live, in a network namespace of lo only"
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then

@@ -264,6 +264,8 @@ pub struct BeliefMarkers {
     /// The opacity step last sent per region.
     levels: Vec<u8>,
     answer: Option<usize>,
+    /// Loops of the answer's outline last drawn (marker ids `0..answer_loops`).
+    answer_loops: usize,
     last_keyframe_ns: Option<u64>,
     last_sent_ns: Option<u64>,
 }
@@ -294,6 +296,7 @@ impl BeliefMarkers {
                 .collect(),
             levels: vec![0; regions.len()],
             answer: None,
+            answer_loops: 0,
             last_keyframe_ns: None,
             last_sent_ns: None,
         }
@@ -323,8 +326,11 @@ impl BeliefMarkers {
         }
         let mut markers = Vec::new();
         if keyframe {
+            // Without a namespace: RViz and Foxglove both clear the whole topic (what they do
+            // with a namespaced DELETEALL differs), then everything is drawn again.
             self.last_keyframe_ns = Some(time_ns);
-            let mut clear = marker(ns::BELIEF, 0, Marker::TRIANGLE_LIST, time_ns);
+            self.answer_loops = 0;
+            let mut clear = marker("", 0, Marker::TRIANGLE_LIST, time_ns);
             clear.action = Marker::DELETEALL;
             markers.push(clear);
         }
@@ -355,16 +361,21 @@ impl BeliefMarkers {
         }
         if keyframe || answer_changed {
             self.answer = Some(answer);
-            let mut clear = marker(ns::ANSWER, 0, Marker::LINE_STRIP, time_ns);
-            clear.action = Marker::DELETEALL;
-            markers.push(clear);
-            for (k, lp) in self.outlines.get(answer).into_iter().flatten().enumerate() {
+            let loops = self.outlines.get(answer).map_or(&[][..], Vec::as_slice);
+            for (k, lp) in loops.iter().enumerate() {
                 let mut m = marker(ns::ANSWER, k, Marker::LINE_STRIP, time_ns);
                 m.scale.x = ANSWER_WIDTH;
                 m.color = ANSWER_COLOR;
                 m.points = lp.clone();
                 markers.push(m);
             }
+            // The old answer's extra loops (holes) go; the others were just replaced.
+            for k in loops.len()..self.answer_loops {
+                let mut gone = marker(ns::ANSWER, k, Marker::LINE_STRIP, time_ns);
+                gone.action = Marker::DELETE;
+                markers.push(gone);
+            }
+            self.answer_loops = loops.len();
         }
         if markers.is_empty() {
             return None;
@@ -502,6 +513,13 @@ mod tests {
             .update(&uniform, 0, 0)
             .expect("the first frame is a keyframe");
         assert_eq!(first.markers[0].action, Marker::DELETEALL);
+        assert_eq!(first.markers[0].ns, "", "a keyframe clears the whole topic");
+        assert!(
+            first.markers[1..]
+                .iter()
+                .all(|m| m.action != Marker::DELETEALL),
+            "one clear, then only additions"
+        );
         assert!(
             b.update(&uniform, 0, 33_000_000).is_none(),
             "nothing changed"
