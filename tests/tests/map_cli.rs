@@ -5,6 +5,20 @@ use serde_json::Value;
 
 const THREE: &str = "maps/three_boxes.toml";
 
+/// `pqs map info` of the three-box map with the paper's full relations, as JSON, negligible
+/// regions listed.
+fn full_info_with_negligible() -> Value {
+    json(&pqs(&[
+        "map",
+        "info",
+        THREE,
+        "--relations",
+        "full",
+        "--json",
+        "--negligible",
+    ]))
+}
+
 #[test]
 fn info_json_lists_landmarks_lines_of_sight_and_regions() {
     // Mapped regions only by default; `--negligible` adds the others.
@@ -25,15 +39,7 @@ fn info_json_lists_landmarks_lines_of_sight_and_regions() {
             .as_f64()
             .is_some_and(|s| s > 0.6 && s < 0.8)
     );
-    let v = json(&pqs(&[
-        "map",
-        "info",
-        THREE,
-        "--relations",
-        "full",
-        "--json",
-        "--negligible",
-    ]));
+    let v = full_info_with_negligible();
     assert_eq!(v["landmarks"].as_array().map(Vec::len), Some(3));
     let lines = v["lines_of_sight"].as_array().expect("lines");
     assert_eq!(lines.len(), 12, "4 per pair");
@@ -87,15 +93,7 @@ fn observe_accepts_negative_coordinates_and_reports_inside() {
 
 #[test]
 fn locate_agrees_with_observe_and_explains_nulls() {
-    let info = json(&pqs(&[
-        "map",
-        "info",
-        THREE,
-        "--relations",
-        "full",
-        "--json",
-        "--negligible",
-    ]));
+    let info = full_info_with_negligible();
     let rules: std::collections::HashMap<String, Vec<Value>> = info["regions"]
         .as_array()
         .expect("regions")

@@ -107,6 +107,11 @@ fn finite(p: Point2<f64>) -> bool {
     p.x.is_finite() && p.y.is_finite()
 }
 
+/// A loop worth a line: two points or more, all finite.
+fn drawable(lp: &[Point2<f64>]) -> bool {
+    lp.len() >= 2 && lp.iter().all(|&p| finite(p))
+}
+
 fn rgb(c: [u8; 3], a: f32) -> ColorRgba {
     ColorRgba {
         r: f32::from(c[0]) / 255.0,
@@ -153,7 +158,7 @@ pub fn map_markers(qmap: &QualitativeMap, time_ns: u64) -> MapMarkers {
     let mut outline_id = 0;
     for (i, r) in qmap.mapped_regions().iter().enumerate() {
         for lp in &r.loops {
-            if lp.len() < 2 || !lp.iter().all(|&p| finite(p)) {
+            if !drawable(lp) {
                 continue;
             }
             let mut m = marker(ns::REGION_OUTLINES, outline_id, Marker::LINE_STRIP, time_ns);
@@ -215,21 +220,18 @@ fn closed_loop(lp: &[Point2<f64>], z: f64) -> Vec<Point> {
 /// A region's area as triangles (its outer loop less its holes), by ear clipping. The
 /// triangles' area equals the loops' signed area up to rounding.
 pub fn region_triangles(region: &Region) -> Vec<[Point2<f64>; 3]> {
-    let loops: Vec<&Vec<Point2<f64>>> = region
-        .loops
-        .iter()
-        .filter(|l| l.len() >= 3 && l.iter().all(|&p| finite(p)))
-        .collect();
-    let Some(outer) = loops.iter().copied().max_by(|a, b| {
-        roc_core::raster::signed_area(a).total_cmp(&roc_core::raster::signed_area(b))
-    }) else {
+    let outer = region.outline();
+    if outer.len() < 3 || !drawable(outer) {
         return Vec::new();
-    };
-    // Earcut takes one outer ring and its holes; holes lie inside the outer loop.
+    }
+    // Earcut takes one outer ring and its holes (clockwise loops, inside the outer one).
     let mut vertices: Vec<[f64; 2]> = outer.iter().map(|p| [p.x, p.y]).collect();
     let mut holes: Vec<u32> = Vec::new();
-    for l in loops.iter().filter(|l| !std::ptr::eq(**l, outer)) {
-        if roc_core::raster::signed_area(l) < 0.0 {
+    for l in &region.loops {
+        if !std::ptr::eq(l.as_slice(), outer)
+            && drawable(l)
+            && roc_core::raster::signed_area(l) < 0.0
+        {
             holes.push(vertices.len() as u32);
             vertices.extend(l.iter().map(|p| [p.x, p.y]));
         }
@@ -289,7 +291,7 @@ impl BeliefMarkers {
                 .map(|r| {
                     r.loops
                         .iter()
-                        .filter(|l| l.len() >= 2 && l.iter().all(|&p| finite(p)))
+                        .filter(|l| drawable(l))
                         .map(|l| closed_loop(l, FLOOR_Z + 0.02))
                         .collect()
                 })
