@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md: the paper's experiment (full relations, the paper's loops)
 # against the paper, the same experiment under the defaults (observable relations, the tour),
-# and a five-seed table of the best mode on the shipped maps. Release build; about 10 minutes
-# on two cores. Usage: scripts/results.sh [seeds, default "1 2 3 4 5"]
+# and ten seeds (`pqs experiment --seeds`) of every configuration on the shipped maps. Release
+# build; about 15 minutes on two cores. Usage: scripts/results.sh [seeds, default 10]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seeds=${1:-1 2 3 4 5}
+seeds=${1:-10}
 cargo build --release -q -p pqs-cli
 pqs=target/release/pqs
 tmp=$(mktemp -d)
@@ -24,10 +24,9 @@ configs=(
 for c in "${configs[@]}"; do
   name=${c%%|*}
   args=${c#*|}
-  for s in $seeds; do
-    # shellcheck disable=SC2086
-    $pqs experiment $args --seed "$s" --report "$tmp/$name-$s.json" > /dev/null
-  done
+  # shellcheck disable=SC2086
+  $pqs experiment $args --seed 1 --seeds "$seeds" --report "$tmp/$name.json" \
+    --markdown "$tmp/$name.md" > /dev/null
 done
 
 {
@@ -44,34 +43,44 @@ done
   echo
   sed -n '/^## Against the paper/,$p' "$tmp/observable.md" | sed 's/^## /### /'
   echo
-  echo "## Five seeds on the shipped maps"
+  echo "## $seeds seeds: the paper's experiment"
   echo
-  echo "Best mode, \`pqs experiment [MAP] --seed S\` (3 runs × 105.4 s, models fitted on seed S + 1000003) for S in $seeds:"
-  echo "exact and neighbour accuracy (min / mean over seeds), the mean of the median distance from"
-  echo "the true position to the answer's centroid, and on how many seeds paper-mode PQS beats PP"
-  echo "with 0 and with 1 landmark in view."
+  echo "The same protocol (3 runs × 105.4 s, models fitted on seed S + 1000003) once per seed"
+  echo "S = 1…$seeds. Every accuracy is the mean ± standard deviation over seeds with the minimum;"
+  echo "the 95 % interval of the mean is Student's t over seeds (independent simulations). Within"
+  echo "one seed, \`pqs replay\` and \`pqs experiment\` give each accuracy a 95 % interval from a"
+  echo "bootstrap over 10-s blocks of frames, because frames at 30 Hz are strongly correlated."
   echo
-  python3 - "$tmp" $seeds "${configs[@]}" <<'PY'
+  for name in three_boxes-full-loops three_boxes-observable-tour; do
+    sed -n '/^Reproduce with/,$p' "$tmp/$name.md"
+    echo
+  done
+  echo "## $seeds seeds on the shipped maps"
+  echo
+  echo "Best mode over the same seeds: exact and neighbour accuracy (min / mean over seeds), the"
+  echo "mean of the median distance from the true position to the answer's centroid, and on how"
+  echo "many seeds paper-mode PQS beats PP with 0 and with 1 landmark in view."
+  echo
+  python3 - "$tmp" "${configs[@]}" <<'PY'
 import json, sys
 tmp = sys.argv[1]
-rest = sys.argv[2:]
-seeds = [a for a in rest if "|" not in a]
-configs = [a for a in rest if "|" in a]
+configs = sys.argv[2:]
 print("| map, relations, route | exact min | exact mean | neighbour min | neighbour mean | median dist (m) | PQS > PP @0 | @1 |")
 print("|---|---|---|---|---|---|---|---|")
 for c in configs:
     name, args = c.split("|", 1)
-    a, n, d, w0, w1 = [], [], [], 0, 0
-    for s in seeds:
-        r = json.load(open(f"{tmp}/{name}-{s}.json"))
-        o = r["modes"]["best"]["overall"]
-        a.append(o["accuracy"]); n.append(o["accuracy_n"]); d.append(o["median_distance_m"])
-        pqs = {b["objects"]: b["accuracy"] for b in r["modes"]["pqs"]["by_objects"]}
-        pp = {b["objects"]: b["accuracy"] for b in r["modes"]["pp"]["by_objects"]}
-        w0 += pqs.get(0, 0) > pp.get(0, 0)
-        w1 += pqs.get(1, 0) > pp.get(1, 0)
+    r = json.load(open(f"{tmp}/{name}.json"))
+    a, n = r["modes"]["best"]["accuracy"], r["modes"]["best"]["accuracy_n"]
+    seeds = r["per_seed"]
+    d = [s["modes"]["best"]["overall"]["median_distance_m"] for s in seeds]
+    def beats(s, b):
+        q = s["modes"]["pqs"]["by_objects"][b]["accuracy"]
+        p = s["modes"]["pp"]["by_objects"][b]["accuracy"]
+        return q is not None and p is not None and q > p
+    w0 = sum(beats(s, 0) for s in seeds)
+    w1 = sum(beats(s, 1) for s in seeds)
     k = len(seeds)
-    print(f"| `{args}` | {min(a):.3f} | {sum(a)/k:.3f} | {min(n):.3f} | {sum(n)/k:.3f} | {sum(d)/k:.2f} | {w0}/{k} | {w1}/{k} |")
+    print(f"| `{args}` | {a['min']:.3f} | {a['mean']:.3f} | {n['min']:.3f} | {n['mean']:.3f} | {sum(d)/k:.2f} | {w0}/{k} | {w1}/{k} |")
 PY
 } > docs/results.md
 echo "wrote docs/results.md"

@@ -89,6 +89,14 @@ fn replay_writes_every_output_with_the_report_contract() {
         );
         let by_region = m["by_region"].as_array().expect("by_region");
         assert_eq!(by_region[0]["region"], "R1");
+        assert!(by_region.iter().all(|r| r["few_frames"].is_boolean()));
+        // The bootstrap interval holds the accuracy it is the interval of.
+        let (a, ci) = (&m["overall"]["accuracy"], &m["overall"]["accuracy_ci95"]);
+        let (a, lo, hi) = (a.as_f64(), ci["lo"].as_f64(), ci["hi"].as_f64());
+        assert!(
+            matches!((a, lo, hi), (Some(a), Some(lo), Some(hi)) if lo <= a && a <= hi),
+            "{mode}: {a:?} outside [{lo:?}, {hi:?}]"
+        );
     }
 
     let csv = std::fs::read_to_string(&csv).expect("csv");
@@ -331,4 +339,74 @@ fn experiment_writes_markdown_with_its_command() {
         "cargo run --release -p pqs-cli -- experiment --seed 2016 --runs 1 --duration 10"
     ));
     assert!(text.contains("| paper pqs | 59.0 | 73.2 |"));
+}
+
+#[test]
+fn experiment_over_two_seeds_reports_means_minima_and_intervals() {
+    let dir = temp_dir("experiment-seeds");
+    let report = dir.join("seeds.json");
+    let o = pqs(&[
+        "experiment",
+        "--seeds",
+        "5..6",
+        "--runs",
+        "1",
+        "--duration",
+        "10",
+        "--report",
+        report.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("Accuracy over 2 seeds (%)"), "{out}");
+    assert!(out.contains("Goals over seeds:"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("JSON");
+    assert_eq!(v["seeds"], serde_json::json!([5, 6]));
+    assert!(
+        v["command"]
+            .as_str()
+            .expect("command")
+            .contains("--seeds 5..6")
+    );
+    let per_seed = v["per_seed"].as_array().expect("per_seed");
+    assert_eq!(per_seed.len(), 2);
+    for mode in ["pp", "pqs", "best"] {
+        let values: Vec<f64> = per_seed
+            .iter()
+            .map(|r| {
+                r["modes"][mode]["overall"]["accuracy"]
+                    .as_f64()
+                    .expect("accuracy")
+            })
+            .collect();
+        let stats = &v["modes"][mode]["accuracy"];
+        assert_eq!(stats["n"], 2, "{mode}");
+        let mean = (values[0] + values[1]) / 2.0;
+        assert!(
+            (stats["mean"].as_f64().expect("mean") - mean).abs() < 1e-12,
+            "{mode}"
+        );
+        assert_eq!(
+            stats["min"].as_f64(),
+            Some(values[0].min(values[1])),
+            "{mode}"
+        );
+        let (lo, hi) = (&stats["ci95"]["lo"], &stats["ci95"]["hi"]);
+        assert!(
+            lo.as_f64().expect("lo") <= mean && mean <= hi.as_f64().expect("hi"),
+            "{mode}: the interval of the mean holds the mean"
+        );
+        assert_eq!(
+            v["modes"][mode]["by_objects"].as_array().map(Vec::len),
+            Some(4)
+        );
+    }
+}
+
+#[test]
+fn experiment_seeds_rejects_an_empty_range() {
+    let o = pqs(&["experiment", "--seeds", "9..3"]);
+    assert_eq!(o.status.code(), Some(2), "a usage error");
+    assert!(stderr(&o).contains("empty range 9..3"), "{}", stderr(&o));
 }

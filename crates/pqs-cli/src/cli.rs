@@ -369,13 +369,17 @@ pub struct ExperimentArgs {
     /// Random seed.
     #[arg(long, default_value_t = 2016)]
     pub seed: u64,
+    /// Repeat the protocol over seeds: `N` (N seeds from `--seed` on) or `A..B` (A to B
+    /// inclusive); reports mean, standard deviation, minimum and 95 % interval per mode.
+    #[arg(long, value_name = "N|A..B", value_parser = parse_seeds, conflicts_with = "log")]
+    pub seeds: Option<SeedRange>,
     /// Number of runs.
     #[arg(long, default_value_t = 3)]
     pub runs: u32,
     /// Driving time per run, seconds (3 × 105.4 s ≈ 9,500 frames at 30 Hz).
     #[arg(long, default_value_t = 105.4)]
     pub duration: f64,
-    /// Keep the simulated log here.
+    /// Keep the simulated log here (single seed only).
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Write the report JSON.
@@ -501,6 +505,56 @@ pub struct DemoArgs {
     /// Regions from observable relations or the paper's full signature (the default).
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
+}
+
+/// The seeds of `pqs experiment --seeds`: a count from `--seed` on, or an inclusive range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeedRange {
+    /// This many seeds, starting at `--seed`.
+    Count(u64),
+    /// From the first to the second, inclusive.
+    Range(u64, u64),
+}
+
+impl SeedRange {
+    /// The seeds, with `first` the `--seed` a count starts from.
+    pub fn seeds(&self, first: u64) -> Vec<u64> {
+        match *self {
+            SeedRange::Count(n) => (0..n).map(|k| first.wrapping_add(k)).collect(),
+            SeedRange::Range(a, b) => (a..=b).collect(),
+        }
+    }
+}
+
+/// Most seeds one `--seeds` runs: each is a whole experiment (seconds to a minute).
+const MAX_SEEDS: u64 = 1000;
+
+fn parse_seeds(s: &str) -> Result<SeedRange, String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("\"{t}\" is not a seed (a whole number)"))
+    };
+    let range = match s.split_once("..") {
+        Some((a, b)) => {
+            let (a, b) = (num(a)?, num(b)?);
+            if b < a {
+                return Err(format!(
+                    "empty range {a}..{b}: the last seed is below the first"
+                ));
+            }
+            SeedRange::Range(a, b)
+        }
+        None => SeedRange::Count(num(s)?),
+    };
+    let count = match range {
+        SeedRange::Count(n) => n,
+        SeedRange::Range(a, b) => b - a + 1,
+    };
+    if count == 0 || count > MAX_SEEDS {
+        return Err(format!("{count} seeds: give 1 to {MAX_SEEDS}"));
+    }
+    Ok(range)
 }
 
 fn parse_point(s: &str) -> Result<[f64; 2], String> {

@@ -1057,6 +1057,9 @@ impl Replay {
         let mut record_outputs = Vec::with_capacity(outputs.len() + 1);
         record_outputs.push(pp);
         record_outputs.extend(outputs.iter().map(|&o| Some(o)));
+        if new_run {
+            engine.evaluation.start_run();
+        }
         engine
             .evaluation
             .record_at(self.truth, position, &record_outputs, objects);

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use pqs_cli::sim::SimOptions;
+use pqs_cli::sim::{SimOptions, SimSummary};
 use pqs_filter::evaluation::Report;
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
@@ -18,14 +18,14 @@ use crate::map_load::load_map;
 
 /// The paper's figures (JETAI 2016, Tables 2–3): overall accuracy and accuracy-n of PP and
 /// PQS, and per number of objects (0/1/2/3) their accuracy, in percent.
-const PAPER_OVERALL: [(&str, f64, f64); 2] = [("pp", 53.7, 55.8), ("pqs", 59.0, 73.2)];
-const PAPER_BY_OBJECTS: [(&str, [f64; 4]); 2] = [
+pub(super) const PAPER_OVERALL: [(&str, f64, f64); 2] = [("pp", 53.7, 55.8), ("pqs", 59.0, 73.2)];
+pub(super) const PAPER_BY_OBJECTS: [(&str, [f64; 4]); 2] = [
     ("pp", [0.0, 11.4, 86.8, 89.7]),
     ("pqs", [70.9, 44.1, 90.2, 99.3]),
 ];
-const PAPER_OBJECTS_SHARE: [f64; 4] = [3.0, 41.0, 45.0, 11.0];
+pub(super) const PAPER_OBJECTS_SHARE: [f64; 4] = [3.0, 41.0, 45.0, 11.0];
 
-fn pct(x: Option<f64>) -> String {
+pub(super) fn pct(x: Option<f64>) -> String {
     x.map_or("-".to_owned(), |v| format!("{:.1}", 100.0 * v))
 }
 
@@ -161,6 +161,48 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
     out
 }
 
+/// One seed of the protocol: the simulated log, its summary and the report of every mode.
+pub(super) fn one_seed(
+    qmap: &Arc<QualitativeMap>,
+    args: &ExperimentArgs,
+    seed: u64,
+) -> Result<(Vec<u8>, SimSummary, Report)> {
+    let options = SimOptions {
+        seed,
+        runs: args.runs,
+        duration: args.duration,
+        route: args.route,
+        ..SimOptions::default()
+    };
+    let (bytes, summary, models) = trained_simulation(qmap, &options)?;
+    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(qmap))?;
+    report_problems(&replay);
+    let report = replay
+        .report()
+        .context("the simulated log stores its map")?;
+    Ok((bytes, summary, report))
+}
+
+/// The command that reproduces the experiment (`seeds` as given to `--seeds`, if any).
+pub(super) fn command_line(
+    args: &ExperimentArgs,
+    qmap: &QualitativeMap,
+    seeds: Option<&str>,
+) -> String {
+    format!(
+        "pqs experiment{} --seed {}{} --runs {} --duration {} --relations {} --route {}",
+        args.map
+            .as_ref()
+            .map_or(String::new(), |p| format!(" {}", p.display())),
+        args.seed,
+        seeds.map_or(String::new(), |s| format!(" --seeds {s}")),
+        args.runs,
+        args.duration,
+        qmap.relations(),
+        args.route
+    )
+}
+
 /// Runs the experiment.
 pub fn run(args: ExperimentArgs) -> Result<()> {
     let (map, map_name) = match &args.map {
@@ -176,31 +218,15 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     };
     let qmap =
         Arc::new(QualitativeMap::derive_with(map, derive).context("deriving the map's regions")?);
-    let options = SimOptions {
-        seed: args.seed,
-        runs: args.runs,
-        duration: args.duration,
-        route: args.route,
-        ..SimOptions::default()
-    };
-    let (bytes, summary, models) = trained_simulation(&qmap, &options)?;
+    if let Some(range) = args.seeds {
+        return super::experiment_seeds::run(&args, &qmap, &map_name, &range.seeds(args.seed));
+    }
+    let (bytes, summary, report) = one_seed(&qmap, &args, args.seed)?;
     if let Some(path) = &args.log {
         write_atomically(path, &bytes)?;
     }
-    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(&qmap))?;
-    report_problems(&replay);
-    let report = replay
-        .report()
-        .context("the simulated log stores its map")?;
 
-    let command = format!(
-        "pqs experiment --seed {} --runs {} --duration {} --relations {} --route {}",
-        args.seed,
-        args.runs,
-        args.duration,
-        qmap.relations(),
-        args.route
-    );
+    let command = command_line(&args, &qmap, None);
     let mut text = String::new();
     let _ = writeln!(
         text,
@@ -215,6 +241,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let _ = writeln!(text, "{}", report.table1_text("pqs").unwrap_or_default());
     let _ = writeln!(text, "{}", report.table2_text());
     let _ = writeln!(text, "{}", report.table3_text());
+    let _ = writeln!(text, "{}", report.intervals_text());
     let _ = writeln!(text, "{}", report.overall_text());
     let cmp = comparison(&report);
     let goal_lines: Vec<String> = goals(&report)

@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod experiment;
+pub mod experiment_seeds;
 pub mod fit;
 #[cfg(feature = "live")]
 pub mod live;

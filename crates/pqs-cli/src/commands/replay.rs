@@ -75,7 +75,7 @@ pub fn replay_bytes(bytes: &[u8], options: ReplayOptions) -> Result<Replay> {
     Ok(replay)
 }
 
-/// Prints Tables 2 and 3 and the overall figures (and Table 1 of `confusion_of` if given).
+/// Prints Tables 2 and 3, the intervals of Table 3 and the overall figures (and Table 1 of `confusion_of` if given).
 pub fn print_tables(report: &Report, confusion_of: Option<&str>) {
     if let Some(name) = confusion_of
         && let Some(t1) = report.table1_text(name)
@@ -84,6 +84,7 @@ pub fn print_tables(report: &Report, confusion_of: Option<&str>) {
     }
     println!("{}", report.table2_text());
     println!("{}", report.table3_text());
+    println!("{}", report.intervals_text());
     println!("{}", report.overall_text());
 }
 

@@ -2,7 +2,7 @@
 
 use serde_json::{Value, json};
 
-use super::{Confusion, MethodReport, Report, Score};
+use super::{Confusion, MethodReport, Report, Score, ScoreInterval};
 
 impl Report {
     /// The report as JSON.
@@ -14,8 +14,10 @@ impl Report {
     /// "by_objects": [{"objects": 0, "frames", "accuracy", "accuracy_n"}, …],
     /// "by_region": [{"region": "R1", "frames", "objects": [c0, c1, c2, c3], "accuracy",
     /// "accuracy_n"}, …], "confusion": {"labels": [ids…, "none"], "rows": [[…]],
-    /// "counts": [[…]]}}}}`. Accuracies are fractions, `null` for empty buckets. If method
-    /// names repeat, the last one wins in `"modes"`.
+    /// "counts": [[…]]}}}}`. Accuracies are fractions, `null` for empty buckets. Every
+    /// score also has `"accuracy_ci95"` and `"accuracy_n_ci95"` (`{"lo", "hi"}` or `null`),
+    /// and every `by_region` row `"few_frames"`. If method names repeat, the last one wins
+    /// in `"modes"`.
     pub fn to_json(&self) -> Value {
         let modes: serde_json::Map<String, Value> = self
             .methods
@@ -37,7 +39,7 @@ fn method_json(m: &MethodReport) -> Value {
         .by_objects
         .iter()
         .map(|o| {
-            let mut v = score_json(&o.score);
+            let mut v = score_json(&o.score, o.ci);
             v["objects"] = json!(o.objects);
             v
         })
@@ -46,13 +48,14 @@ fn method_json(m: &MethodReport) -> Value {
         .by_region
         .iter()
         .map(|g| {
-            let mut v = score_json(&g.score);
+            let mut v = score_json(&g.score, g.ci);
             v["region"] = json!(g.region);
             v["objects"] = json!(g.objects);
+            v["few_frames"] = json!(g.few_frames());
             v
         })
         .collect();
-    let mut overall = score_json(&m.overall);
+    let mut overall = score_json(&m.overall, m.overall_ci);
     overall["median_distance_m"] = json!(m.median_distance);
     json!({
         "overall": overall,
@@ -62,11 +65,13 @@ fn method_json(m: &MethodReport) -> Value {
     })
 }
 
-fn score_json(s: &Score) -> Value {
+fn score_json(s: &Score, ci: Option<ScoreInterval>) -> Value {
     json!({
         "frames": s.frames,
         "accuracy": s.accuracy(),
         "accuracy_n": s.accuracy_n(),
+        "accuracy_ci95": ci.map(|c| c.accuracy),
+        "accuracy_n_ci95": ci.map(|c| c.accuracy_n),
     })
 }
 

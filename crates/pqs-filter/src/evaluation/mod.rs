@@ -21,11 +21,20 @@
 //! - Landmark counts are bucketed 0, 1, 2 and 3, the last meaning "3 or more".
 //! - Accuracies are fractions in \[0, 1\]; a bucket with no frames has accuracy `None`
 //!   (JSON `null`, text `-`, CSV empty), never NaN.
+//! - Every accuracy carries a 95 % interval from a bootstrap over blocks of
+//!   [`interval::BLOCK_FRAMES`] consecutive frames ([`interval::block_bootstrap`]): frames
+//!   are correlated, so intervals over single frames would be too narrow. A block never spans
+//!   two runs ([`Evaluation::start_run`]).
 
 mod csv;
 mod heatmap;
+pub mod interval;
 mod json;
+mod seeds;
 mod text;
+
+pub use interval::{Interval, SeedStats};
+pub use seeds::{SeedSummary, SeedsReport};
 
 #[cfg(test)]
 mod test_support;
@@ -99,19 +108,45 @@ impl Score {
         self.correct += other.correct;
         self.correct_n += other.correct_n;
     }
+
+    fn counts(&self) -> interval::BlockCounts {
+        (self.frames, self.correct, self.correct_n)
+    }
+}
+
+/// 95 % intervals of a [`Score`]'s accuracy and accuracy-n (block bootstrap).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoreInterval {
+    /// Interval of the accuracy.
+    pub accuracy: Interval,
+    /// Interval of the accuracy-n.
+    pub accuracy_n: Interval,
+}
+
+impl ScoreInterval {
+    /// The bootstrap interval over the blocks' scores; `None` when no block has a frame.
+    fn of(blocks: impl Iterator<Item = Score>) -> Option<ScoreInterval> {
+        let counts: Vec<interval::BlockCounts> = blocks.map(|b| b.counts()).collect();
+        interval::block_bootstrap(&counts).map(|(accuracy, accuracy_n)| ScoreInterval {
+            accuracy,
+            accuracy_n,
+        })
+    }
 }
 
 /// A method's score over the frames with one landmark-count bucket (a row of Table 3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObjectsScore {
     /// The bucket: 0, 1, 2, or 3 meaning "3 or more".
     pub objects: u8,
     /// Frames and right answers in the bucket.
     pub score: Score,
+    /// 95 % intervals of its accuracies; `None` without frames.
+    pub ci: Option<ScoreInterval>,
 }
 
 /// A method's score over the frames in one true region (a row of Table 2).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RegionScore {
     /// The region's id.
     pub region: String,
@@ -119,6 +154,16 @@ pub struct RegionScore {
     pub objects: [u64; OBJECT_BUCKETS],
     /// Frames and right answers in the region.
     pub score: Score,
+    /// 95 % intervals of its accuracies; `None` without frames.
+    pub ci: Option<ScoreInterval>,
+}
+
+impl RegionScore {
+    /// Whether the region has fewer than [`interval::FEW_FRAMES`] evaluated frames (but
+    /// some): its accuracy rests on about a second of driving.
+    pub fn few_frames(&self) -> bool {
+        (1..interval::FEW_FRAMES).contains(&self.score.frames)
+    }
 }
 
 /// A confusion matrix: rows are true regions, columns the output regions plus [`NONE_LABEL`].
@@ -141,6 +186,8 @@ pub struct MethodReport {
     pub name: String,
     /// Score over all evaluated frames.
     pub overall: Score,
+    /// 95 % intervals of the overall accuracies; `None` without frames.
+    pub overall_ci: Option<ScoreInterval>,
     /// Scores per landmark-count bucket 0, 1, 2, ≥3 (Table 3).
     pub by_objects: [ObjectsScore; OBJECT_BUCKETS],
     /// Scores per true region, in [`RegionSet`] order (Table 2).
@@ -203,6 +250,36 @@ struct MethodTally {
     by_cell: Vec<[Score; OBJECT_BUCKETS]>,
     /// Distances from the true position to the answer's centroid, m.
     distances: Vec<f32>,
+    /// Per block of consecutive frames, its scores (for the bootstrap intervals).
+    blocks: Vec<BlockTally>,
+}
+
+/// One block's scores: per landmark-count bucket, and per true region (sparse: a block of
+/// a few seconds visits few regions).
+#[derive(Debug, Clone, Default)]
+struct BlockTally {
+    buckets: [Score; OBJECT_BUCKETS],
+    regions: Vec<(usize, Score)>,
+}
+
+impl BlockTally {
+    fn add(&mut self, truth: usize, bucket: usize, correct: bool, correct_n: bool) {
+        self.buckets[bucket].add(correct, correct_n);
+        match self.regions.iter_mut().find(|(r, _)| *r == truth) {
+            Some((_, s)) => s.add(correct, correct_n),
+            None => {
+                let mut s = Score::default();
+                s.add(correct, correct_n);
+                self.regions.push((truth, s));
+            }
+        }
+    }
+
+    fn overall(&self) -> Score {
+        let mut s = Score::default();
+        self.buckets.iter().for_each(|b| s.merge(b));
+        s
+    }
 }
 
 /// Accumulates frames for several named methods; [`Evaluation::report`] computes the tables.
@@ -215,6 +292,8 @@ pub struct Evaluation {
     methods: Vec<MethodTally>,
     /// Per region, its centroid `[x, y]` in m (empty: no distances).
     centroids: Vec<[f64; 2]>,
+    /// Frames recorded into the current block; 0 when the next frame opens a new one.
+    block_frames: u64,
 }
 
 impl Evaluation {
@@ -228,6 +307,7 @@ impl Evaluation {
                 confusion: vec![vec![0; n + 1]; n],
                 by_cell: vec![[Score::default(); OBJECT_BUCKETS]; n],
                 distances: Vec::new(),
+                blocks: Vec::new(),
             })
             .collect();
         Self {
@@ -236,7 +316,14 @@ impl Evaluation {
             region_objects: vec![[0; OBJECT_BUCKETS]; n],
             methods,
             centroids: Vec::new(),
+            block_frames: 0,
         }
+    }
+
+    /// Marks the start of a new run: the bootstrap blocks of consecutive frames never span
+    /// the gap between two runs.
+    pub fn start_run(&mut self) {
+        self.block_frames = 0;
     }
 
     /// Gives the regions' centroids (`[x, y]`, m, in [`RegionSet`] order), so
@@ -277,6 +364,14 @@ impl Evaluation {
     /// are ignored. `objects` ≥ 3 falls in the last bucket.
     pub fn record(&mut self, true_region: Option<usize>, outputs: &[Option<usize>], objects: u8) {
         self.frames += 1;
+        // Blocks are consecutive frames in time, evaluated or not.
+        let new_block = self.block_frames == 0;
+        self.block_frames = (self.block_frames + 1) % interval::BLOCK_FRAMES;
+        if new_block {
+            self.methods
+                .iter_mut()
+                .for_each(|m| m.blocks.push(BlockTally::default()));
+        }
         let n = self.regions.len();
         let Some(truth) = true_region.filter(|&t| t < n) else {
             return;
@@ -289,6 +384,9 @@ impl Evaluation {
             let correct_n = correct || output.is_some_and(|o| self.regions.is_neighbour(truth, o));
             tally.confusion[truth][output.unwrap_or(n)] += 1;
             tally.by_cell[truth][bucket].add(correct, correct_n);
+            if let Some(block) = tally.blocks.last_mut() {
+                block.add(truth, bucket, correct, correct_n);
+            }
         }
     }
 
@@ -312,12 +410,20 @@ impl Evaluation {
         let mut overall = Score::default();
         let mut by_bucket = [Score::default(); OBJECT_BUCKETS];
         let mut by_region = Vec::with_capacity(self.regions.len());
-        for ((id, cells), objects) in self
+        // Each region's blocks: those that visited it, in order.
+        let mut region_blocks: Vec<Vec<Score>> = vec![Vec::new(); self.regions.len()];
+        for block in &tally.blocks {
+            for &(r, s) in &block.regions {
+                region_blocks[r].push(s);
+            }
+        }
+        for (((id, cells), objects), blocks) in self
             .regions
             .ids
             .iter()
             .zip(&tally.by_cell)
             .zip(&self.region_objects)
+            .zip(&region_blocks)
         {
             let mut region = Score::default();
             for (bucket, cell) in by_bucket.iter_mut().zip(cells) {
@@ -329,15 +435,18 @@ impl Evaluation {
                 region: id.clone(),
                 objects: *objects,
                 score: region,
+                ci: ScoreInterval::of(blocks.iter().copied()),
             });
         }
         let by_objects = std::array::from_fn(|b| ObjectsScore {
             objects: u8::try_from(b).expect("bucket index < 4"),
             score: by_bucket[b],
+            ci: ScoreInterval::of(tally.blocks.iter().map(|k| k.buckets[b])),
         });
         MethodReport {
             name: tally.name.clone(),
             overall,
+            overall_ci: ScoreInterval::of(tally.blocks.iter().map(BlockTally::overall)),
             by_objects,
             by_region,
             confusion: self.confusion(&tally.confusion),
@@ -392,6 +501,29 @@ mod tests {
 
     fn close(a: Option<f64>, b: f64) -> bool {
         a.is_some_and(|a| (a - b).abs() < EPS)
+    }
+
+    #[test]
+    fn intervals_come_from_blocks_of_consecutive_frames_within_a_run() {
+        let mut e = Evaluation::new(sample_regions(), &["m"]);
+        // One block right, one wrong: the bootstrap spans [0, 1] around 0.5.
+        let block = interval::BLOCK_FRAMES as usize;
+        for k in 0..2 * block {
+            e.record(Some(0), &[Some(if k < block { 0 } else { 2 })], 2);
+        }
+        let m = &e.report().methods[0];
+        let ci = m.overall_ci.expect("frames");
+        assert_eq!((ci.accuracy.lo, ci.accuracy.hi), (0.0, 1.0));
+        assert!(close(m.overall.accuracy(), 0.5));
+        // A new run closes the block: 10 more right frames make a third block, so a
+        // resample can now miss both long blocks and the interval still spans [0, 1].
+        e.start_run();
+        for _ in 0..10 {
+            e.record(Some(0), &[Some(0)], 2);
+        }
+        let r = e.report();
+        assert_eq!(r.methods[0].by_region[0].ci, r.methods[0].overall_ci);
+        assert!(r.methods[0].by_region[1].ci.is_none(), "no frames in R2");
     }
 
     #[test]

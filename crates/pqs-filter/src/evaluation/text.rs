@@ -2,7 +2,8 @@
 //!
 //! Accuracies are percentages with one decimal ("53.7"); an empty bucket prints as "-".
 
-use super::{MethodReport, OBJECT_BUCKETS, Report, Score};
+use super::interval::FEW_FRAMES;
+use super::{MethodReport, OBJECT_BUCKETS, Report, Score, ScoreInterval};
 
 impl Report {
     /// Table 1: the row-normalised confusion matrix of `method` in percent (zero cells "-"),
@@ -34,15 +35,24 @@ impl Report {
     }
 
     /// Table 2: per region, #images, landmarks per image (counts of 0, 1, 2, ≥3), then each
-    /// method's accuracy and each method's accuracy-n; a last row "All".
+    /// method's accuracy and each method's accuracy-n; a last row "All". A region with fewer
+    /// than [`FEW_FRAMES`] frames has a `*` after its count, explained below the table.
     pub fn table2_text(&self) -> String {
         let mut header: Vec<String> = ["Region", "#im", "0", "1", "2", "3+"]
             .map(str::to_owned)
             .to_vec();
         header.extend(self.score_headers());
         let mut rows = vec![header];
+        let mut few = 0;
         for (k, (id, objects)) in self.regions.iter().zip(&self.objects_by_region).enumerate() {
-            let mut line = vec![id.clone(), objects.iter().sum::<u64>().to_string()];
+            let frames = objects.iter().sum::<u64>();
+            let mark = if (1..FEW_FRAMES).contains(&frames) {
+                few += 1;
+                "*"
+            } else {
+                ""
+            };
+            let mut line = vec![id.clone(), format!("{frames}{mark}")];
             line.extend(objects.iter().map(u64::to_string));
             line.extend(self.score_cells(|m| m.by_region.get(k).map(|g| g.score)));
             rows.push(line);
@@ -51,8 +61,16 @@ impl Report {
         all.extend(self.objects_total().iter().map(u64::to_string));
         all.extend(self.score_cells(|m| Some(m.overall)));
         rows.push(all);
+        let note = if few > 0 {
+            format!(
+                "* {few} region(s) with fewer than {FEW_FRAMES} frames (about a second): \
+                 their accuracies say little.\n"
+            )
+        } else {
+            String::new()
+        };
         format!(
-            "Table 2. Accuracy per region (%), with the number of landmarks per image.\n{}",
+            "Table 2. Accuracy per region (%), with the number of landmarks per image.\n{}{note}",
             align(&rows)
         )
     }
@@ -87,6 +105,45 @@ impl Report {
         rows.push(all);
         format!(
             "Table 3. Accuracy per number of landmarks in the image (%).\n{}",
+            align(&rows)
+        )
+    }
+
+    /// The 95 % intervals of Table 3's accuracies: per landmark bucket and over all frames,
+    /// each method's accuracy then accuracy-n interval in percent ("lo–hi"), from the block
+    /// bootstrap (see [`super::interval`]).
+    pub fn intervals_text(&self) -> String {
+        let mut header = vec!["#Objects".to_owned()];
+        header.extend(self.score_headers());
+        let mut rows = vec![header];
+        let cells = |pick: &dyn Fn(&MethodReport) -> Option<ScoreInterval>| -> Vec<String> {
+            let cis: Vec<Option<ScoreInterval>> = self.methods.iter().map(pick).collect();
+            let range = |i: Option<super::Interval>| {
+                i.map_or_else(
+                    || "-".to_owned(),
+                    |i| format!("{:.1}–{:.1}", 100.0 * i.lo, 100.0 * i.hi),
+                )
+            };
+            let plain = cis.iter().map(|c| range(c.map(|c| c.accuracy)));
+            let n = cis.iter().map(|c| range(c.map(|c| c.accuracy_n)));
+            plain.chain(n).collect()
+        };
+        for b in 0..OBJECT_BUCKETS {
+            let label = if b + 1 == OBJECT_BUCKETS {
+                format!("{b}+")
+            } else {
+                b.to_string()
+            };
+            let mut line = vec![label];
+            line.extend(cells(&|m| m.by_objects[b].ci));
+            rows.push(line);
+        }
+        let mut all = vec!["All".to_owned()];
+        all.extend(cells(&|m| m.overall_ci));
+        rows.push(all);
+        format!(
+            "95 % intervals of Table 3 (%): bootstrap over {}-frame blocks (10 s at 30 Hz).\n{}",
+            super::interval::BLOCK_FRAMES,
             align(&rows)
         )
     }
@@ -154,7 +211,7 @@ fn pct(value: Option<f64>) -> String {
 
 /// Lays out `rows` (the first is the header) in columns two spaces apart: the first column
 /// left-aligned, the others right-aligned; one line per row, each ending in a newline.
-fn align(rows: &[Vec<String>]) -> String {
+pub(super) fn align(rows: &[Vec<String>]) -> String {
     let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
     let mut widths = vec![0; columns];
     for row in rows {
@@ -208,7 +265,7 @@ mod tests {
     fn table2_rows() {
         let t = sample_report().table2_text();
         let lines: Vec<&str> = t.lines().collect();
-        assert_eq!(lines.len(), 6); // title, header, 3 regions, All
+        assert_eq!(lines.len(), 7); // title, header, 3 regions, All, the few-frames note
         assert_eq!(
             lines[1].split_whitespace().collect::<Vec<_>>(),
             [
@@ -218,9 +275,10 @@ mod tests {
         assert_eq!(
             lines[3].split_whitespace().collect::<Vec<_>>(),
             [
-                "R2", "4", "0", "1", "1", "2", "25.0", "50.0", "75.0", "75.0"
+                "R2", "4*", "0", "1", "1", "2", "25.0", "50.0", "75.0", "75.0"
             ]
         );
+        assert!(lines[6].starts_with("* 3 region(s) with fewer than 30 frames"));
         assert_eq!(
             lines[5].split_whitespace().collect::<Vec<_>>(),
             [
@@ -239,6 +297,19 @@ mod tests {
             ["1", "3", "33.3", "0.0", "33.3", "0.0", "66.7"]
         );
         assert!(lines[5].starts_with("3+"));
+    }
+
+    #[test]
+    fn interval_rows_hold_their_accuracy() {
+        // The sample's ten frames are one block: every interval is the point estimate.
+        let t = sample_report().intervals_text();
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines.len(), 7); // title, header, 4 buckets, All
+        assert_eq!(
+            lines[6].split_whitespace().collect::<Vec<_>>(),
+            ["All", "33.3–33.3", "55.6–55.6", "66.7–66.7", "88.9–88.9"]
+        );
+        assert_eq!(lines[2].split_whitespace().nth(1), Some("0.0–0.0"));
     }
 
     #[test]

@@ -1,0 +1,234 @@
+//! The same experiment over several seeds: per method and landmark bucket, the mean, spread,
+//! minimum and the 95 % interval of the mean of the per-seed accuracies.
+
+use serde_json::{Value, json};
+
+use super::interval::SeedStats;
+use super::{MethodReport, OBJECT_BUCKETS, Report};
+
+/// One method's accuracies over seeds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedSummary {
+    /// The method's name.
+    pub name: String,
+    /// Overall accuracy over seeds.
+    pub accuracy: Option<SeedStats>,
+    /// Overall accuracy-n over seeds.
+    pub accuracy_n: Option<SeedStats>,
+    /// Accuracy per landmark-count bucket (0, 1, 2, ≥3) over the seeds with frames in it.
+    pub by_objects: [Option<SeedStats>; OBJECT_BUCKETS],
+    /// Accuracy-n per landmark-count bucket over the seeds with frames in it.
+    pub by_objects_n: [Option<SeedStats>; OBJECT_BUCKETS],
+}
+
+/// An experiment repeated over seeds: each seed's report and the summary across them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedsReport {
+    /// The seeds, in the order run.
+    pub seeds: Vec<u64>,
+    /// Each seed's report, in the same order.
+    pub reports: Vec<Report>,
+    /// Per method (in the first report's order), its accuracies over seeds.
+    pub methods: Vec<SeedSummary>,
+}
+
+impl SeedsReport {
+    /// The summary of `runs` (seed, report); methods are those of the first report, matched
+    /// by name in the others.
+    pub fn new(runs: Vec<(u64, Report)>) -> SeedsReport {
+        let (seeds, reports): (Vec<u64>, Vec<Report>) = runs.into_iter().unzip();
+        let names: Vec<String> = reports
+            .first()
+            .map(|r| r.methods.iter().map(|m| m.name.clone()).collect())
+            .unwrap_or_default();
+        let methods = names
+            .into_iter()
+            .map(|name| {
+                let scores: Vec<&MethodReport> =
+                    reports.iter().filter_map(|r| r.method(&name)).collect();
+                SeedSummary {
+                    accuracy: stats_over(&scores, |m| m.overall.accuracy()),
+                    accuracy_n: stats_over(&scores, |m| m.overall.accuracy_n()),
+                    by_objects: std::array::from_fn(|b| {
+                        stats_over(&scores, |m| m.by_objects[b].score.accuracy())
+                    }),
+                    by_objects_n: std::array::from_fn(|b| {
+                        stats_over(&scores, |m| m.by_objects[b].score.accuracy_n())
+                    }),
+                    name,
+                }
+            })
+            .collect();
+        SeedsReport {
+            seeds,
+            reports,
+            methods,
+        }
+    }
+
+    /// The summary of the method called `name`.
+    pub fn method(&self, name: &str) -> Option<&SeedSummary> {
+        self.methods.iter().find(|m| m.name == name)
+    }
+
+    /// Per landmark-count bucket, the smallest and largest share of frames over seeds.
+    pub fn objects_share_range(&self) -> [(f64, f64); OBJECT_BUCKETS] {
+        std::array::from_fn(|b| {
+            self.reports
+                .iter()
+                .map(|r| r.objects_per_frame[b])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        })
+    }
+
+    /// As JSON: `{"seeds": [...], "modes": {"<method>": {"accuracy": stats, "accuracy_n":
+    /// stats, "by_objects": [{"objects": 0, "accuracy": stats, "accuracy_n": stats}, …]}},
+    /// "per_seed": [{"seed", "frames_evaluated", "objects_per_frame", "modes": {"<method>":
+    /// {"overall", "by_objects"}}}]}`, where stats is `{"n", "mean", "sd", "min", "max",
+    /// "ci95": {"lo", "hi"} | null}` or `null` when no seed had frames. Per-seed entries
+    /// leave out the per-region rows and confusion matrices (a 400-region map would make
+    /// them megabytes per seed).
+    pub fn to_json(&self) -> Value {
+        let modes: serde_json::Map<String, Value> = self
+            .methods
+            .iter()
+            .map(|m| {
+                let by_objects: Vec<Value> = (0..OBJECT_BUCKETS)
+                    .map(|b| {
+                        json!({
+                            "objects": b,
+                            "accuracy": m.by_objects[b],
+                            "accuracy_n": m.by_objects_n[b],
+                        })
+                    })
+                    .collect();
+                (
+                    m.name.clone(),
+                    json!({
+                        "accuracy": m.accuracy,
+                        "accuracy_n": m.accuracy_n,
+                        "by_objects": by_objects,
+                    }),
+                )
+            })
+            .collect();
+        let per_seed: Vec<Value> = self
+            .seeds
+            .iter()
+            .zip(&self.reports)
+            .map(|(seed, r)| {
+                let mut v = r.to_json();
+                if let Some(modes) = v["modes"].as_object_mut() {
+                    for m in modes.values_mut() {
+                        if let Some(m) = m.as_object_mut() {
+                            m.remove("by_region");
+                            m.remove("confusion");
+                        }
+                    }
+                }
+                if let Some(o) = v.as_object_mut() {
+                    o.remove("regions");
+                    o.insert("seed".to_owned(), json!(seed));
+                }
+                v
+            })
+            .collect();
+        json!({
+            "seeds": self.seeds,
+            "modes": modes,
+            "per_seed": per_seed,
+        })
+    }
+
+    /// Two aligned tables: per method, mean ± sd (min) of the accuracy overall, overall-n
+    /// and per landmark bucket, in percent; then the 95 % intervals of those means.
+    pub fn text(&self) -> String {
+        let header: Vec<String> = ["Method", "Overall", "Overall-n", "0", "1", "2", "3+"]
+            .map(str::to_owned)
+            .to_vec();
+        let seeds = self.seeds.len();
+        // A bucket some seeds never saw says over how many seeds its figures are.
+        let cells = |m: &SeedSummary, f: &dyn Fn(&SeedStats) -> String| -> Vec<String> {
+            let mut row = vec![m.name.clone()];
+            row.extend(
+                [&m.accuracy, &m.accuracy_n]
+                    .into_iter()
+                    .chain(&m.by_objects)
+                    .map(|s| {
+                        s.as_ref().map_or_else(
+                            || "-".to_owned(),
+                            |s| {
+                                let n = if s.n < seeds {
+                                    format!(" n={}", s.n)
+                                } else {
+                                    String::new()
+                                };
+                                format!("{}{n}", f(s))
+                            },
+                        )
+                    }),
+            );
+            row
+        };
+        let mut spread = vec![header.clone()];
+        let mut intervals = vec![header];
+        for m in &self.methods {
+            spread.push(cells(m, &|s| {
+                format!(
+                    "{:.1} ± {:.1} (min {:.1})",
+                    100.0 * s.mean,
+                    100.0 * s.sd,
+                    100.0 * s.min
+                )
+            }));
+            intervals.push(cells(m, &|s| {
+                s.ci95.map_or_else(
+                    || "-".to_owned(),
+                    |c| format!("{:.1}–{:.1}", 100.0 * c.lo, 100.0 * c.hi),
+                )
+            }));
+        }
+        format!(
+            "Accuracy over {} seeds (%): mean ± standard deviation (minimum).\n{}\n\
+             95 % interval of the mean over seeds (Student's t, seeds independent).\n{}",
+            self.seeds.len(),
+            super::text::align(&spread),
+            super::text::align(&intervals)
+        )
+    }
+}
+
+/// The statistics over seeds of `value` (seeds where it is `None` left out).
+fn stats_over(
+    methods: &[&MethodReport],
+    value: impl Fn(&MethodReport) -> Option<f64>,
+) -> Option<SeedStats> {
+    let values: Vec<f64> = methods.iter().filter_map(|m| value(m)).collect();
+    SeedStats::of(&values)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::sample_report;
+    use super::*;
+
+    #[test]
+    fn two_identical_seeds_have_no_spread() {
+        let r = SeedsReport::new(vec![(1, sample_report()), (2, sample_report())]);
+        assert_eq!(r.seeds, [1, 2]);
+        let pp = r.method("pp").expect("pp");
+        let a = pp.accuracy.expect("frames");
+        assert_eq!(a.n, 2);
+        assert!((a.mean - 3.0 / 9.0).abs() < 1e-12);
+        assert_eq!(a.sd, 0.0);
+        assert_eq!(a.min, a.mean);
+        let v = r.to_json();
+        assert_eq!(v["seeds"][1], 2);
+        assert_eq!(v["modes"]["pqs"]["by_objects"][3]["accuracy"]["n"], 2);
+        assert!(v["per_seed"][0]["modes"]["pp"].get("confusion").is_none());
+        assert_eq!(v["per_seed"][1]["seed"], 2);
+        assert!(r.text().contains("33.3 ± 0.0 (min 33.3)"), "{}", r.text());
+    }
+}
