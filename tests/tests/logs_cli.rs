@@ -410,3 +410,45 @@ fn experiment_seeds_rejects_an_empty_range() {
     assert_eq!(o.status.code(), Some(2), "a usage error");
     assert!(stderr(&o).contains("empty range 9..3"), "{}", stderr(&o));
 }
+
+/// Paper mode's image model was a Gaussian of σ = 1 hop on the paper's map too, which threw
+/// PP's evidence away: with three or more landmarks in view PQS fell 30 points below PP.
+#[test]
+fn paper_mode_is_not_below_pp_in_any_landmark_bucket_on_the_paper_map() {
+    let dir = temp_dir("paper-shape");
+    let (log, report) = (dir.join("loops.mcap"), dir.join("report.json"));
+    let o = pqs(&[
+        "simulate",
+        "maps/three_boxes.toml",
+        "--relations",
+        "full",
+        "--route",
+        "loops",
+        "--runs",
+        "2",
+        "--duration",
+        "60",
+        "-o",
+        log.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = pqs(&[
+        "replay",
+        log.to_str().expect("path"),
+        "--relations",
+        "full",
+        "--filter",
+        "pqs",
+        "--report",
+        report.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("JSON");
+    for b in 0..4 {
+        let at = |mode: &str| v["modes"][mode]["by_objects"][b]["accuracy"].as_f64();
+        if let (Some(q), Some(p)) = (at("pqs"), at("pp")) {
+            assert!(q >= p - 0.01, "{b} landmarks: pqs {q:.3} < pp {p:.3}");
+        }
+    }
+}

@@ -574,7 +574,7 @@ impl Replay {
             filters.push(Tracker::for_mode(
                 &qmap,
                 m,
-                m.options(),
+                m.options_for(qmap.relations()),
                 self.options.models.as_ref(),
             )?);
         }

@@ -1,6 +1,6 @@
 //! The PQS Bayes filter (Algorithm 1) and its better modes.
 
-use roc_core::{PairRelation, Predicate, QualitativeMap, rule_of};
+use roc_core::{PairRelation, Predicate, QualitativeMap, RelationModel, rule_of};
 
 use crate::dense::{Fused, Kernels, padded_stride};
 use crate::graph::RegionGraph;
@@ -27,14 +27,15 @@ pub enum MotionModel {
     Odometry,
 }
 
-/// Parameters of the filter; `Default` is paper mode.
+/// Parameters of the filter; `Default` is paper mode on observable regions ([`Mode::options_for`]
+/// gives it for either relation model).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterOptions {
     /// Evidence model.
     pub evidence: EvidenceModel,
     /// Motion model.
     pub motion: MotionModel,
-    /// σ of the image model, in hops between regions.
+    /// σ of the image model, in hops between regions ([`image_sigma`] gives paper mode's).
     pub sigma: f64,
     /// Share of leaving mass passed on to second neighbours.
     pub second_ring: f64,
@@ -60,6 +61,25 @@ impl Default for FilterOptions {
             p_correct: 0.85,
             confusion_decay: 0.25,
         }
+    }
+}
+
+/// Paper mode's σ of the image model (hops) on a map of `relations`.
+///
+/// The paper: "we assumed a discretised Gaussian model. This is a N × N matrix that shows
+/// high probability values on the main diagonal and a fast decrease in value the further the
+/// matrix entry is from the main diagonal" (§6.1). How fast is not said. Measured over ten
+/// seeds (`pqs experiment --seeds 10`, see docs/results.md): on the paper's map (`full`), PP
+/// with three or more landmarks in view is right 85 % of the time and a wide model throws that
+/// away — at σ = 1 hop PQS answered a neighbour of PP's (right) region in 40 % of those frames
+/// and fell 30 points below PP; at σ = 0.25 (neighbours get e^−8 of the diagonal) it beats PP
+/// in every landmark bucket on every seed. On observable regions PP's argmax is rarely the
+/// true region (6 % with three or more landmarks on the three-box map) but usually near it, and
+/// σ = 1 hop is what keeps PQS above PP there (at 0.25 it falls 8 points below on one seed).
+pub fn image_sigma(relations: RelationModel) -> f64 {
+    match relations {
+        RelationModel::Full => 0.25,
+        RelationModel::Observable => 1.0,
     }
 }
 
@@ -133,9 +153,19 @@ impl Mode {
         matches!(self, Mode::Learned | Mode::Best)
     }
 
-    /// The options of the mode.
+    /// The options of the mode on a map of the default (observable) relations; see
+    /// [`Mode::options_for`].
     pub fn options(self) -> FilterOptions {
-        let paper = FilterOptions::default();
+        self.options_for(RelationModel::Observable)
+    }
+
+    /// The options of the mode on a map of `relations` (the image model's width depends on
+    /// them: [`image_sigma`]).
+    pub fn options_for(self, relations: RelationModel) -> FilterOptions {
+        let paper = FilterOptions {
+            sigma: image_sigma(relations),
+            ..FilterOptions::default()
+        };
         match self {
             Mode::Paper => paper,
             Mode::Soft => FilterOptions {

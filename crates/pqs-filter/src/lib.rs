@@ -19,7 +19,9 @@ pub mod pp;
 mod visibility;
 
 pub use detection::{Detection, PixelBox};
-pub use filter::{EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepResult};
+pub use filter::{
+    EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepResult, image_sigma,
+};
 pub use graph::RegionGraph;
 pub use learned::{FitOptions, LearnedModels, ModelError, ModelFitter};
 pub use observation::{LandmarkView, Observation, PairObservation};

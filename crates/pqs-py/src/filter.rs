@@ -14,7 +14,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use roc_core::camera::Intrinsics;
-use roc_core::{Predicate, QualitativeMap};
+use roc_core::{Predicate, QualitativeMap, RelationModel};
 
 use crate::convert;
 use crate::errors::to_py;
@@ -47,8 +47,12 @@ fn slot(p: &Predicate) -> (usize, i16) {
     }
 }
 
-fn options_with(mode: Mode, params: Option<&Bound<'_, PyDict>>) -> PyResult<FilterOptions> {
-    let mut o = mode.options();
+fn options_with(
+    mode: Mode,
+    relations: RelationModel,
+    params: Option<&Bound<'_, PyDict>>,
+) -> PyResult<FilterOptions> {
+    let mut o = mode.options_for(relations);
     let Some(params) = params else {
         return Ok(o);
     };
@@ -145,7 +149,7 @@ impl PyFilter {
                 "unknown mode {mode:?}: use one of pqs, paper, soft, odometry, recovery, learned, metric, best"
             ))
         })?;
-        let options = options_with(m, params)?;
+        let options = options_with(m, map.qmap.relations(), params)?;
         let models = models
             .as_deref()
             .map(load_models)

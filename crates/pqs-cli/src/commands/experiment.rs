@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use pqs_cli::sim::{SimOptions, SimSummary};
-use pqs_filter::evaluation::Report;
+use pqs_filter::evaluation::{OBJECT_BUCKETS, Report};
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
 
@@ -142,6 +142,28 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
         out.push((
             format!("best: one-landmark accuracy {one:.3} >= 0.80"),
             one >= 0.80,
+        ));
+    }
+    if let (Some(pp), Some(pqs)) = (report.method("pp"), report.method("pqs")) {
+        let below: Vec<String> = (0..OBJECT_BUCKETS)
+            .filter_map(|b| {
+                let (q, p) = (
+                    pqs.by_objects[b].score.accuracy()?,
+                    pp.by_objects[b].score.accuracy()?,
+                );
+                (q < p - 0.01).then(|| format!("{b}: {:.1} < {:.1}", 100.0 * q, 100.0 * p))
+            })
+            .collect();
+        out.push((
+            format!(
+                "pqs >= pp - 1 point in every landmark bucket{}",
+                if below.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (not with {})", below.join(", "))
+                }
+            ),
+            below.is_empty(),
         ));
     }
     if let Some(pp) = report.method("pp") {
