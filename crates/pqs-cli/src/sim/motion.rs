@@ -34,7 +34,14 @@ impl Pose2 {
 pub struct DriveOptions {
     /// Forward speed, m/s.
     pub speed: f64,
-    /// Loop radius about the landmarks' centre is drawn per loop in this range, m.
+    /// Loop radius about the landmarks' centre is drawn per loop in this range, m. The
+    /// default keeps the paper's route ("veered off-course at random – whilst keeping the
+    /// same route", §7): loops of 2.5–3.0 m came within 0.2 m of the red box, where the
+    /// driver stopped, turned on the spot and circled with the camera facing out (up to 9 s
+    /// without a landmark), and a radius drawn anew per loop over half a metre moved a
+    /// seed's share of one-landmark frames by ten points. At 2.75–2.85 m the share of frames
+    /// with 0/1/2/3+ landmarks is within 5 points of the paper's 3/41/45/11 % on each of
+    /// seeds 1–20 and 2016 (it was on 5 of seeds 1–10).
     pub radius: (f64, f64),
     /// Standard deviation of the random course offset, rad.
     pub veer_sigma: f64,
@@ -48,7 +55,7 @@ impl Default for DriveOptions {
     fn default() -> Self {
         DriveOptions {
             speed: 0.3,
-            radius: (2.5, 3.0),
+            radius: (2.75, 2.85),
             veer_sigma: 0.12,
             veer_time: 1.5,
             max_turn_rate: 0.6,
