@@ -371,6 +371,13 @@ fn experiment_over_two_seeds_reports_means_minima_and_intervals() {
     );
     let per_seed = v["per_seed"].as_array().expect("per_seed");
     assert_eq!(per_seed.len(), 2);
+    // PP and PP over the fitted view rules report their tie sets.
+    for pp in ["pp", "pp-view"] {
+        let overall = &per_seed[0]["modes"][pp]["overall"];
+        let t = &overall["tie_set_mean"];
+        assert!(t.is_null() || t.as_f64().is_some_and(|t| t >= 1.0), "{pp}: {t}");
+        assert!(overall["unanswered"].is_u64(), "{pp}: {overall}");
+    }
     for mode in ["pp", "pqs", "best"] {
         let values: Vec<f64> = per_seed
             .iter()

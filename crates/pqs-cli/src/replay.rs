@@ -38,6 +38,10 @@ use pqs_vision::{
 /// uniform prior (logs of several runs, or a recording paused and resumed), s.
 pub const RUN_GAP_S: f64 = 5.0;
 
+/// The report's name for PP over view rules: each region's rule restricted to the pairs its
+/// camera saw in the training log ([`pqs_filter::pp::view_rules`]).
+pub const PP_VIEW: &str = "pp-view";
+
 /// Ground-truth ids of negligible regions: `N17`, or `negligible` for a sliver thinner than a
 /// cell.
 fn is_negligible_id(id: &str) -> bool {
@@ -144,6 +148,8 @@ pub struct Frame {
 
     /// PP's answer.
     pub pp: Option<usize>,
+    /// PP's answer over the view rules of the models (`pp-view`), when they have them.
+    pub pp_view: Option<usize>,
     /// Each filter's most probable region, in [`Replay::modes`] order.
     pub outputs: Vec<usize>,
     /// The observation perception made.
@@ -332,6 +338,8 @@ struct Engine {
     perceiver: Perceiver,
     /// The rules PP scores (shared by every mode), compiled.
     rules: pqs_filter::pp::RuleSet,
+    /// PP over view rules (`pp-view`), when the models say which pairs each region sees.
+    view_rules: Option<pqs_filter::pp::RuleSet>,
     filters: Vec<Tracker>,
     evaluation: Evaluation,
     region_ids: BTreeMap<String, usize>,
@@ -557,7 +565,23 @@ impl Replay {
                 })
                 .collect(),
         };
+        // View rules from models that list what each region's camera saw (and fit the map);
+        // none when they are the map's rules (observable rules often hold only what is seen).
+        let view_rules = self
+            .options
+            .models
+            .as_ref()
+            .filter(|m| !m.view_pairs.is_empty() && m.check(&qmap).is_ok())
+            .and_then(|m| {
+                let rules: Vec<_> = mapped.iter().map(|r| r.predicates()).collect();
+                let view = pqs_filter::pp::view_rules(&rules, &m.view_pairs);
+                (view != rules)
+                    .then(|| pqs_filter::pp::RuleSet::new(view.iter().map(Vec::as_slice)))
+            });
         let mut names = vec!["pp"];
+        if view_rules.is_some() {
+            names.push(PP_VIEW);
+        }
         names.extend(self.options.modes.iter().map(|m| m.name()));
         let evaluation = Evaluation::new(regions, &names).with_centroids(
             mapped
@@ -584,6 +608,7 @@ impl Replay {
             qmap,
             perceiver,
             rules,
+            view_rules,
             filters,
             evaluation,
             region_ids,
@@ -1026,6 +1051,8 @@ impl Replay {
         // One PP run serves every filter: they share the map's rules.
         let evidence = engine.rules.evidence(&observation);
         let pp = evidence.as_ref().and_then(|e| e.answer());
+        let view_evidence = engine.view_rules.as_ref().map(|r| r.evidence(&observation));
+        let pp_view = view_evidence.as_ref().and_then(|e| e.as_ref()?.answer());
         let mut outputs = Vec::with_capacity(engine.filters.len());
         let predict = self.frames > 0 && !new_run;
         for f in &mut engine.filters {
@@ -1054,8 +1081,11 @@ impl Replay {
             self.truth_pose_bytes.clear();
         }
         let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
-        let mut record_outputs = Vec::with_capacity(outputs.len() + 1);
+        let mut record_outputs = Vec::with_capacity(outputs.len() + 2);
         record_outputs.push(pp);
+        if view_evidence.is_some() {
+            record_outputs.push(pp_view);
+        }
         record_outputs.extend(outputs.iter().map(|&o| Some(o)));
         if new_run {
             engine.evaluation.start_run();
@@ -1063,6 +1093,13 @@ impl Replay {
         engine
             .evaluation
             .record_at(self.truth, position, &record_outputs, objects);
+        let tie_sets =
+            std::iter::once(evidence.as_ref()).chain(view_evidence.iter().map(Option::as_ref));
+        for (k, e) in tie_sets.enumerate() {
+            engine
+                .evaluation
+                .record_tie_set(k, self.truth, e.map(|e| e.regions.len()), objects);
+        }
         let truth_exact = self.truth.is_some() && engine.region_ids.contains_key(&self.truth_id);
         if let Some(fitter) = engine.fitter.as_mut() {
             fitter.record(
@@ -1084,6 +1121,7 @@ impl Replay {
             motion,
             objects,
             pp,
+            pp_view,
             outputs,
             observation,
         };

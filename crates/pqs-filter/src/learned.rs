@@ -64,6 +64,9 @@ pub struct FitOptions {
     pub confusion_decay: f64,
     /// Nominal step of the model-free transitions, m.
     pub nominal_step: f64,
+    /// A pair enters a region's view rule ([`LearnedModels::view_pairs`]) when the training
+    /// log saw it in at least this share of the frames in the region.
+    pub view_share: f64,
 }
 
 impl Default for FitOptions {
@@ -75,9 +78,17 @@ impl Default for FitOptions {
             p_correct: 0.85,
             confusion_decay: 0.25,
             nominal_step: 0.01,
+            view_share: VIEW_SHARE,
         }
     }
 }
+
+/// Default [`FitOptions::view_share`]. Measured on the paper's experiment (`--relations full
+/// --route loops`, seeds 1–10): `pp-view`'s accuracy with 2 / 3+ landmarks in view is
+/// 27.7 / 74.3 % at 0.05, 30.0 / 62.6 % at 0.1 (PP: 24.0 / 85.3 %); at 0.2 and above,
+/// regions seen with one pair win too many frames that show three. 0.05 is the closest to
+/// the paper's PP over all buckets.
+pub const VIEW_SHARE: f64 = 0.05;
 
 /// Learned models for the mapped regions of one map.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,6 +108,12 @@ pub struct LearnedModels {
     pub visibility: Vec<Vec<f64>>,
     /// ln P(observed relation | true relation).
     pub confusion: ConfusionModel,
+    /// Per region, the pairs (indices into a signature) its camera saw in the training log
+    /// (in at least [`FitOptions::view_share`] of its frames; every pair for a region the log
+    /// never visited): the pairs of its view rule ([`crate::pp::view_rules`]). Empty in
+    /// files written before view rules.
+    #[serde(default)]
+    pub view_pairs: Vec<Vec<usize>>,
 }
 
 impl LearnedModels {
@@ -146,6 +163,15 @@ impl LearnedModels {
         {
             return Err(ModelError::Inconsistent("visibility rows".into()));
         }
+        let pairs = qmap
+            .mapped_regions()
+            .first()
+            .map_or(0, |r| r.signature.len());
+        if !self.view_pairs.is_empty()
+            && (self.view_pairs.len() != n || self.view_pairs.iter().flatten().any(|&k| k >= pairs))
+        {
+            return Err(ModelError::Inconsistent("view pairs".into()));
+        }
         if self.confusion.occlusion.len() != 14 {
             return Err(ModelError::Inconsistent(
                 "confusion has 14 occlusion rows".into(),
@@ -179,6 +205,10 @@ pub struct ModelFitter {
     side: [[f64; 3]; 3],
     depth: [[f64; 3]; 3],
     last: Option<usize>,
+    /// Per region, frames the robot was in it (exactly).
+    exact_frames: Vec<u32>,
+    /// Per region and pair, frames in it that observed the pair.
+    pair_seen: Vec<Vec<u32>>,
 }
 
 fn side_index(s: roc_core::Side) -> usize {
@@ -224,6 +254,8 @@ impl ModelFitter {
             side: [[0.0; 3]; 3],
             depth: [[0.0; 3]; 3],
             last: None,
+            exact_frames: vec![0; n],
+            pair_seen: mapped.iter().map(|r| vec![0; r.signature.len()]).collect(),
         }
     }
 
@@ -261,6 +293,10 @@ impl ModelFitter {
         }
         if !exact {
             return;
+        }
+        self.exact_frames[t] += 1;
+        for (count, seen) in self.pair_seen[t].iter_mut().zip(&observation.pairs) {
+            *count += u32::from(seen.is_some());
         }
         for (truth_rel, seen) in self.signatures[t].iter().zip(&observation.pairs) {
             let Some(seen) = seen else { continue };
@@ -337,7 +373,20 @@ impl ModelFitter {
             }
             out
         };
+        let view_pairs = self
+            .pair_seen
+            .iter()
+            .zip(&self.exact_frames)
+            .map(|(seen, &frames)| {
+                (0..seen.len())
+                    .filter(|&k| {
+                        frames == 0 || f64::from(seen[k]) >= options.view_share * f64::from(frames)
+                    })
+                    .collect()
+            })
+            .collect();
         LearnedModels {
+            view_pairs,
             format: MODELS_FORMAT.to_owned(),
             map: self.map_name.clone(),
             regions: self.regions.clone(),

@@ -91,6 +91,26 @@ pub fn perceptual_procedure<'a>(
     (!best.regions.is_empty()).then_some(best)
 }
 
+/// Rules restricted to what the camera sees: rule i keeps its predicates about the pairs in
+/// `view_pairs[i]` (a rule without a list is kept whole). The paper's PP scored hand-written
+/// rules that held what its robot saw from each region — "a robot located in region R12 will
+/// see objects b and g as NonOccludesDC; …" (§5) — so a region seen with one pair in view
+/// scores Φ = 1 when that pair matches, where its full rule over three pairs scores 1/3.
+pub fn view_rules(rules: &[Vec<Predicate>], view_pairs: &[Vec<usize>]) -> Vec<Vec<Predicate>> {
+    rules
+        .iter()
+        .enumerate()
+        .map(|(i, rule)| match view_pairs.get(i) {
+            Some(pairs) => rule
+                .iter()
+                .filter(|p| pairs.contains(&p.pair()))
+                .copied()
+                .collect(),
+            None => rule.clone(),
+        })
+        .collect()
+}
+
 /// Atoms of one pair in a [`RuleSet`] mask: 14 occlusion relations, 3 sides, 3 depths.
 const ATOMS_PER_PAIR: usize = 20;
 
@@ -301,6 +321,47 @@ mod tests {
             views: Vec::new(),
         };
         assert!((phi(&rule, &obs) - 0.75).abs() < 1e-12);
+    }
+
+    /// Three regions by hand: R1 and R2 differ only in a pair the camera never sees from R2,
+    /// R3 in the other pair. PP's full rules tie R1 and R2 on a frame showing R2's one pair;
+    /// the view rules give R2 alone Φ = 1.
+    #[test]
+    fn view_rules_score_what_each_region_sees() {
+        let rel = |side| PairRelation {
+            occlusion: Occlusion::Disconnected,
+            side,
+            depth: Depth::Closer,
+        };
+        let rules = vec![
+            rule_of(&[rel(Side::Left), rel(Side::Left)]),
+            rule_of(&[rel(Side::Left), rel(Side::Right)]),
+            rule_of(&[rel(Side::Right), rel(Side::Right)]),
+        ];
+        // From R2 the camera sees only pair 0.
+        let view = view_rules(&rules, &[vec![0, 1], vec![0], vec![0, 1]]);
+        assert_eq!(view[0].len(), 6);
+        assert_eq!(view[1].len(), 3);
+        assert!(view[1].iter().all(|p| p.pair() == 0));
+        let frame = Observation {
+            pairs: vec![
+                seen(
+                    Occlusion::Disconnected,
+                    Some(Side::Left),
+                    Some(Depth::Closer),
+                ),
+                None,
+            ],
+            landmarks_seen: 2,
+            seen_mask: 0b11,
+            views: Vec::new(),
+        };
+        let full = perceptual_procedure(rules.iter().map(Vec::as_slice), &frame).expect("some");
+        assert_eq!((full.regions.clone(), full.phi), (vec![0, 1], 0.5));
+        let v = RuleSet::new(view.iter().map(Vec::as_slice))
+            .evidence(&frame)
+            .expect("some");
+        assert_eq!((v.regions, v.phi), (vec![1], 1.0));
     }
 
     #[test]

@@ -105,3 +105,22 @@ fn models_fitted_on_a_map_of_many_landmarks_pass_their_own_check() {
     let models = ModelFitter::new(&q).fit(FitOptions::default());
     models.check(&q).expect("consistent");
 }
+
+#[test]
+fn view_pairs_hold_the_pairs_a_region_shows_often_enough() {
+    let q = qmap();
+    let mut fitter = ModelFitter::new(&q);
+    let full = Observation::from_signature(&q.mapped_regions()[0].signature, 3);
+    // 100 frames in region 0: pair 0 always in view, pair 1 in 10, pair 2 in 2 (below 5 %).
+    for k in 0..100 {
+        let mut o = full.clone();
+        o.pairs[1] = o.pairs[1].filter(|_| k < 10);
+        o.pairs[2] = o.pairs[2].filter(|_| k < 2);
+        fitter.record(Some(0), true, &o, k == 0);
+    }
+    let models = fitter.fit(FitOptions::default());
+    models.check(&q).expect("fits its own map");
+    assert_eq!(models.view_pairs[0], [0, 1]);
+    // A region the log never visited keeps its whole rule.
+    assert_eq!(models.view_pairs[1], [0, 1, 2]);
+}

@@ -76,6 +76,35 @@ fn comparison(report: &Report) -> String {
     s
 }
 
+/// PP's tie sets (and `pp-view`'s): the mean number of regions an answer ties over per
+/// landmark bucket, and the frames without evidence.
+pub(super) fn tie_sets_text(report: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| tie set (regions per answer) | 0 objects | 1 | 2 | 3+ | all | frames without evidence |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for m in &report.methods {
+        let (Some(buckets), Some(all)) = (m.tie_sets, m.tie_sets_overall()) else {
+            continue;
+        };
+        let mean = |t: &pqs_filter::evaluation::TieSets| {
+            t.mean().map_or("-".to_owned(), |v| format!("{v:.2}"))
+        };
+        let cells: Vec<String> = buckets.iter().map(mean).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            m.name,
+            cells.join(" | "),
+            mean(&all),
+            all.unanswered
+        );
+    }
+    s
+}
+
 /// The largest confusions of `method`, each with the relations that tell the two regions
 /// apart: where the frames could not.
 fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
@@ -167,7 +196,12 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
         ));
     }
     if let Some(pp) = report.method("pp") {
-        for m in report.methods.iter().filter(|m| m.name != "pp") {
+        // PP's own variant over view rules answers only with pairs in view, as PP does.
+        let filters = report
+            .methods
+            .iter()
+            .filter(|m| m.name != "pp" && m.name != pqs_cli::replay::PP_VIEW);
+        for m in filters {
             for b in [0usize, 1] {
                 let (x, y) = (
                     m.by_objects[b].score.accuracy().unwrap_or(0.0),
@@ -271,8 +305,10 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
         .collect();
     let worst = confusions(&report, &qmap, "best");
+    let ties = tie_sets_text(&report);
     print!("{text}");
     println!("Against the paper (accuracy %):\n{cmp}");
+    println!("{ties}");
     println!("Goals:\n{}", goal_lines.join("\n"));
     println!("\nLargest confusions of best:\n{worst}");
 
@@ -288,7 +324,8 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
              ## Against the paper\n\nAccuracy in percent; the paper's figures are from its \
              Tables 2 and 3 (9483 images, 3 runs). `learned` and `best` use models fitted by \
              `pqs fit` on a second simulated log (seed + 1000003), not on the log they are \
-             scored on.\n\n{cmp}\n## Goals\n\n{}\n\n\
+             scored on, and so do `pp-view`'s view rules (PP over each region's rule restricted \
+             to the pairs its camera saw there in that log).\n\n{cmp}\n{ties}\n## Goals\n\n{}\n\n\
              ## Where the errors are\n\nThe largest confusions of `best`, with the relations \
              that tell the regions apart. When those relations involve a pair of landmarks \
              that the left-facing camera rarely has in view together, single frames cannot \

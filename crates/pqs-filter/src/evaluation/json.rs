@@ -16,7 +16,9 @@ impl Report {
     /// "accuracy_n"}, …], "confusion": {"labels": [ids…, "none"], "rows": [[…]],
     /// "counts": [[…]]}}}}`. Accuracies are fractions, `null` for empty buckets. Every
     /// score also has `"accuracy_ci95"` and `"accuracy_n_ci95"` (`{"lo", "hi"}` or `null`),
-    /// and every `by_region` row `"few_frames"`. If method names repeat, the last one wins
+    /// and every `by_region` row `"few_frames"`; perceptual procedures whose tie sets were
+    /// recorded have `"tie_set_mean"` (regions per answer) in `overall` and `by_objects`, and
+    /// `"unanswered"` (frames without evidence) in `overall`. If method names repeat, the last one wins
     /// in `"modes"`.
     pub fn to_json(&self) -> Value {
         let modes: serde_json::Map<String, Value> = self
@@ -41,6 +43,9 @@ fn method_json(m: &MethodReport) -> Value {
         .map(|o| {
             let mut v = score_json(&o.score, o.ci);
             v["objects"] = json!(o.objects);
+            if let Some(t) = m.tie_sets {
+                v["tie_set_mean"] = json!(t[usize::from(o.objects)].mean());
+            }
             v
         })
         .collect();
@@ -57,6 +62,10 @@ fn method_json(m: &MethodReport) -> Value {
         .collect();
     let mut overall = score_json(&m.overall, m.overall_ci);
     overall["median_distance_m"] = json!(m.median_distance);
+    if let Some(t) = m.tie_sets_overall() {
+        overall["tie_set_mean"] = json!(t.mean());
+        overall["unanswered"] = json!(t.unanswered);
+    }
     json!({
         "overall": overall,
         "by_objects": by_objects,

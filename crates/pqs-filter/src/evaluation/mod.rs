@@ -114,6 +114,30 @@ impl Score {
     }
 }
 
+/// How many regions a perceptual procedure's answers tie over, per landmark-count bucket.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TieSets {
+    /// Frames it answered (had evidence).
+    pub answered: u64,
+    /// Frames with no evidence.
+    pub unanswered: u64,
+    /// Sum over answered frames of the tie set's size.
+    pub regions: u64,
+}
+
+impl TieSets {
+    /// Mean regions per answer; `None` without answers.
+    pub fn mean(&self) -> Option<f64> {
+        share(self.regions, self.answered)
+    }
+
+    fn merge(&mut self, other: &TieSets) {
+        self.answered += other.answered;
+        self.unanswered += other.unanswered;
+        self.regions += other.regions;
+    }
+}
+
 /// 95 % intervals of a [`Score`]'s accuracy and accuracy-n (block bootstrap).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScoreInterval {
@@ -198,6 +222,20 @@ pub struct MethodReport {
     /// over frames with a known position and an answer ([`Evaluation::record_at`]); `None`
     /// without them. The resolution that goes with the accuracy.
     pub median_distance: Option<f64>,
+    /// Tie-set sizes per landmark-count bucket, for perceptual procedures whose tie sets
+    /// were recorded ([`Evaluation::record_tie_set`]); `None` for the others.
+    pub tie_sets: Option<[TieSets; OBJECT_BUCKETS]>,
+}
+
+impl MethodReport {
+    /// Tie-set sizes over all evaluated frames, when recorded.
+    pub fn tie_sets_overall(&self) -> Option<TieSets> {
+        self.tie_sets.map(|b| {
+            let mut t = TieSets::default();
+            b.iter().for_each(|x| t.merge(x));
+            t
+        })
+    }
 }
 
 /// The evaluation of a run: frame counts, landmark statistics and per-method results.
@@ -252,6 +290,8 @@ struct MethodTally {
     distances: Vec<f32>,
     /// Per block of consecutive frames, its scores (for the bootstrap intervals).
     blocks: Vec<BlockTally>,
+    /// Tie-set sizes, when recorded.
+    tie_sets: Option<[TieSets; OBJECT_BUCKETS]>,
 }
 
 /// One block's scores: per landmark-count bucket, and per true region (sparse: a block of
@@ -308,6 +348,7 @@ impl Evaluation {
                 by_cell: vec![[Score::default(); OBJECT_BUCKETS]; n],
                 distances: Vec::new(),
                 blocks: Vec::new(),
+                tie_sets: None,
             })
             .collect();
         Self {
@@ -317,6 +358,32 @@ impl Evaluation {
             methods,
             centroids: Vec::new(),
             block_frames: 0,
+        }
+    }
+
+    /// Records the size of method `method`'s tie set on the last frame recorded (`None`: no
+    /// evidence), for perceptual procedures; frames of unknown truth are not counted.
+    pub fn record_tie_set(
+        &mut self,
+        method: usize,
+        true_region: Option<usize>,
+        size: Option<usize>,
+        objects: u8,
+    ) {
+        if true_region.is_none_or(|t| t >= self.regions.len()) {
+            return;
+        }
+        let Some(tally) = self.methods.get_mut(method) else {
+            return;
+        };
+        let bucket = usize::from(objects).min(OBJECT_BUCKETS - 1);
+        let t = &mut tally.tie_sets.get_or_insert_with(Default::default)[bucket];
+        match size {
+            Some(n) => {
+                t.answered += 1;
+                t.regions += n as u64;
+            }
+            None => t.unanswered += 1,
         }
     }
 
@@ -451,6 +518,7 @@ impl Evaluation {
             by_region,
             confusion: self.confusion(&tally.confusion),
             median_distance: median(&tally.distances),
+            tie_sets: tally.tie_sets,
         }
     }
 
@@ -524,6 +592,29 @@ mod tests {
         let r = e.report();
         assert_eq!(r.methods[0].by_region[0].ci, r.methods[0].overall_ci);
         assert!(r.methods[0].by_region[1].ci.is_none(), "no frames in R2");
+    }
+
+    #[test]
+    fn tie_sets_are_recorded_per_bucket_for_procedures_only() {
+        let mut e = Evaluation::new(sample_regions(), &["pp", "pqs"]);
+        for (size, objects) in [(Some(3), 2), (Some(1), 2), (None, 1), (Some(2), 3)] {
+            e.record(Some(0), &[Some(0), Some(0)], objects);
+            e.record_tie_set(0, Some(0), size, objects);
+        }
+        e.record_tie_set(0, None, Some(9), 2); // unknown truth: not counted
+        let r = e.report();
+        let t = r.methods[0].tie_sets.expect("recorded");
+        assert_eq!(t[2].mean(), Some(2.0));
+        assert_eq!((t[1].answered, t[1].unanswered), (0, 1));
+        assert_eq!(
+            r.methods[0].tie_sets_overall().and_then(|t| t.mean()),
+            Some(2.0)
+        );
+        assert!(r.methods[1].tie_sets.is_none());
+        let v = r.to_json();
+        assert_eq!(v["modes"]["pp"]["overall"]["tie_set_mean"], 2.0);
+        assert_eq!(v["modes"]["pp"]["overall"]["unanswered"], 1);
+        assert!(v["modes"]["pqs"]["overall"].get("tie_set_mean").is_none());
     }
 
     #[test]

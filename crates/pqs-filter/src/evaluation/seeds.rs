@@ -192,10 +192,53 @@ impl SeedsReport {
         }
         format!(
             "Accuracy over {} seeds (%): mean ± standard deviation (minimum).\n{}\n\
-             95 % interval of the mean over seeds (Student's t, seeds independent).\n{}",
+             95 % interval of the mean over seeds (Student's t, seeds independent).\n{}{}",
             self.seeds.len(),
             super::text::align(&spread),
-            super::text::align(&intervals)
+            super::text::align(&intervals),
+            self.tie_sets_text()
+        )
+    }
+
+    /// For the perceptual procedures with recorded tie sets, the mean over seeds of the
+    /// regions per answer in each landmark bucket (empty when none has them).
+    fn tie_sets_text(&self) -> String {
+        let mut rows = vec![
+            ["Method", "All", "0", "1", "2", "3+"]
+                .map(str::to_owned)
+                .to_vec(),
+        ];
+        for m in &self.methods {
+            let per_seed: Vec<&MethodReport> = self
+                .reports
+                .iter()
+                .filter_map(|r| r.method(&m.name))
+                .filter(|r| r.tie_sets.is_some())
+                .collect();
+            if per_seed.is_empty() {
+                continue;
+            }
+            let mean_of = |pick: &dyn Fn(&MethodReport) -> Option<f64>| {
+                let v: Vec<f64> = per_seed.iter().filter_map(|r| pick(r)).collect();
+                if v.is_empty() {
+                    "-".to_owned()
+                } else {
+                    format!("{:.2}", v.iter().sum::<f64>() / v.len() as f64)
+                }
+            };
+            let mut row = vec![m.name.clone()];
+            row.push(mean_of(&|r| r.tie_sets_overall()?.mean()));
+            for b in 0..OBJECT_BUCKETS {
+                row.push(mean_of(&|r| r.tie_sets?[b].mean()));
+            }
+            rows.push(row);
+        }
+        if rows.len() == 1 {
+            return String::new();
+        }
+        format!(
+            "\nTie sets (regions per answer, mean over seeds).\n{}",
+            super::text::align(&rows)
         )
     }
 }
