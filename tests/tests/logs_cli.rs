@@ -375,7 +375,10 @@ fn experiment_over_two_seeds_reports_means_minima_and_intervals() {
     for pp in ["pp", "pp-view"] {
         let overall = &per_seed[0]["modes"][pp]["overall"];
         let t = &overall["tie_set_mean"];
-        assert!(t.is_null() || t.as_f64().is_some_and(|t| t >= 1.0), "{pp}: {t}");
+        assert!(
+            t.is_null() || t.as_f64().is_some_and(|t| t >= 1.0),
+            "{pp}: {t}"
+        );
         assert!(overall["unanswered"].is_u64(), "{pp}: {overall}");
     }
     for mode in ["pp", "pqs", "best"] {

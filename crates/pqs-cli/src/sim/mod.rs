@@ -319,7 +319,7 @@ pub fn simulate<W: Write + Seek>(
             options.seed ^ 0x5EED_1A6E_0000_0000 ^ u64::from(run).wrapping_mul(0x9E37_79B9),
         );
         let mut driver = match &route {
-            Some(r) => Driver::Route(RouteDriver::new(r, options.drive, &mut drive_rng)),
+            Some(r) => Driver::Route(RouteDriver::new(r, map, options.drive, &mut drive_rng)),
             None => Driver::Loops(LoopDriver::new(map, options.drive, &mut drive_rng)),
         };
         let center = landmarks_center(map);

@@ -405,6 +405,9 @@ const LOOK_HOLD_S: f64 = 1.5;
 /// runs along a wall for long, looking at every stop would leave no time for the tour.
 const LOOK_SPACING_M: f64 = 2.0;
 
+/// Start points drawn at most, looking for one with a landmark in view.
+const START_DRAWS: usize = 50;
+
 /// After a full turn that found nothing, how long to drive before looking again, s.
 const LOOK_COOLDOWN_S: f64 = 15.0;
 
@@ -415,8 +418,12 @@ const STOP_REACH: f64 = 0.04;
 const LOOKAHEAD: f64 = 0.4;
 
 impl RouteDriver {
-    /// A driver starting at a random point of the route, facing along it.
-    pub fn new(route: &Route, options: DriveOptions, rng: &mut SimRng) -> RouteDriver {
+    /// A driver starting at a random point of the route, facing along it, where a landmark
+    /// is in the camera's view (the first of [`START_DRAWS`] draws that has one, else the
+    /// last): as the loops start with the camera on the landmarks. A run that starts facing a
+    /// wall spends its first seconds turning to find one (7 s on some seeds of the three-box
+    /// tour), and every frame of them is a frame no localiser can answer.
+    pub fn new(route: &Route, map: &Map, options: DriveOptions, rng: &mut SimRng) -> RouteDriver {
         let path = route.path.clone();
         let mut cum = vec![0.0];
         for k in 0..path.len() {
@@ -445,14 +452,27 @@ impl RouteDriver {
             look: None,
             since_look: LOOK_SPACING_M,
         };
-        let p = d.at(s);
-        let q = d.at(s + 0.2);
-        d.pose = Pose2 {
+        d.place(s);
+        for _ in 1..START_DRAWS {
+            if landmark_in_view(map, d.pose) {
+                break;
+            }
+            d.place(rng.uniform(0.0, total));
+        }
+        d
+    }
+
+    /// Puts the robot at arc length `s` of the route, facing along it.
+    fn place(&mut self, s: f64) {
+        let p = self.at(s);
+        let q = self.at(s + 0.2);
+        self.s = s;
+        self.pose = Pose2 {
             x: p.x,
             y: p.y,
             yaw: (q.y - p.y).atan2(q.x - p.x),
         };
-        d
+        self.next_stop = self.stop_s.iter().position(|&w| w > s).unwrap_or(0);
     }
 
     fn total(&self) -> f64 {
