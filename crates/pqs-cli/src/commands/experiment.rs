@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use pqs_cli::sim::{SimOptions, SimSummary};
-use pqs_filter::evaluation::{OBJECT_BUCKETS, Report};
+use pqs_filter::evaluation::{Interval, OBJECT_BUCKETS, Report, ScoreInterval};
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
 
@@ -59,20 +59,34 @@ fn comparison(report: &Report) -> String {
         );
     }
     for m in &report.methods {
+        let ci = |c: Option<ScoreInterval>, pick: fn(&ScoreInterval) -> Interval| {
+            c.map_or(String::new(), |c| {
+                let i = pick(&c);
+                format!(" [{}, {}]", pct(Some(i.lo)), pct(Some(i.hi)))
+            })
+        };
+        let accuracy = |c: &ScoreInterval| c.accuracy;
+        let accuracy_n = |c: &ScoreInterval| c.accuracy_n;
         let by: Vec<String> = m
             .by_objects
             .iter()
-            .map(|o| pct(o.score.accuracy()))
+            .map(|o| format!("{}{}", pct(o.score.accuracy()), ci(o.ci, accuracy)))
             .collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} |",
+            "| {} | {}{} | {}{} | {} |",
             m.name,
             pct(m.overall.accuracy()),
+            ci(m.overall_ci, accuracy),
             pct(m.overall.accuracy_n()),
+            ci(m.overall_ci, accuracy_n),
             by.join(" | ")
         );
     }
+    let _ = writeln!(
+        s,
+        "\n[lo, hi]: 95 % interval, a bootstrap over 10-s blocks of frames (frames are correlated)."
+    );
     s
 }
 
