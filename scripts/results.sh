@@ -2,7 +2,7 @@
 # Regenerates docs/results.md: the paper's experiment (full relations, the paper's loops)
 # against the paper, the same experiment under the defaults (observable relations, the tour),
 # and ten seeds (`pqs experiment --seeds`) of every configuration on the shipped maps. Release
-# build; about 15 minutes on two cores. Usage: scripts/results.sh [seeds, default 10]
+# build; about 4 minutes on two cores (seeds run two at a time). Usage: scripts/results.sh [seeds, default 10]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seeds=${1:-10}
