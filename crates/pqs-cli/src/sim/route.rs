@@ -419,7 +419,7 @@ const LOOKAHEAD: f64 = 0.4;
 
 impl RouteDriver {
     /// A driver starting at a random point of the route, facing along it, where a landmark
-    /// is in the camera's view (the first of [`START_DRAWS`] draws that has one, else the
+    /// is in the camera's view (the first of 50 draws that has one, else the
     /// last): as the loops start with the camera on the landmarks. A run that starts facing a
     /// wall spends its first seconds turning to find one (7 s on some seeds of the three-box
     /// tour), and every frame of them is a frame no localiser can answer.
