@@ -565,6 +565,8 @@ impl Replay {
                 })
                 .collect(),
         };
+        let predicates: Vec<Vec<roc_core::Predicate>> =
+            mapped.iter().map(|r| r.predicates()).collect();
         // View rules from models that list what each region's camera saw (and fit the map);
         // none when they are the map's rules (observable rules often hold only what is seen).
         let view_rules = self
@@ -573,9 +575,8 @@ impl Replay {
             .as_ref()
             .filter(|m| !m.view_pairs.is_empty() && m.check(&qmap).is_ok())
             .and_then(|m| {
-                let rules: Vec<_> = mapped.iter().map(|r| r.predicates()).collect();
-                let view = pqs_filter::pp::view_rules(&rules, &m.view_pairs);
-                (view != rules)
+                let view = pqs_filter::pp::view_rules(&predicates, &m.view_pairs);
+                (view != predicates)
                     .then(|| pqs_filter::pp::RuleSet::new(view.iter().map(Vec::as_slice)))
             });
         let mut names = vec!["pp"];
@@ -602,7 +603,7 @@ impl Replay {
                 self.options.models.as_ref(),
             )?);
         }
-        let rules = pqs_filter::pp::RuleSet::from_map(&qmap);
+        let rules = pqs_filter::pp::RuleSet::new(predicates.iter().map(Vec::as_slice));
         let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
         self.engine = Some(Engine {
             qmap,

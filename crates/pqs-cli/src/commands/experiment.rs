@@ -165,16 +165,38 @@ fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
 }
 
 /// The goals of the experiment, each with whether it holds.
-fn goals(report: &Report) -> Vec<(String, bool)> {
-    let mut out = Vec::new();
-    let share = report.objects_per_frame;
-    let close = share
+/// Points within which a run's share of frames per landmark bucket counts as the paper's.
+pub(super) const SHARE_TOLERANCE: f64 = 5.0;
+
+/// Whether a report's shares of frames per landmark bucket are all within
+/// [`SHARE_TOLERANCE`] points of the paper's.
+pub(super) fn shares_close(report: &Report) -> bool {
+    report
+        .objects_per_frame
         .iter()
         .zip(PAPER_OBJECTS_SHARE)
-        .all(|(s, p)| (100.0 * s - p).abs() <= 5.0);
+        .all(|(s, p)| (100.0 * s - p).abs() <= SHARE_TOLERANCE)
+}
+
+/// Paper-mode PQS and PP's accuracy with `bucket` landmarks, when both have frames there.
+pub(super) fn pqs_and_pp(report: &Report, bucket: usize) -> Option<(f64, f64)> {
+    let at = |m: &str| report.method(m)?.by_objects[bucket].score.accuracy();
+    Some((at("pqs")?, at("pp")?))
+}
+
+/// The landmark buckets where paper-mode PQS is more than a point below PP: (bucket, pqs, pp).
+pub(super) fn pqs_below_pp(report: &Report) -> Vec<(usize, f64, f64)> {
+    (0..OBJECT_BUCKETS)
+        .filter_map(|b| pqs_and_pp(report, b).map(|(q, p)| (b, q, p)))
+        .filter(|&(_, q, p)| q < p - 0.01)
+        .collect()
+}
+
+fn goals(report: &Report) -> Vec<(String, bool)> {
+    let mut out = Vec::new();
     out.push((
-        "landmarks per frame within 5 points of the paper's 3/41/45/11 %".to_owned(),
-        close,
+        format!("landmarks per frame within {SHARE_TOLERANCE} points of the paper's 3/41/45/11 %"),
+        shares_close(report),
     ));
     if let Some(best) = report.method("best") {
         let a = best.overall.accuracy().unwrap_or(0.0);
@@ -187,15 +209,10 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
             one >= 0.80,
         ));
     }
-    if let (Some(pp), Some(pqs)) = (report.method("pp"), report.method("pqs")) {
-        let below: Vec<String> = (0..OBJECT_BUCKETS)
-            .filter_map(|b| {
-                let (q, p) = (
-                    pqs.by_objects[b].score.accuracy()?,
-                    pp.by_objects[b].score.accuracy()?,
-                );
-                (q < p - 0.01).then(|| format!("{b}: {:.1} < {:.1}", 100.0 * q, 100.0 * p))
-            })
+    if report.method("pp").is_some() && report.method("pqs").is_some() {
+        let below: Vec<String> = pqs_below_pp(report)
+            .into_iter()
+            .map(|(b, q, p)| format!("{b}: {:.1} < {:.1}", 100.0 * q, 100.0 * p))
             .collect();
         out.push((
             format!(

@@ -13,13 +13,11 @@ use roc_core::QualitativeMap;
 use serde_json::json;
 
 use super::experiment::{
-    PAPER_BY_OBJECTS, PAPER_OBJECTS_SHARE, PAPER_OVERALL, command_line, one_seed, pct,
+    PAPER_BY_OBJECTS, PAPER_OBJECTS_SHARE, PAPER_OVERALL, SHARE_TOLERANCE, command_line, one_seed,
+    pct, pqs_and_pp, pqs_below_pp, shares_close,
 };
 use super::output::write_atomically;
 use crate::cli::ExperimentArgs;
-
-/// Points within which a seed's share of frames per landmark bucket counts as the paper's.
-const SHARE_TOLERANCE: f64 = 5.0;
 
 /// The experiment over `seeds`.
 pub fn run(
@@ -211,15 +209,6 @@ fn shares_text(report: &SeedsReport) -> String {
     )
 }
 
-/// Whether a report's shares of frames per landmark bucket are all within
-/// [`SHARE_TOLERANCE`] points of the paper's.
-fn shares_close(r: &Report) -> bool {
-    r.objects_per_frame
-        .iter()
-        .zip(PAPER_OBJECTS_SHARE)
-        .all(|(s, p)| (100.0 * s - p).abs() <= SHARE_TOLERANCE)
-}
-
 /// The goals of the experiment over seeds, each with whether it holds.
 fn goals(report: &SeedsReport) -> Vec<(String, bool)> {
     let n = report.seeds.len();
@@ -241,23 +230,13 @@ fn goals(report: &SeedsReport) -> Vec<(String, bool)> {
         ));
     }
     let per_seed = |ok: &dyn Fn(&Report) -> bool| report.reports.iter().filter(|r| ok(r)).count();
-    let bucket =
-        |r: &Report, m: &str, b: usize| r.method(m).and_then(|m| m.by_objects[b].score.accuracy());
-    let not_below = per_seed(&|r| {
-        (0..OBJECT_BUCKETS).all(|b| match (bucket(r, "pqs", b), bucket(r, "pp", b)) {
-            (Some(q), Some(p)) => q >= p - 0.01,
-            _ => true,
-        })
-    });
+    let not_below = per_seed(&|r| pqs_below_pp(r).is_empty());
     out.push((
         format!("pqs >= pp - 1 point in every landmark bucket: {not_below} of {n} seeds"),
         not_below == n,
     ));
     for b in [0usize, 1] {
-        let beats = per_seed(&|r| match (bucket(r, "pqs", b), bucket(r, "pp", b)) {
-            (Some(q), Some(p)) => q > p,
-            _ => false,
-        });
+        let beats = per_seed(&|r| pqs_and_pp(r, b).is_some_and(|(q, p)| q > p));
         out.push((
             format!("pqs beats pp with {b} landmark(s): {beats} of {n} seeds"),
             beats == n,
