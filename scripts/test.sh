@@ -47,11 +47,14 @@ else
   echo "skipped: live DDS tests need root (unshare --net)"
 fi
 
-step "python: the pqs wheel (maturin build --release, a fresh venv, pytest, stubtest)"
+step "python: the pqs wheel (maturin build, a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
 
 step "fuzz targets compile (stable cargo check; scripts/fuzz.sh runs them with nightly)"
-cargo check -q --manifest-path fuzz/Cargo.toml --bins --target-dir target
+# A check never links, so libFuzzer's C++ need not be compiled: point its build script at a
+# library it will not open.
+CUSTOM_LIBFUZZER_PATH="$PWD/target/no-libfuzzer/libfuzzer.a" \
+  cargo check -q --manifest-path fuzz/Cargo.toml --bins --target-dir target
 
 # The benchmarks are type-checked by clippy --all-targets above; building them in release
 # again would add minutes to a run that must stay under 30 on two cores.

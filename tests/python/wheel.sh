@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# The `pqs` wheel as a user gets it: `maturin build --release`, a fresh virtual environment
+# The `pqs` wheel as a user gets it, built with the dev profile: a fresh virtual environment
 # with the wheel installed, pytest (tests/python) and mypy's stubtest against the stubs.
+# `maturin build --release` (the README's) is the same code optimised; the dev profile reuses
+# the dependencies `cargo test` just built, where a release build took 7 of CI's minutes.
 # PQS_BIN names the `pqs` binary the tests compare with (default target/debug/pqs).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -11,7 +13,7 @@ venv=$root/.venv
 
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-(cd crates/pqs-py && "$venv/bin/maturin" build --release --quiet -o "$work/wheels")
+(cd crates/pqs-py && "$venv/bin/maturin" build --quiet -o "$work/wheels")
 python3 -m venv "$work/venv"
 "$work/venv/bin/pip" install -q "$work"/wheels/pqs-*.whl pytest hypothesis mypy
 export PQS_BIN=${PQS_BIN:-$root/target/debug/pqs}
