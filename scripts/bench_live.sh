@@ -2,7 +2,8 @@
 # Benchmark of `pqs live`: detections at 30 Hz and at 1 kHz for 10 s each, published by
 # `pqs play --bench-rate` next to the node, in a network namespace that holds only lo.
 # Prints per rate: messages lost, publish → region latency (p50/p99), the node's CPU share
-# and memory. Needs root (unshare). Usage: [RATES="30 1000"] [MAP=maps/x.toml] scripts/bench_live.sh [PQS_BIN] [SECONDS]
+# and memory. Needs root (unshare). Usage: [RATES="30 1000"] [MAP=maps/x.toml]
+# [LIVE_ARGS="--filter pqs"] scripts/bench_live.sh [PQS_BIN] [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pqs=${1:-target/release/pqs}
@@ -30,7 +31,7 @@ for rate in ${RATES:-30 1000}; do
     hwm=\$(awk '/VmHWM/ {print \$2}' /proc/\$pid/status)
     echo \"\$c0 \$c1 \$t0 \$t1 \$rss \$hwm\" > $out/node.txt"
   RUST_LOG=${RUST_LOG:-info,rustdds=error,ros2_client=error} timeout -s TERM -k 5 $((seconds + 60)) scripts/netns.sh tests/live/with_node.sh "$out" \
-    "$pqs" live --map "$map" --domain-id "$domain" --loopback-only \
+    "$pqs" live --map "$map" ${LIVE_ARGS:-} --domain-id "$domain" --loopback-only \
     --stats-every 0 :: bash -c "$peer"
   python3 - "$rate" "$out" "$tck" <<'PY'
 import json, sys
