@@ -340,6 +340,22 @@ def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
     assert str(e.value) == cli_error(run_cli("simulate", MAP, "-o", tmp_path / "x.mcap", "--duration=-1", check=False))
 
 
+def test_learn_map_is_the_clis(short_log, tmp_path):
+    """`pqs.learn_map` writes what `pqs map learn` writes, and fails as it does."""
+    learned = pqs.learn_map(short_log)
+    out = tmp_path / "learned.toml"
+    run_cli("map", "learn", short_log, "-o", out)
+    assert learned.source() == out.read_text()
+    assert {l["id"] for l in learned.landmarks()} == {"r", "g", "b"}
+    assert learned.relations() == "observable" and learned.regions()
+    with pytest.raises(FileNotFoundError):
+        pqs.learn_map(tmp_path / "missing.mcap")
+    with pytest.raises(OSError) as e:
+        pqs.learn_map(short_log, min_keyframes=100000)
+    proc = run_cli("map", "learn", short_log, "-o", out, "--min-keyframes", 100000, check=False)
+    assert str(e.value) == cli_error(proc)
+
+
 def test_gil_is_released(three_boxes, short_log, tmp_path):
     """Python threads run while Rust simulates and replays."""
 

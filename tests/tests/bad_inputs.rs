@@ -128,6 +128,19 @@ fn make_input(case: &Case, dir: &Path) -> Option<PathBuf> {
             std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o000)).expect("chmod");
             Some(path)
         }
+        Some("no-depth") => {
+            let o = pqs_tests::pqs(&[
+                "simulate",
+                "maps/three_boxes.toml",
+                "--no-depth",
+                "--duration",
+                "20",
+                "-o",
+                path.to_str().expect("utf-8 path"),
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            Some(path)
+        }
         Some("chatter-only") => {
             std::fs::write(&path, bad_logs::chatter_only()).expect("write input");
             Some(path)

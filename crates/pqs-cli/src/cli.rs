@@ -247,6 +247,10 @@ pub struct SimulateArgs {
     /// Landmarks showing less than this share of their width are not detected.
     #[arg(long)]
     pub min_visible: Option<f64>,
+    /// A detector without depth: detections carry no centre estimate (a zero pose, as
+    /// vision_msgs has it), only the box.
+    #[arg(long)]
+    pub no_depth: bool,
     /// The route: `tour` (default), a closed route through free space visiting every mapped
     /// region it can reach, or `loops` about the landmarks (the paper's).
     #[arg(long, default_value = "tour", value_name = "tour|loops")]
@@ -336,6 +340,12 @@ pub struct ReplayArgs {
     /// Models from `pqs fit`, used by the learned and best modes.
     #[arg(long)]
     pub models: Option<PathBuf>,
+    /// The true map of a simulated log, when replaying on another map of the place (one
+    /// `pqs map learn` made): frames are scored against the true pose mapped into `--map`'s
+    /// frame by the rigid alignment of the landmark centres both maps have (by id), not
+    /// against the logged region ids.
+    #[arg(long, value_name = "MAP")]
+    pub truth_map: Option<PathBuf>,
 }
 
 /// `pqs fit`.
@@ -410,6 +420,60 @@ pub enum MapCommand {
     Render(RenderArgs),
     /// Write a seeded random map of boxes at a given density (for benchmarks and tests).
     Random(RandomArgs),
+    /// Learn a map file from a log's odometry and depth detections (a factor graph over the
+    /// robot's poses and the landmarks); never reads a map attached to the log.
+    Learn(LearnArgs),
+}
+
+/// `pqs map learn`.
+#[derive(Debug, Args)]
+pub struct LearnArgs {
+    /// The log (MCAP): detections with depth, odometry and, if it has them, camera info.
+    pub log: PathBuf,
+    /// Output map file (TOML).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also draw the learned footprints over the trajectory estimate (SVG); with `--truth`,
+    /// the true footprints too, aligned.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+    /// Compare with the true map: per landmark the centre and size error after a rigid
+    /// alignment on the centres, and the share of free points with the same signature.
+    #[arg(long, value_name = "MAP")]
+    pub truth: Option<PathBuf>,
+    /// Print the summary (and the comparison) as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// The camera's yaw on the robot, degrees (the paper's Kinect faces left: 90).
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    pub camera_yaw_deg: f64,
+    /// Height of the camera above the floor, m.
+    #[arg(long, default_value_t = 0.45)]
+    pub mount_height: f64,
+    /// The robot's radius written to the map, m.
+    #[arg(long, default_value_t = 0.25)]
+    pub robot_radius: f64,
+    /// The sensor's range written to the map (`camera.max_range`), m.
+    #[arg(long, default_value_t = 8.0)]
+    pub max_range: f64,
+    /// Relations the map file asks for.
+    #[arg(long, default_value = "observable", value_name = "observable|full")]
+    pub relations: RelationModel,
+    /// A landmark seen from fewer keyframes is left out (with a warning).
+    #[arg(long, default_value_t = 5)]
+    pub min_keyframes: usize,
+    /// The map's name (default: the output file's stem).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Detection topic (default: the first vision_msgs/msg/Detection2DArray topic).
+    #[arg(long)]
+    pub detections_topic: Option<String>,
+    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic).
+    #[arg(long)]
+    pub odometry_topic: Option<String>,
+    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    #[arg(long)]
+    pub camera_info_topic: Option<String>,
 }
 
 /// `pqs map random`.

@@ -54,4 +54,7 @@ pub enum LogError {
     /// A channel's schema layout is not one PQS can decode.
     #[error("{0}")]
     Schema(String),
+    /// The log does not hold what learning a map needs.
+    #[error(transparent)]
+    Learn(#[from] pqs_learn::LearnError),
 }

@@ -6,6 +6,8 @@
 
 pub mod driver;
 pub mod error;
+pub mod learn_log;
+pub mod learn_svg;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod log;

@@ -186,6 +186,11 @@ pub struct ReplayOptions {
     pub models: Option<LearnedModels>,
     /// Count frames for fitting models ([`Replay::fitted_models`]).
     pub fit: bool,
+    /// Score against the true pose (`/pqs/ground_truth/pose`) mapped into the map's frame by
+    /// `map_from_truth` = (yaw rad, x m, y m), not against the logged region ids, which name
+    /// regions of the map the log was recorded on: for replaying on another map of the same
+    /// place (a learned one). Frames without a true pose are not scored.
+    pub truth_frame: Option<[f64; 3]>,
 }
 
 impl Default for ReplayOptions {
@@ -198,6 +203,7 @@ impl Default for ReplayOptions {
             derive: DeriveOptions::default(),
             models: None,
             fit: false,
+            truth_frame: None,
         }
     }
 }
@@ -432,7 +438,8 @@ struct ImagePath {
     depth_topic: Option<String>,
 }
 
-fn same_type(schema_name: &str, wanted: &str) -> bool {
+/// Whether a channel's schema names the wanted type (`pkg/msg/T` or `pkg/T`).
+pub(crate) fn same_type(schema_name: &str, wanted: &str) -> bool {
     schema::short_name(schema_name) == schema::short_name(wanted)
 }
 
@@ -768,6 +775,8 @@ impl Replay {
             Role::Other => {}
             Role::BadSchema => self.problems.bad_schema += 1,
             Role::WrongEncoding => self.problems.wrong_encoding += 1,
+            // Region ids of another map: the truth comes from the pose instead.
+            Role::GroundTruth if self.options.truth_frame.is_some() => {}
             Role::GroundTruth => match decode::<StringMsg>(data) {
                 Ok(m) => {
                     if let Some(e) = &self.engine {
@@ -986,28 +995,12 @@ impl Replay {
     }
 
     fn camera_info(&mut self, m: &CameraInfo) {
-        let k = Intrinsics {
-            fx: m.k[0],
-            fy: m.k[4],
-            cx: m.k[2],
-            cy: m.k[5],
-            width: m.width,
-            height: m.height,
-        };
-        let valid = k.fx.is_finite()
-            && k.fx > 0.0
-            && k.fy.is_finite()
-            && k.fy > 0.0
-            && k.cx.is_finite()
-            && k.cy.is_finite()
-            && k.width > 0
-            && k.height > 0;
-        if !valid {
+        let Some(k) = m.intrinsics() else {
             self.problems.undecodable += 1;
             self.problems
                 .note("camera info with unusable intrinsics".into());
             return;
-        }
+        };
         if self.intrinsics != Some(k) {
             self.intrinsics = Some(k);
             if let Some(e) = &mut self.engine {
@@ -1066,7 +1059,15 @@ impl Replay {
         if !self.truth_pose_bytes.is_empty() {
             match decode::<msgs::PoseStamped>(&self.truth_pose_bytes) {
                 Ok(m) => {
-                    let p = nalgebra::Point2::new(m.pose.position.x, m.pose.position.y);
+                    let mut p = nalgebra::Point2::new(m.pose.position.x, m.pose.position.y);
+                    if let Some([yaw, x, y]) = self.options.truth_frame {
+                        p = nalgebra::Isometry2::new(nalgebra::Vector2::new(x, y), yaw) * p;
+                        self.truth = match engine.qmap.locate(p) {
+                            roc_core::Location::Mapped(r) => Some(r),
+                            roc_core::Location::Negligible(_) => engine.qmap.nearest_mapped(p),
+                            roc_core::Location::Inside(_) | roc_core::Location::Outside => None,
+                        };
+                    }
                     position = Some([p.x, p.y]);
                     if is_negligible_id(&self.truth_id)
                         && let Some(r) = engine.qmap.nearest_mapped(p)
@@ -1176,7 +1177,8 @@ fn center_of(p: &msgs::Point) -> Option<[f64; 3]> {
     (finite && p.z > 0.0).then_some([p.x, p.y, p.z])
 }
 
-fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
+/// The detections of a vision_msgs 4.x message (its best hypothesis each), into `out`.
+pub(crate) fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();
     for d in m.detections {
         let Some(best) = d.results.into_iter().next() else {
@@ -1196,7 +1198,8 @@ fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
     }
 }
 
-fn to_detections_v3(m: msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
+/// The detections of a vision_msgs 3.x message (its best hypothesis each), into `out`.
+pub(crate) fn to_detections_v3(m: msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();
     for d in m.detections {
         let Some(best) = d.results.into_iter().next() else {

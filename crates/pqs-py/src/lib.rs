@@ -8,6 +8,7 @@
 mod convert;
 mod errors;
 mod filter;
+mod learn;
 mod map;
 mod replay;
 mod simulate;
@@ -25,6 +26,7 @@ fn _pqs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<replay::PyReplay>()?;
     m.add_function(wrap_pyfunction!(replay::replay, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(learn::learn_map, m)?)?;
     m.add("MapError", py.get_type::<errors::MapError>())?;
     m.add("LogError", py.get_type::<errors::LogError>())?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;

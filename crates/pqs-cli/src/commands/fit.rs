@@ -71,6 +71,7 @@ pub fn run(args: FitArgs) -> Result<()> {
         },
         models: None,
         fit: true,
+        truth_frame: None,
     })?;
     let progress = byte_progress(size);
     progress.set_message("fit");

@@ -1,4 +1,4 @@
-//! `pqs map info | observe | locate | render`.
+//! `pqs map info | observe | locate | render | random` (`learn`: [`super::map_learn`]).
 
 use std::io::Write;
 
@@ -18,6 +18,7 @@ pub fn run(cmd: MapCommand) -> Result<()> {
         MapCommand::Locate(args) => locate(args),
         MapCommand::Render(args) => render(args),
         MapCommand::Random(args) => random(args),
+        MapCommand::Learn(args) => super::map_learn::run(args),
     }
 }
 

@@ -210,6 +210,22 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let models = args.models.as_deref().map(load_models).transpose()?;
     let modes = modes_of(&args.filter, models.is_some())?;
     let map = args.map.as_deref().map(load_map).transpose()?;
+    let truth_frame = match (&args.truth_map, &map) {
+        (Some(path), Some(map)) => {
+            let truth = load_map(path)?;
+            // The alignment is truth_from_map; the replay wants map_from_truth.
+            let (theta, [x, y]) = pqs_learn::alignment(map, &truth)
+                .with_context(|| format!("aligning {} with --truth-map", path.display()))?;
+            let inverse = nalgebra::Isometry2::new(nalgebra::Vector2::new(x, y), theta).inverse();
+            Some([
+                inverse.rotation.angle(),
+                inverse.translation.x,
+                inverse.translation.y,
+            ])
+        }
+        (Some(_), None) => anyhow::bail!("--truth-map needs --map (the map replayed on)"),
+        (None, _) => None,
+    };
     let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,
@@ -223,6 +239,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         },
         models,
         fit: false,
+        truth_frame,
     })
     .with_context(|| args.log.display().to_string())?;
 

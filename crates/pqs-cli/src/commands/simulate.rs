@@ -26,6 +26,9 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     check_sim_rates(&flags)?;
     let qmap = load_qualitative_map(&args.map, args.derive())?;
     let mut options = sim_options(&flags)?;
+    if args.no_depth {
+        options.noise.max_depth = 0.0;
+    }
     if args.images {
         if !(args.image_rate.is_finite() && args.image_rate > 0.0) {
             anyhow::bail!("--image-rate must be a positive number of Hz");

@@ -291,6 +291,29 @@ pub struct CameraInfo {
     pub roi: RegionOfInterest,
 }
 
+impl CameraInfo {
+    /// The pinhole intrinsics (`k`), when usable: finite, positive focal lengths and a size.
+    pub fn intrinsics(&self) -> Option<roc_core::camera::Intrinsics> {
+        let k = roc_core::camera::Intrinsics {
+            fx: self.k[0],
+            fy: self.k[4],
+            cx: self.k[2],
+            cy: self.k[5],
+            width: self.width,
+            height: self.height,
+        };
+        let valid = k.fx.is_finite()
+            && k.fx > 0.0
+            && k.fy.is_finite()
+            && k.fy > 0.0
+            && k.cx.is_finite()
+            && k.cy.is_finite()
+            && k.width > 0
+            && k.height > 0;
+        valid.then_some(k)
+    }
+}
+
 /// `vision_msgs/msg/Point2D` (4.x).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Point2D {

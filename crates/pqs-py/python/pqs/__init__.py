@@ -6,6 +6,7 @@ The computation is the Rust library's (``pqs._pqs``); this package re-exports it
 - :class:`Filter` -- perception, PP and one filter mode, a frame at a time.
 - :func:`replay` -- a ROS 2 MCAP log through every step (``pqs replay``).
 - :func:`simulate` -- record a log of the paper's robot (``pqs simulate``).
+- :func:`learn_map` -- a map learned from a log's odometry and detections (``pqs map learn``).
 """
 
 from ._pqs import (
@@ -17,6 +18,7 @@ from ._pqs import (
     Region,
     Replay,
     __version__,
+    learn_map,
     replay,
     simulate,
 )
@@ -30,6 +32,7 @@ __all__ = [
     "Region",
     "Replay",
     "__version__",
+    "learn_map",
     "replay",
     "simulate",
 ]

@@ -166,6 +166,17 @@ def replay(
     progress: bool = False,
     relations: Optional[str] = None,
 ) -> Replay: ...
+def learn_map(
+    log: _Path,
+    camera_yaw_deg: float = 90.0,
+    mount_height: float = 0.45,
+    robot_radius: float = 0.25,
+    max_range: float = 8.0,
+    min_keyframes: int = 5,
+    relations: str = "observable",
+    resolution: float = 0.05,
+    name: str = "learned",
+) -> Map: ...
 def simulate(
     map: Union[Map, _Path],
     path: _Path,

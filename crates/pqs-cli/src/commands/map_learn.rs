@@ -1,0 +1,194 @@
+//! `pqs map learn LOG -o learned.toml [--svg F] [--truth MAP]`.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use pqs_cli::driver::{byte_progress, open_log};
+use pqs_cli::learn_log::{LearnLogOptions, learn_from_log};
+use pqs_cli::learn_svg::learned_map_svg;
+use pqs_learn::{LearnOptions, LeftOut, MapFileOptions, compare};
+use roc_core::camera::Intrinsics;
+
+use crate::cli::LearnArgs;
+use crate::commands::output::write_atomically;
+
+/// Free points sampled for the signature agreement of `--truth`.
+const AGREEMENT_SAMPLES: usize = 4000;
+
+/// Runs `pqs map learn`.
+pub fn run(args: LearnArgs) -> Result<()> {
+    for (name, v) in [
+        ("--mount-height", args.mount_height),
+        ("--robot-radius", args.robot_radius),
+        ("--max-range", args.max_range),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            anyhow::bail!("{name} must be a positive number of metres, got {v}");
+        }
+    }
+    if !args.camera_yaw_deg.is_finite() {
+        anyhow::bail!("--camera-yaw-deg must be finite");
+    }
+    let truth = match &args.truth {
+        Some(p) => Some(pqs_cli::map_load::load_map(p)?),
+        None => None,
+    };
+    let started = Instant::now();
+    let (file, size) = open_log(&args.log)?;
+    let log_options = LearnLogOptions {
+        detections_topic: args.detections_topic.clone(),
+        odometry_topic: args.odometry_topic.clone(),
+        camera_info_topic: args.camera_info_topic.clone(),
+        camera_yaw: args.camera_yaw_deg.to_radians(),
+        mount_height: args.mount_height,
+        fallback_intrinsics: Intrinsics::from_camera(&roc_core::Camera::default()),
+    };
+    let learn_options = LearnOptions {
+        min_keyframes: args.min_keyframes.max(1),
+        ..LearnOptions::default()
+    };
+    let name = args.name.clone().unwrap_or_else(|| {
+        args.output
+            .file_stem()
+            .map_or("learned".into(), |s| s.to_string_lossy().into_owned())
+    });
+    let file_options = MapFileOptions {
+        name,
+        robot_radius: args.robot_radius,
+        max_range: args.max_range,
+        relations: args.relations,
+        ..MapFileOptions::default()
+    };
+    let bar = byte_progress(size);
+    bar.set_message("learning");
+    let source_name = args.log.file_name().map_or_else(
+        || args.log.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let outcome = learn_from_log(
+        std::io::BufReader::new(file),
+        &source_name,
+        &log_options,
+        &learn_options,
+        &file_options,
+        |b| bar.set_position(b),
+    );
+    bar.finish_and_clear();
+    let outcome =
+        outcome.with_context(|| format!("cannot learn a map from {}", args.log.display()))?;
+    let seconds = started.elapsed().as_secs_f64();
+    write_atomically(&args.output, outcome.toml.as_bytes())?;
+    let learned_map = roc_core::Map::from_toml(&outcome.toml).context("the learned map")?;
+    for l in &outcome.learned.left_out {
+        match l {
+            LeftOut::TooFewViews { id, keyframes } => eprintln!(
+                "warning: landmark {id:?} left out: seen from {keyframes} keyframe(s), fewer than the {} needed to place it",
+                learn_options.min_keyframes
+            ),
+            LeftOut::Moving { id, spread } => eprintln!(
+                "warning: landmark {id:?} left out: its views disagree by {spread:.2} m at the median (it moves, or the detector confuses it)"
+            ),
+        }
+    }
+    if !outcome.summary.camera_info {
+        eprintln!(
+            "warning: the log has no camera info: the default Kinect intrinsics were assumed"
+        );
+    }
+    let comparison = match &truth {
+        Some(t) => {
+            Some(compare(&learned_map, t, AGREEMENT_SAMPLES, 1).context("comparing with --truth")?)
+        }
+        None => None,
+    };
+    if let Some(path) = &args.svg {
+        let svg = learned_map_svg(
+            &learned_map,
+            &outcome.learned,
+            truth.as_ref(),
+            comparison.as_ref(),
+        );
+        write_atomically(path, svg.as_bytes())?;
+    }
+    let learned = &outcome.learned;
+    if args.json {
+        let json = serde_json::json!({
+            "output": args.output.display().to_string(),
+            "landmarks": learned.landmarks.iter().map(|l| serde_json::json!({
+                "id": l.id, "center": l.center, "size": l.size, "yaw_deg": l.yaw.to_degrees(),
+                "height": l.height, "keyframes": l.keyframes, "sightings": l.sightings,
+            })).collect::<Vec<_>>(),
+            "left_out": learned.left_out.iter().map(|l| match l {
+                LeftOut::TooFewViews { id, keyframes } => serde_json::json!({"id": id, "reason": "too_few_views", "keyframes": keyframes}),
+                LeftOut::Moving { id, spread } => serde_json::json!({"id": id, "reason": "moving", "spread": spread}),
+            }).collect::<Vec<_>>(),
+            "keyframes": learned.trajectory.len(),
+            "sightings": learned.sightings_used,
+            "seconds": seconds,
+            "comparison": comparison.as_ref().map(|c| serde_json::json!({
+                "center_rms": c.center_rms,
+                "size_error_max": c.size_error_max,
+                "signature_agreement": c.signature_agreement,
+                "samples": c.samples,
+                "missing": c.missing,
+                "extra": c.extra,
+                "alignment": {"theta_deg": c.alignment.0.to_degrees(), "t": c.alignment.1},
+                "landmarks": c.landmarks.iter().map(|l| serde_json::json!({
+                    "id": l.id, "center_error": l.center_error, "size_error": l.size_error,
+                    "height_error": l.height_error,
+                })).collect::<Vec<_>>(),
+            })),
+        });
+        println!("{}", serde_json::to_string_pretty(&json)?);
+        return Ok(());
+    }
+    println!(
+        "wrote {}: {} landmarks from {} detections over {} keyframes ({:.2} s)",
+        args.output.display(),
+        learned.landmarks.len(),
+        learned.sightings_used,
+        learned.trajectory.len(),
+        seconds
+    );
+    if let Some(c) = &comparison {
+        let mut text = String::new();
+        let _ = writeln!(
+            text,
+            "landmark  centre error (m)  size error (%)  height error (%)"
+        );
+        for l in &c.landmarks {
+            let _ = writeln!(
+                text,
+                "{:<8}  {:>16.3}  {:>14.1}  {:>16.1}",
+                l.id,
+                l.center_error,
+                100.0 * l.size_error,
+                100.0 * l.height_error
+            );
+        }
+        let _ = writeln!(
+            text,
+            "centre RMS {:.3} m, largest size error {:.1} %, after aligning on the centres ({:.1} deg, ({:.2}, {:.2}) m)",
+            c.center_rms,
+            100.0 * c.size_error_max,
+            c.alignment.0.to_degrees(),
+            c.alignment.1[0],
+            c.alignment.1[1]
+        );
+        let _ = writeln!(
+            text,
+            "same signature at {:.1} % of {} free points of the true map",
+            100.0 * c.signature_agreement,
+            c.samples
+        );
+        if !c.missing.is_empty() {
+            let _ = writeln!(text, "missing: {}", c.missing.join(", "));
+        }
+        if !c.extra.is_empty() {
+            let _ = writeln!(text, "extra: {}", c.extra.join(", "));
+        }
+        print!("{text}");
+    }
+    Ok(())
+}

@@ -1,0 +1,341 @@
+//! A log read for `pqs map learn`: detections with their depth, the odometry pose at each,
+//! and the camera's intrinsics. A map attached to the log is never read.
+
+use std::io::Read;
+
+use pqs_learn::{Frame, Pose2, Recording, Sensor, Sighting};
+use roc_core::camera::Intrinsics;
+
+use crate::LogError;
+use crate::log::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE};
+use crate::log::{LogReader, LogRecord};
+use crate::replay::{same_type, to_detections, to_detections_v3};
+use crate::ros::msgs::IMAGE_TYPE;
+use crate::ros::msgs::{self, CameraInfo, Detection2DArray, Odometry};
+use crate::ros::schema::{self, DetectionLayout};
+use crate::ros::{decode, decode_borrowed};
+
+/// Topic choices and the camera's mounting (not in a log without `/tf_static`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnLogOptions {
+    /// Detection topic; default the first `vision_msgs/msg/Detection2DArray` one.
+    pub detections_topic: Option<String>,
+    /// Odometry topic; default the first `nav_msgs/msg/Odometry` one.
+    pub odometry_topic: Option<String>,
+    /// Camera info topic; default the first `sensor_msgs/msg/CameraInfo` one.
+    pub camera_info_topic: Option<String>,
+    /// The camera's yaw on the robot, rad.
+    pub camera_yaw: f64,
+    /// The optical centre's height above the floor, m.
+    pub mount_height: f64,
+    /// Intrinsics when the log has no camera info.
+    pub fallback_intrinsics: Intrinsics,
+}
+
+/// What a log gave the learner, besides its frames.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LearnLogSummary {
+    /// Detection messages read.
+    pub detection_messages: u64,
+    /// Odometry messages read.
+    pub odometry_messages: u64,
+    /// Whether the log had camera info (else the fallback intrinsics were used).
+    pub camera_info: bool,
+    /// Messages that did not decode.
+    pub undecodable: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    Detections(DetectionLayout),
+    Odometry,
+    CameraInfo,
+    ColorImage,
+}
+
+/// Colour samples kept per landmark: its colour is their median.
+const COLOR_SAMPLES: usize = 30;
+/// An image pairs with the detection frame at most this far from it, ns (one frame at 30 Hz).
+const IMAGE_PAIRING_NS: u64 = 40_000_000;
+
+/// The mean colour of the central half of `bbox` in an `rgb8` or `bgr8` image, sampled every
+/// other pixel; `None` for other encodings or a box outside the image.
+fn box_color(image: &msgs::Image<'_>, bbox: [f64; 4]) -> Option<[u8; 3]> {
+    let bgr = match image.encoding.as_str() {
+        "rgb8" => false,
+        "bgr8" => true,
+        _ => return None,
+    };
+    let (w, h) = (f64::from(image.width), f64::from(image.height));
+    let [u0, v0, u1, v1] = bbox;
+    let (cu, cv, hu, hv) = (
+        0.5 * (u0 + u1),
+        0.5 * (v0 + v1),
+        0.25 * (u1 - u0),
+        0.25 * (v1 - v0),
+    );
+    let clamp = |x: f64, hi: f64| x.clamp(0.0, hi - 1.0) as usize;
+    let (a0, a1) = (clamp(cu - hu, w), clamp(cu + hu, w));
+    let (b0, b1) = (clamp(cv - hv, h), clamp(cv + hv, h));
+    let (mut sum, mut n) = ([0u64; 3], 0u64);
+    for v in (b0..=b1).step_by(2) {
+        for u in (a0..=a1).step_by(2) {
+            let at = v * image.step as usize + 3 * u;
+            let Some(px) = image.data.get(at..at + 3) else {
+                continue;
+            };
+            for (s, &c) in sum.iter_mut().zip(px) {
+                *s += u64::from(c);
+            }
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let mut rgb = sum.map(|s| (s / n) as u8);
+    if bgr {
+        rgb.swap(0, 2);
+    }
+    Some(rgb)
+}
+
+/// Reads `source` into a [`Recording`]; `progress` gets the bytes read now and then.
+/// Errors: the log's own faults, or what it lacks (no detections, no odometry).
+pub fn read_recording<R: Read>(
+    source: R,
+    options: &LearnLogOptions,
+    mut progress: impl FnMut(u64),
+) -> Result<(Recording, LearnLogSummary), LogError> {
+    let mut reader = LogReader::new(source);
+    let mut roles: std::collections::BTreeMap<u16, Role> = Default::default();
+    let mut chosen: [Option<u16>; 4] = [None; 4];
+    let mut color_samples: std::collections::BTreeMap<String, usize> = Default::default();
+    let mut summary = LearnLogSummary::default();
+    let mut intrinsics: Option<Intrinsics> = None;
+    let mut odom: Option<Pose2> = None;
+    let mut odom_frame = String::new();
+    let mut frames: Vec<Frame> = Vec::new();
+    let mut count = 0u64;
+    let mut odometry_undecodable = 0u64;
+    let mut detections = Vec::new();
+    let mut odometry_topic = String::new();
+    reader.visit(|record, bytes| {
+        count += 1;
+        if count.is_multiple_of(4096) {
+            progress(bytes);
+        }
+        match record {
+            LogRecord::Channel(c) => {
+                let want = |choice: &Option<String>, t: &str| match choice {
+                    Some(topic) => *topic == c.topic,
+                    None => same_type(&c.schema_name, t),
+                };
+                let truth =
+                    options.detections_topic.is_none() && c.topic.starts_with("/pqs/ground_truth/");
+                let role = if want(&options.detections_topic, DETECTIONS_TYPE) && !truth {
+                    let text = String::from_utf8_lossy(&c.schema_data);
+                    match schema::detection_layout(&text) {
+                        Ok(Some(layout)) => Some((0, Role::Detections(layout))),
+                        _ => None,
+                    }
+                } else if want(&options.odometry_topic, ODOMETRY_TYPE) {
+                    Some((1, Role::Odometry))
+                } else if want(&options.camera_info_topic, CAMERA_INFO_TYPE) {
+                    Some((2, Role::CameraInfo))
+                } else if same_type(&c.schema_name, IMAGE_TYPE)
+                    && !c.topic.to_ascii_lowercase().contains("depth")
+                {
+                    Some((3, Role::ColorImage))
+                } else {
+                    None
+                };
+                if let Some((slot, role)) = role
+                    && chosen[slot].is_none_or(|id| id == c.id)
+                    && c.message_encoding == "cdr"
+                {
+                    chosen[slot] = Some(c.id);
+                    if role == Role::Odometry {
+                        odometry_topic.clone_from(&c.topic);
+                    }
+                    roles.insert(c.id, role);
+                }
+            }
+            LogRecord::Message {
+                channel,
+                log_time,
+                data,
+                ..
+            } => match roles.get(&channel.id) {
+                Some(Role::Odometry) => match decode::<Odometry>(data) {
+                    Ok(m) => {
+                        summary.odometry_messages += 1;
+                        let p = m.pose.pose.position;
+                        let yaw = m.pose.pose.orientation.yaw();
+                        if p.x.is_finite() && p.y.is_finite() && yaw.is_finite() {
+                            odom = Some(Pose2 {
+                                x: p.x,
+                                y: p.y,
+                                yaw,
+                            });
+                            if odom_frame.is_empty() {
+                                odom_frame = m.header.frame_id;
+                            }
+                        }
+                    }
+                    Err(_) => {
+                        summary.undecodable += 1;
+                        odometry_undecodable += 1;
+                    }
+                },
+                Some(Role::CameraInfo) => match decode::<CameraInfo>(data) {
+                    Ok(m) => {
+                        if let Some(k) = m.intrinsics() {
+                            intrinsics.get_or_insert(k);
+                        }
+                    }
+                    Err(_) => summary.undecodable += 1,
+                },
+                Some(Role::Detections(layout)) => {
+                    let decoded = match layout {
+                        DetectionLayout::V4 => decode::<Detection2DArray>(data)
+                            .map(|m| to_detections(m, &mut detections)),
+                        DetectionLayout::V3 => decode::<msgs::v3::Detection2DArray>(data)
+                            .map(|m| to_detections_v3(m, &mut detections)),
+                    };
+                    let sightings = decoded.map(|()| {
+                        detections
+                            .drain(..)
+                            .map(|d| Sighting {
+                                landmark: d.landmark,
+                                bbox: [d.bbox.u_min, d.bbox.v_min, d.bbox.u_max, d.bbox.v_max],
+                                center_optical: d.center_optical,
+                                color: None,
+                            })
+                            .collect::<Vec<_>>()
+                    });
+                    match sightings {
+                        Ok(s) => {
+                            summary.detection_messages += 1;
+                            if let Some(o) = odom
+                                && !s.is_empty()
+                            {
+                                frames.push(Frame {
+                                    stamp_ns: log_time,
+                                    odom: o,
+                                    sightings: s,
+                                });
+                            }
+                        }
+                        Err(_) => summary.undecodable += 1,
+                    }
+                }
+                Some(Role::ColorImage) => {
+                    // Colours for the detections of the frame this image was taken with.
+                    let Some(frame) = frames.last_mut() else {
+                        return true;
+                    };
+                    if log_time.abs_diff(frame.stamp_ns) > IMAGE_PAIRING_NS
+                        || frame.sightings.iter().all(|s| {
+                            s.color.is_some()
+                                || color_samples.get(&s.landmark).copied().unwrap_or(0)
+                                    >= COLOR_SAMPLES
+                        })
+                    {
+                        return true;
+                    }
+                    let Ok(image) = decode_borrowed::<msgs::Image<'_>>(data) else {
+                        summary.undecodable += 1;
+                        return true;
+                    };
+                    for s in &mut frame.sightings {
+                        let n = color_samples.entry(s.landmark.clone()).or_default();
+                        if s.color.is_none() && *n < COLOR_SAMPLES {
+                            s.color = box_color(&image, s.bbox);
+                            *n += usize::from(s.color.is_some());
+                        }
+                    }
+                }
+                None => {}
+            },
+            // A map attached to the log is the answer, not evidence: never read.
+            LogRecord::Attachment { .. } | LogRecord::Metadata(_) => {}
+        }
+        true
+    })?;
+    progress(reader.bytes_read());
+    if chosen[0].is_none() {
+        return Err(LogError::MissingTopic {
+            what: "no detections: the log has no vision_msgs/msg/Detection2DArray topic (pass --detections-topic)".into(),
+        });
+    }
+    if chosen[1].is_none() {
+        return Err(LogError::MissingTopic {
+            what: "no odometry: the log has no nav_msgs/msg/Odometry topic, and the learner chains its views by odometry (pass --odometry-topic)".into(),
+        });
+    }
+    if summary.odometry_messages == 0 {
+        return Err(LogError::MissingTopic {
+            what: format!(
+                "no usable odometry: none of the {odometry_undecodable} messages on {odometry_topic} decodes as nav_msgs/msg/Odometry"
+            ),
+        });
+    }
+    summary.camera_info = intrinsics.is_some();
+    let recording = Recording {
+        frames,
+        sensor: Sensor {
+            intrinsics: intrinsics.unwrap_or(options.fallback_intrinsics),
+            yaw: options.camera_yaw,
+            mount_height: options.mount_height,
+        },
+        odom_frame: if odom_frame.is_empty() {
+            "odom".into()
+        } else {
+            odom_frame
+        },
+    };
+    Ok((recording, summary))
+}
+
+/// Everything `pqs map learn` makes of a log.
+#[derive(Debug, Clone)]
+pub struct LearnOutcome {
+    /// What the log held.
+    pub recording: Recording,
+    /// What was read.
+    pub summary: LearnLogSummary,
+    /// The learned landmarks and trajectory.
+    pub learned: pqs_learn::LearnedMap,
+    /// The map file's text.
+    pub toml: String,
+}
+
+/// Reads the log at `path` and learns its map: [`read_recording`], [`pqs_learn::learn`],
+/// [`pqs_learn::to_toml`] (the file names `source` as its origin).
+pub fn learn_from_log<R: Read>(
+    source: R,
+    source_name: &str,
+    log_options: &LearnLogOptions,
+    learn_options: &pqs_learn::LearnOptions,
+    file_options: &pqs_learn::MapFileOptions,
+    progress: impl FnMut(u64),
+) -> Result<LearnOutcome, LogError> {
+    let (recording, summary) = read_recording(source, log_options, progress)?;
+    if summary.detection_messages == 0 {
+        return Err(LogError::MissingTopic {
+            what: "no detections: the detection topic has no messages".into(),
+        });
+    }
+    if recording.frames.is_empty() {
+        return Err(pqs_learn::LearnError::NoOdometry.into());
+    }
+    let learned = pqs_learn::learn(&recording, learn_options)?;
+    let toml = pqs_learn::to_toml(&learned, &recording, source_name, file_options)?;
+    Ok(LearnOutcome {
+        recording,
+        summary,
+        learned,
+        toml,
+    })
+}

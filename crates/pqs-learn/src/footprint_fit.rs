@@ -1,0 +1,337 @@
+//! A landmark's footprint (extent and yaw) from its angular width seen from many bearings,
+//! and its height from the top edge of its boxes.
+
+use factrs::core::{Graph, LevenMarquardt, PriorResidual, Values, VectorVar3};
+use factrs::linalg::{Const, ForwardProp, Numeric, VectorX};
+use factrs::residuals::Residual1;
+use factrs::robust::Cauchy;
+use factrs::traits::Optimizer;
+use factrs::{assign_symbols, fac};
+
+use crate::input::{Pose2, Sensor};
+
+assign_symbols!(S: VectorVar3);
+
+/// One detection placed in the map frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct View {
+    /// `world_from_camera` on the floor (x along the optical axis).
+    pub camera: Pose2,
+    /// Pixel box: left, top, right, bottom, px.
+    pub bbox: [f64; 4],
+    /// The centre estimate in the optical frame, m.
+    pub center_optical: [f64; 3],
+}
+
+/// A fitted footprint and height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Fit {
+    pub size: [f64; 2],
+    pub yaw: f64,
+    pub height: f64,
+}
+
+/// Views used per landmark at most (evenly spread over the log): enough bearings, bounded cost.
+const MAX_VIEWS: usize = 200;
+/// A box edge this close to the image border may be cut by it, px.
+const BORDER_PX: f64 = 2.0;
+/// σ of a box edge's bearing, rad (pixel noise and the pose's error).
+const BEARING_SIGMA: f64 = 0.01;
+/// Smallest and largest side a fit may return, m.
+const MIN_SIDE: f64 = 0.05;
+const MAX_SIDE: f64 = 10.0;
+
+/// The bearings of a box's left and right edges seen from a camera, rad (positive left).
+#[derive(Clone, Debug)]
+struct EdgeBearings {
+    /// The landmark centre in the camera's floor frame (x forward, y left), m.
+    center: [f64; 2],
+    /// The camera's heading in the map frame, rad.
+    camera_yaw: f64,
+    /// Observed left and right bearings, rad, and whether each edge is usable (not cut by the
+    /// image border).
+    left: Option<f64>,
+    right: Option<f64>,
+}
+
+#[factrs::mark]
+impl Residual1 for EdgeBearings {
+    type Differ = ForwardProp<<Self as Residual1>::DimIn>;
+    type V1 = VectorVar3;
+    type DimIn = Const<3>;
+    type DimOut = Const<2>;
+
+    /// Predicted minus observed edge bearings of the box `(width, depth, yaw)` about the
+    /// landmark's centre; an edge at the image border contributes 0.
+    fn residual1<T: Numeric>(&self, v: VectorVar3<T>) -> VectorX<T> {
+        let (w, d, yaw) = (v.0[0], v.0[1], v.0[2]);
+        // Box axes in the camera frame.
+        let rel = yaw - T::from(self.camera_yaw);
+        let (s, c) = (rel.sin(), rel.cos());
+        let half = T::from(0.5);
+        let (cx, cy) = (T::from(self.center[0]), T::from(self.center[1]));
+        let mut hi = T::from(-10.0);
+        let mut lo = T::from(10.0);
+        for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let (a, b) = (half * w * T::from(sx), half * d * T::from(sy));
+            let x = cx + c * a - s * b;
+            let y = cy + s * a + c * b;
+            let angle = y.atan2(x);
+            hi = hi.max(angle);
+            lo = lo.min(angle);
+        }
+        let left = self.left.map_or(T::from(0.0), |l| hi - T::from(l));
+        let right = self.right.map_or(T::from(0.0), |r| lo - T::from(r));
+        VectorX::from_vec(vec![left, right])
+    }
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+/// The prior's noise on (width, depth, yaw): σ 0.2 m, 0.2 m, 10 rad.
+fn prior_noise() -> factrs::noise::GaussianNoise<3> {
+    factrs::noise::GaussianNoise::<3>::from_diag_sigmas(0.2, 0.2, 10.0)
+}
+
+/// The box whose support (half-width across each view's ray) best fits the observed
+/// half-widths `(ray direction, distance, half-width)`: for a yaw ψ on a 2° grid, half-sides
+/// (a, b) by least squares on h = a·|sin(ψ − φ)| + b·|cos(ψ − φ)|, reweighted by a Cauchy loss
+/// (occluded views look narrower) and pulled weakly towards a square (a direction no view
+/// constrains stays as wide as the other). Returns (width, depth, yaw).
+fn support_fit(views: &[(f64, f64, f64)]) -> Option<[f64; 3]> {
+    if views.len() < 3 {
+        return None;
+    }
+    const SCALE: f64 = 0.03;
+    let mut best: Option<(f64, [f64; 3])> = None;
+    for step in 0..45 {
+        let psi = f64::from(step) * 2f64.to_radians();
+        let rows: Vec<(f64, f64, f64)> = views
+            .iter()
+            .map(|&(phi, _, h)| ((psi - phi).sin().abs(), (psi - phi).cos().abs(), h))
+            .collect();
+        let mut weights = vec![1.0; rows.len()];
+        let (mut a, mut b) = (0.25, 0.25);
+        for _ in 0..4 {
+            let total: f64 = weights.iter().sum();
+            let lambda = 0.002 * total;
+            let (mut saa, mut sab, mut sbb, mut sah, mut sbh) = (lambda, -lambda, lambda, 0.0, 0.0);
+            for ((x, y, h), w) in rows.iter().zip(&weights) {
+                saa += w * x * x;
+                sab += w * x * y;
+                sbb += w * y * y;
+                sah += w * x * h;
+                sbh += w * y * h;
+            }
+            let det = saa * sbb - sab * sab;
+            if det.abs() < 1e-12 {
+                break;
+            }
+            a = ((sbb * sah - sab * sbh) / det).clamp(0.5 * MIN_SIDE, 0.5 * MAX_SIDE);
+            b = ((saa * sbh - sab * sah) / det).clamp(0.5 * MIN_SIDE, 0.5 * MAX_SIDE);
+            for ((x, y, h), w) in rows.iter().zip(weights.iter_mut()) {
+                let r = (a * x + b * y - h) / SCALE;
+                *w = 1.0 / (1.0 + r * r);
+            }
+        }
+        let cost: f64 = rows
+            .iter()
+            .map(|(x, y, h)| {
+                let r = (a * x + b * y - h) / SCALE;
+                (1.0 + r * r).ln()
+            })
+            .sum();
+        if best.is_none_or(|(c, _)| cost < c) {
+            best = Some((cost, [2.0 * a, 2.0 * b, psi]));
+        }
+    }
+    best.map(|(_, x)| x)
+}
+
+/// Fits the footprint about the fixed `center` (m, map frame) to `views`, then the height.
+pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor) -> Fit {
+    let k = sensor.intrinsics;
+    let step = views.len().div_ceil(MAX_VIEWS).max(1);
+    let chosen: Vec<&View> = views.iter().step_by(step).collect();
+    let mut residuals = Vec::with_capacity(chosen.len());
+    let mut half_widths = Vec::with_capacity(chosen.len());
+    for v in &chosen {
+        let local = v.camera.inverse().apply(center);
+        if local[0] <= 0.1 {
+            continue;
+        }
+        let [u0, _, u1, _] = v.bbox;
+        let left = (u0 > BORDER_PX).then(|| k.column_angle(u0));
+        let right = (u1 < f64::from(k.width) - BORDER_PX).then(|| k.column_angle(u1));
+        if let (Some(l), Some(r)) = (left, right) {
+            let dist = local[0].hypot(local[1]);
+            // The ray's direction in the map frame, from the camera to the centre.
+            let direction = v.camera.yaw + local[1].atan2(local[0]);
+            half_widths.push((direction, dist, dist * (0.5 * (l - r)).sin()));
+        }
+        if left.is_none() && right.is_none() {
+            continue;
+        }
+        residuals.push(EdgeBearings {
+            center: local,
+            camera_yaw: v.camera.yaw,
+            left,
+            right,
+        });
+    }
+    let side0 = median(half_widths.iter().map(|h| h.2).collect())
+        .map_or(0.5, |h| (2.0 * h).clamp(0.2, 3.0));
+    let start = support_fit(&half_widths).unwrap_or([side0, side0, 0.0]);
+    let mut best: Option<(f64, [f64; 3])> = None;
+    // Levenberg–Marquardt on the exact edge bearings from four yaws a quarter of a right angle
+    // apart (the support fit cannot tell a box from its mirror image about the ray), keeping
+    // the lowest error.
+    for turn in 0..4 {
+        if residuals.is_empty() {
+            break;
+        }
+        let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
+        let mut graph = Graph::new();
+        for r in &residuals {
+            graph.add_factor(fac![
+                r.clone(),
+                S(0),
+                BEARING_SIGMA as std,
+                Cauchy::new(2.0)
+            ]);
+        }
+        // A prior on the sides from the support fit keeps the system positive definite when
+        // the views leave a direction unconstrained (all from one side), and the sides from
+        // collapsing: σ 0.2 m on the sides; none to speak of on the yaw (10 rad).
+        graph.add_factor(fac![
+            PriorResidual::new(VectorVar3::new(start[0], start[1], yaw0)),
+            S(0),
+            crate::footprint_fit::prior_noise()
+        ]);
+        let mut values = Values::new();
+        values.insert(S(0), VectorVar3::new(start[0], start[1], yaw0));
+        let mut opt = LevenMarquardt::new(crate::slam::iterations(40), graph);
+        let solved = match opt.optimize(values) {
+            Ok(v) => v,
+            Err(factrs::optimizers::OptError::MaxIterations(v)) => v,
+            Err(_) => continue,
+        };
+        let error = opt.error(&solved);
+        if let Some(s) = solved.get(S(0)) {
+            let x = [s.0[0], s.0[1], s.0[2]];
+            if x.iter().all(|v| v.is_finite()) && best.is_none_or(|(e, _)| error < e) {
+                best = Some((error, x));
+            }
+        }
+    }
+    let best = best.or(Some((0.0, start)));
+    let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
+    let (mut w, mut d) = (
+        w.abs().clamp(MIN_SIDE, MAX_SIDE),
+        d.abs().clamp(MIN_SIDE, MAX_SIDE),
+    );
+    // One yaw per box: [−π/2, π/2) (a box turned by π is the same box).
+    let mut yaw = yaw.rem_euclid(std::f64::consts::PI);
+    if yaw >= std::f64::consts::FRAC_PI_2 {
+        yaw -= std::f64::consts::PI;
+    }
+    if !yaw.is_finite() {
+        (w, d, yaw) = (side0, side0, 0.0);
+    }
+    let height = fit_height(center, [w, d], yaw, &chosen, sensor);
+    Fit {
+        size: [w, d],
+        yaw,
+        height,
+    }
+}
+
+/// The height from the top edge of each box: the ray through it meets the box's top at the
+/// footprint's nearest vertex when the box rises above the camera, its farthest when it is
+/// seen from above. Median over views whose top is inside the image; the centre estimate's
+/// height (half the box) when none is.
+fn fit_height(center: [f64; 2], size: [f64; 2], yaw: f64, views: &[&View], sensor: &Sensor) -> f64 {
+    let k = sensor.intrinsics;
+    let footprint = Pose2 {
+        x: center[0],
+        y: center[1],
+        yaw,
+    };
+    let corners: Vec<[f64; 2]> = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+        .iter()
+        .map(|(sx, sy)| footprint.apply([0.5 * size[0] * sx, 0.5 * size[1] * sy]))
+        .collect();
+    let mut from_top = Vec::new();
+    let mut from_center = Vec::new();
+    for v in views {
+        from_center.push(2.0 * (sensor.mount_height - v.center_optical[1]));
+        let v_min = v.bbox[1];
+        if v_min <= BORDER_PX {
+            continue;
+        }
+        let to_camera = v.camera.inverse();
+        let depths: Vec<f64> = corners
+            .iter()
+            .map(|c| to_camera.apply(*c)[0])
+            .filter(|z| *z > 0.1)
+            .collect();
+        if depths.len() < corners.len() {
+            continue;
+        }
+        let t = (k.cy - v_min) / k.fy;
+        let z = if t > 0.0 {
+            depths.iter().copied().fold(f64::INFINITY, f64::min)
+        } else {
+            depths.iter().copied().fold(0.0, f64::max)
+        };
+        from_top.push(sensor.mount_height + t * z);
+    }
+    median(from_top)
+        .or(median(from_center))
+        .unwrap_or(0.5)
+        .clamp(0.05, 10.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Views of a box's support from `directions` rays at 3 m; `narrow` of them (occluded)
+    /// show 40 % of the width.
+    fn views(size: [f64; 2], yaw: f64, directions: usize, narrow: usize) -> Vec<(f64, f64, f64)> {
+        (0..directions)
+            .map(|k| {
+                let phi = std::f64::consts::TAU * k as f64 / directions as f64;
+                let h = 0.5 * size[0] * (yaw - phi).sin().abs()
+                    + 0.5 * size[1] * (yaw - phi).cos().abs();
+                let seen = if k < narrow { 0.4 * h } else { h };
+                (phi, 3.0, seen)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn support_fit_finds_a_box_seen_from_all_round_despite_occluded_views() {
+        let [w, d, yaw] = support_fit(&views([1.0, 0.4], 0.5, 72, 10)).expect("fits");
+        // The same box either way round.
+        let (w, d, yaw) = if w >= d {
+            (w, d, yaw)
+        } else {
+            (d, w, yaw + std::f64::consts::FRAC_PI_2)
+        };
+        assert!((w - 1.0).abs() < 0.03 && (d - 0.4).abs() < 0.03, "{w} {d}");
+        let turned = (yaw - 0.5).rem_euclid(std::f64::consts::PI);
+        assert!(turned.min(std::f64::consts::PI - turned) < 0.04, "{yaw}");
+    }
+
+    #[test]
+    fn support_fit_needs_three_views() {
+        assert_eq!(support_fit(&views([1.0, 0.4], 0.5, 2, 0)), None);
+    }
+}

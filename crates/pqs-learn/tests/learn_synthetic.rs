@@ -1,0 +1,165 @@
+//! The learner on recordings made by code: the paper's three boxes seen from a drifting robot
+//! circling them (what the camera model of `roc-core` says it would detect).
+
+use nalgebra::{Isometry2, Vector2};
+use pqs_learn::{
+    Frame, LearnError, LearnOptions, LeftOut, MapFileOptions, Pose2, Recording, Sensor, Sighting,
+    compare, learn, to_toml,
+};
+use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
+use roc_core::{Map, THREE_BOXES_TOML};
+
+/// Two laps at 30 Hz around the boxes, 3.5 m from their middle, the camera (facing left)
+/// towards them; odometry overestimates distance by 3 % and drifts 0.01 rad per metre.
+fn recording(map: &Map, laps: f64, with_depth: bool) -> Recording {
+    let (cx, cy, radius) = (1.5, 1.2, 3.5);
+    let frames_per_lap = 900;
+    let n = (laps * frames_per_lap as f64) as usize;
+    let mut odom = Pose2::default();
+    let mut last_true: Option<Pose2> = None;
+    let mut frames = Vec::new();
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / frames_per_lap as f64;
+        let truth = Pose2 {
+            x: cx + radius * a.cos(),
+            y: cy + radius * a.sin(),
+            yaw: a + std::f64::consts::FRAC_PI_2,
+        };
+        if let Some(last) = last_true {
+            let d = last.between(&truth);
+            let dist = d.x.hypot(d.y);
+            odom = odom.compose(&Pose2 {
+                x: d.x * 1.03,
+                y: d.y * 1.03,
+                yaw: d.yaw + 0.01 * dist,
+            });
+        }
+        last_true = Some(truth);
+        let camera = world_from_camera(
+            &Isometry2::new(Vector2::new(truth.x, truth.y), truth.yaw),
+            &map.camera,
+        );
+        let sightings = modal_boxes(map, &camera, &[])
+            .into_iter()
+            .filter(|b| b.visible_fraction > 0.3)
+            .map(|b| Sighting {
+                landmark: map.landmarks()[b.landmark].id.clone(),
+                bbox: [b.u_min, b.v_min, b.u_max, b.v_max],
+                center_optical: with_depth.then_some(b.center_optical),
+                color: None,
+            })
+            .collect::<Vec<_>>();
+        if !sightings.is_empty() {
+            frames.push(Frame {
+                stamp_ns: i as u64 * 33_333_333,
+                odom,
+                sightings,
+            });
+        }
+    }
+    Recording {
+        frames,
+        sensor: Sensor {
+            intrinsics: Intrinsics::from_camera(&map.camera),
+            yaw: map.camera.yaw,
+            mount_height: map.camera.mount_height,
+        },
+        odom_frame: "odom".into(),
+    }
+}
+
+fn three_boxes() -> Map {
+    Map::from_toml(THREE_BOXES_TOML).expect("shipped map")
+}
+
+#[test]
+fn the_solver_undoes_odometry_drift_and_the_fits_find_sizes_and_heights() {
+    let map = three_boxes();
+    let rec = recording(&map, 2.0, true);
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
+    assert_eq!(learned.landmarks.len(), 3, "{:?}", learned.left_out);
+    // Odometry alone has drifted far by the end of two laps; the joint estimate has not.
+    let text = to_toml(&learned, &rec, "synthetic", &MapFileOptions::default()).expect("toml");
+    let learned_map = Map::from_toml(&text).expect("the file loads");
+    let c = compare(&learned_map, &map, 2000, 7).expect("compare");
+    assert!(c.center_rms < 0.05, "centre RMS {}", c.center_rms);
+    assert!(c.size_error_max < 0.1, "{:?}", c.landmarks);
+    assert!(
+        c.landmarks.iter().all(|l| l.height_error < 0.05),
+        "{:?}",
+        c.landmarks
+    );
+    assert!(c.signature_agreement > 0.9, "{}", c.signature_agreement);
+    assert!(c.missing.is_empty() && c.extra.is_empty());
+    let end_true = learned.trajectory.last().expect("keyframes");
+    let end_odom = learned.odometry.last().expect("keyframes");
+    assert!(
+        (end_true.x - end_odom.x).hypot(end_true.y - end_odom.y) > 0.3,
+        "the test's odometry should drift"
+    );
+    assert!(text.contains("Frame: the odometry frame `odom`"), "{text}");
+}
+
+#[test]
+fn a_landmark_seen_from_too_few_keyframes_is_left_out_by_name() {
+    let map = three_boxes();
+    let mut rec = recording(&map, 1.0, true);
+    // "g" only in the first 40 frames.
+    for f in rec.frames.iter_mut().skip(40) {
+        f.sightings.retain(|s| s.landmark != "g");
+    }
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns the other two");
+    let ids: Vec<&str> = learned.landmarks.iter().map(|l| l.id.as_str()).collect();
+    assert!(!ids.contains(&"g"), "{ids:?}");
+    assert!(
+        learned
+            .left_out
+            .iter()
+            .any(|l| matches!(l, LeftOut::TooFewViews { id, .. } if id == "g")),
+        "{:?}",
+        learned.left_out
+    );
+}
+
+#[test]
+fn a_detector_that_wanders_is_not_a_landmark() {
+    let map = three_boxes();
+    let mut rec = recording(&map, 1.0, true);
+    // A "person" detected at a different place every frame.
+    for (k, f) in rec.frames.iter_mut().enumerate() {
+        let t = k as f64 * 0.05;
+        f.sightings.push(Sighting {
+            landmark: "person".into(),
+            bbox: [300.0, 100.0, 340.0, 400.0],
+            center_optical: Some([1.5 * t.sin(), 0.0, 2.0 + 1.5 * (0.7 * t).cos()]),
+            color: None,
+        });
+    }
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
+    assert_eq!(learned.landmarks.len(), 3);
+    assert!(
+        learned
+            .left_out
+            .iter()
+            .any(|l| matches!(l, LeftOut::Moving { id, .. } if id == "person")),
+        "{:?}",
+        learned.left_out
+    );
+}
+
+#[test]
+fn what_a_recording_lacks_is_said() {
+    let map = three_boxes();
+    assert_eq!(
+        learn(&recording(&map, 0.5, false), &LearnOptions::default()),
+        Err(LearnError::NoDepth)
+    );
+    let mut rec = recording(&map, 1.0, true);
+    for f in &mut rec.frames {
+        f.sightings.retain(|s| s.landmark == "r");
+    }
+    assert_eq!(
+        learn(&rec, &LearnOptions::default()),
+        Err(LearnError::TooFewLandmarks { seen: 1, placed: 1 })
+    );
+}

@@ -1,0 +1,77 @@
+//! `pqs.learn_map`: `pqs map learn` from Python.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::Context;
+use pqs_cli::learn_log::{LearnLogOptions, learn_from_log};
+use pqs_learn::{LearnOptions, MapFileOptions};
+use pyo3::prelude::*;
+use roc_core::camera::Intrinsics;
+use roc_core::{Map, QualitativeMap};
+
+use crate::errors::to_py;
+use crate::map::{PyMap, derive_options};
+
+/// Learns a map from a log's odometry and depth detections (`pqs map learn`) and derives its
+/// regions; `relations` and `resolution` as for `Map.load`.
+#[pyfunction]
+#[pyo3(signature = (log, camera_yaw_deg = 90.0, mount_height = 0.45, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned"))]
+#[allow(clippy::too_many_arguments)]
+pub fn learn_map(
+    py: Python<'_>,
+    log: PathBuf,
+    camera_yaw_deg: f64,
+    mount_height: f64,
+    robot_radius: f64,
+    max_range: f64,
+    min_keyframes: usize,
+    relations: &str,
+    resolution: f64,
+    name: &str,
+) -> PyResult<PyMap> {
+    let derive = derive_options(resolution, Some(relations))?;
+    let log_options = LearnLogOptions {
+        detections_topic: None,
+        odometry_topic: None,
+        camera_info_topic: None,
+        camera_yaw: camera_yaw_deg.to_radians(),
+        mount_height,
+        fallback_intrinsics: Intrinsics::from_camera(&roc_core::Camera::default()),
+    };
+    let learn_options = LearnOptions {
+        min_keyframes: min_keyframes.max(1),
+        ..LearnOptions::default()
+    };
+    let file_options = MapFileOptions {
+        name: name.to_owned(),
+        robot_radius,
+        max_range,
+        relations: derive.relations.unwrap_or_default(),
+        ..MapFileOptions::default()
+    };
+    let qmap = py
+        .detach(|| -> anyhow::Result<QualitativeMap> {
+            let (file, _) = pqs_cli::driver::open_log(&log)?;
+            // Named as `pqs map learn` names it in the file's header: by its file name.
+            let source = log.file_name().map_or_else(
+                || log.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            let outcome = learn_from_log(
+                std::io::BufReader::new(file),
+                &source,
+                &log_options,
+                &learn_options,
+                &file_options,
+                |_| {},
+            )
+            .with_context(|| format!("cannot learn a map from {}", log.display()))?;
+            let map = Map::from_toml(&outcome.toml)?;
+            QualitativeMap::derive_with(map, derive).context("cannot derive regions")
+        })
+        .map_err(to_py)?;
+    Ok(PyMap {
+        qmap: Arc::new(qmap),
+    })
+}
