@@ -345,9 +345,9 @@ def test_learn_map_is_the_clis(short_log, tmp_path):
     learned = pqs.learn_map(short_log)
     out = tmp_path / "learned.toml"
     run_cli("map", "learn", short_log, "-o", out)
-    assert learned.source() == out.read_text()
-    assert {l["id"] for l in learned.landmarks()} == {"r", "g", "b"}
-    assert learned.relations() == "observable" and learned.regions()
+    assert learned.source == out.read_text()
+    assert {l["id"] for l in learned.landmarks} == {"r", "g", "b"}
+    assert learned.relations == "observable" and learned.regions
     with pytest.raises(FileNotFoundError):
         pqs.learn_map(tmp_path / "missing.mcap")
     with pytest.raises(OSError) as e:

@@ -55,6 +55,7 @@ pub enum LogError {
     #[error("{0}")]
     Schema(String),
     /// The log does not hold what learning a map needs.
+    #[cfg(feature = "learn")]
     #[error(transparent)]
     Learn(#[from] pqs_learn::LearnError),
 }

@@ -6,7 +6,9 @@
 
 pub mod driver;
 pub mod error;
+#[cfg(feature = "learn")]
 pub mod learn_log;
+#[cfg(feature = "learn")]
 pub mod learn_svg;
 #[cfg(feature = "live")]
 pub mod live;

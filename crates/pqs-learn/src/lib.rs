@@ -17,6 +17,8 @@ mod footprint_fit;
 mod input;
 mod slam;
 mod spec;
+#[cfg(test)]
+mod synthetic_tests;
 
 pub use compare::{Comparison, LandmarkComparison, alignment, compare};
 pub use error::LearnError;

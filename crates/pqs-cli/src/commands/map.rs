@@ -18,7 +18,10 @@ pub fn run(cmd: MapCommand) -> Result<()> {
         MapCommand::Locate(args) => locate(args),
         MapCommand::Render(args) => render(args),
         MapCommand::Random(args) => random(args),
+        #[cfg(feature = "learn")]
         MapCommand::Learn(args) => super::map_learn::run(args),
+        #[cfg(not(feature = "learn"))]
+        MapCommand::Learn(_) => anyhow::bail!("this pqs was built without the learn feature"),
     }
 }
 

@@ -7,6 +7,7 @@ pub mod fit;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod map;
+#[cfg(feature = "learn")]
 pub mod map_learn;
 #[cfg(feature = "live")]
 pub mod play;

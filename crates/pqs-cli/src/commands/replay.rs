@@ -205,27 +205,46 @@ impl Annotation {
     }
 }
 
+/// `map_from_truth` for `--truth-map`: the inverse of the alignment of the true map's landmark
+/// centres onto the replayed map's.
+#[cfg(feature = "learn")]
+fn truth_frame(
+    truth_map: Option<&std::path::Path>,
+    map: Option<&roc_core::Map>,
+) -> Result<Option<[f64; 3]>> {
+    let (path, map) = match (truth_map, map) {
+        (Some(path), Some(map)) => (path, map),
+        (Some(_), None) => bail!("--truth-map needs --map (the map replayed on)"),
+        (None, _) => return Ok(None),
+    };
+    let truth = load_map(path)?;
+    let (theta, [x, y]) = pqs_learn::alignment(map, &truth)
+        .with_context(|| format!("aligning {} with --truth-map", path.display()))?;
+    let inverse = nalgebra::Isometry2::new(nalgebra::Vector2::new(x, y), theta).inverse();
+    Ok(Some([
+        inverse.rotation.angle(),
+        inverse.translation.x,
+        inverse.translation.y,
+    ]))
+}
+
+#[cfg(not(feature = "learn"))]
+fn truth_frame(
+    truth_map: Option<&std::path::Path>,
+    _: Option<&roc_core::Map>,
+) -> Result<Option<[f64; 3]>> {
+    match truth_map {
+        Some(_) => bail!("--truth-map needs a pqs built with the learn feature"),
+        None => Ok(None),
+    }
+}
+
 /// Runs `pqs replay`.
 pub fn run(args: ReplayArgs) -> Result<()> {
     let models = args.models.as_deref().map(load_models).transpose()?;
     let modes = modes_of(&args.filter, models.is_some())?;
     let map = args.map.as_deref().map(load_map).transpose()?;
-    let truth_frame = match (&args.truth_map, &map) {
-        (Some(path), Some(map)) => {
-            let truth = load_map(path)?;
-            // The alignment is truth_from_map; the replay wants map_from_truth.
-            let (theta, [x, y]) = pqs_learn::alignment(map, &truth)
-                .with_context(|| format!("aligning {} with --truth-map", path.display()))?;
-            let inverse = nalgebra::Isometry2::new(nalgebra::Vector2::new(x, y), theta).inverse();
-            Some([
-                inverse.rotation.angle(),
-                inverse.translation.x,
-                inverse.translation.y,
-            ])
-        }
-        (Some(_), None) => anyhow::bail!("--truth-map needs --map (the map replayed on)"),
-        (None, _) => None,
-    };
+    let truth_frame = truth_frame(args.truth_map.as_deref(), map.as_ref())?;
     let (file, size) = open_log(&args.log)?;
     let mut replay = Replay::new(ReplayOptions {
         map,

@@ -1,11 +1,12 @@
-//! The learner on recordings made by code: the paper's three boxes seen from a drifting robot
+//! The learner on recordings made by code (a unit-test module: one test binary per crate links
+//! faster in CI): the paper's three boxes seen from a drifting robot
 //! circling them (what the camera model of `roc-core` says it would detect).
 
-use nalgebra::{Isometry2, Vector2};
-use pqs_learn::{
+use crate::{
     Frame, LearnError, LearnOptions, LeftOut, MapFileOptions, Pose2, Recording, Sensor, Sighting,
     compare, learn, to_toml,
 };
+use nalgebra::{Isometry2, Vector2};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::{Map, THREE_BOXES_TOML};
 
