@@ -15,6 +15,7 @@ __all__ = [
     "Replay",
     "replay",
     "simulate",
+    "learn_map",
     "MapError",
     "LogError",
     "ModelError",
