@@ -36,12 +36,14 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
   --layout docs/foxglove-layout.json
 .venv/bin/python tests/python/decode_rosbags.py "$pylogs/annotated.mcap"
 
-step "live: Cyclone DDS (Python) as the peer of pqs live, in a network namespace of lo only"
+step "live: pqs live end to end and Cyclone DDS (Python) as its peer, in network namespaces of lo only"
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then
+  # Ignored by default (they need root): the build of the cargo test step, run here.
+  PQS_TEST_BIN="$PWD/target/debug/pqs" cargo test --workspace -q --test live -- --ignored
   if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q cyclonedds; then
     tests/live/cyclone.sh target/debug/pqs
   else
-    echo "skipped: no cyclonedds wheel installs here (the Rust live test still ran)"
+    echo "skipped: no cyclonedds wheel installs here (the Rust live tests ran)"
   fi
 else
   echo "skipped: live DDS tests need root (unshare --net)"

@@ -391,9 +391,12 @@ def test_package_layout():
 
 
 def test_readme_example(tmp_path):
-    """The README's Python example runs as written (from the repository root)."""
+    """The README's Python example runs as written (from the repository root) and prints what
+    the README says it prints."""
     text = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    assert blocks, "no python example in README.md"
-    proc = subprocess.run([sys.executable, "-c", blocks[0]], cwd=ROOT, capture_output=True, text=True)
+    blocks = re.findall(r"```python\n(.*?)```\n\nprints\n\n```text\n(.*?)```", text, re.S)
+    assert blocks, "no python example with its output in README.md"
+    code, printed = blocks[0]
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == printed

@@ -75,11 +75,11 @@ fn have_setpriv() -> bool {
         .is_ok_and(|o| o.status.success())
 }
 
-/// The input path of `case` inside `dir`, or `None` when its fixture is absent (skipped).
-fn make_input(case: &Case, dir: &Path) -> Option<PathBuf> {
+/// The input path of `case` inside `dir`.
+fn make_input(case: &Case, dir: &Path) -> PathBuf {
     let bad = root().join("tests/bad");
     if let Some(f) = &case.file {
-        return Some(bad.join(f));
+        return bad.join(f);
     }
     let path = dir.join("input.mcap");
     if let Some(kind) = &case.log {
@@ -89,7 +89,7 @@ fn make_input(case: &Case, dir: &Path) -> Option<PathBuf> {
             bad_logs::damage(good_log(), kind)
         };
         std::fs::write(&path, bytes).expect("write input");
-        return Some(path);
+        return path;
     }
     if let Some(r) = &case.rewrite {
         let edit = ChannelEdit {
@@ -106,27 +106,26 @@ fn make_input(case: &Case, dir: &Path) -> Option<PathBuf> {
             r.map_text.as_deref(),
         );
         std::fs::write(&path, bytes).expect("write input");
-        return Some(path);
+        return path;
     }
     match case.special.as_deref() {
         Some("directory") => {
             let d = dir.join("a-directory.mcap");
             std::fs::create_dir_all(&d).expect("dir");
-            Some(d)
+            d
         }
-        Some("missing") => Some(dir.join("missing.mcap")),
+        Some("missing") => dir.join("missing.mcap"),
         Some("unreadable") if running_as_root() && !have_setpriv() => {
-            eprintln!(
-                "{}: skipped, root reads any file and setpriv is missing",
+            panic!(
+                "{}: root reads any file, and setpriv (util-linux) is missing to drop root",
                 case.name
-            );
-            None
+            )
         }
         Some("unreadable") => {
             use std::os::unix::fs::PermissionsExt;
             std::fs::write(&path, good_log()).expect("write input");
             std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o000)).expect("chmod");
-            Some(path)
+            path
         }
         Some("no-depth") => {
             let o = pqs_tests::pqs(&[
@@ -139,28 +138,23 @@ fn make_input(case: &Case, dir: &Path) -> Option<PathBuf> {
                 path.to_str().expect("utf-8 path"),
             ]);
             assert!(o.status.success(), "{}", stderr(&o));
-            Some(path)
+            path
         }
         Some("chatter-only") => {
             std::fs::write(&path, bad_logs::chatter_only()).expect("write input");
-            Some(path)
+            path
         }
         Some(s) if s.starts_with("fixture:") => {
-            let name = &s["fixture:".len()..];
-            let candidates = [
-                std::env::var_os("PQS_FIXTURES").map(PathBuf::from),
-                Some(root().join("../shared/fixtures")),
-                Some(PathBuf::from("/work/shared/fixtures")),
-            ];
-            let found = candidates
-                .into_iter()
-                .flatten()
-                .map(|d| d.join(name))
-                .find(|p| p.exists());
-            if found.is_none() {
-                eprintln!("{}: skipped, fixture {name} not present", case.name);
-            }
-            found
+            let path = root()
+                .join("tests/fixtures/rosbag2")
+                .join(&s["fixture:".len()..]);
+            assert!(
+                path.is_file(),
+                "{}: no fixture {}",
+                case.name,
+                path.display()
+            );
+            path
         }
         other => panic!("{}: no input kind {other:?}", case.name),
     }
@@ -171,9 +165,7 @@ fn run_case(case: &Case) -> Result<(), String> {
     let dir = temp_dir(&format!("bad-{}", case.name));
     let out = dir.join("out");
     std::fs::create_dir_all(&out).expect("out dir");
-    let Some(input) = make_input(case, &dir) else {
-        return Ok(());
-    };
+    let input = make_input(case, &dir);
     let args: Vec<String> = case
         .args
         .iter()

@@ -1,6 +1,8 @@
 //! `pqs live` end to end, over DDS, each run inside a network namespace of its own that holds
 //! only `lo` (`scripts/netns.sh`), with RustDDS restricted to loopback (`--loopback-only`) and
-//! a random domain id. Needs root for `unshare --net`; without it the tests say so and pass.
+//! a random domain id. They need root for `unshare --net`, so they are ignored by default:
+//! `cargo test --test live -- --ignored` runs them (as `scripts/test.sh` does when it is root)
+//! and fails, saying why, where they cannot run.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -15,10 +17,10 @@ fn cannot_run() -> Option<String> {
         .map(|o| o.status.success())
         .unwrap_or(false);
     if !ok {
-        return Some("`unshare --net` failed (needs root): live DDS tests skipped".into());
+        return Some("`unshare --net` failed (needs root): live DDS tests cannot run".into());
     }
     let ip = Command::new("ip").arg("-V").output().is_ok();
-    (!ip).then(|| "no `ip` command: live DDS tests skipped".into())
+    (!ip).then(|| "no `ip` command: live DDS tests cannot run".into())
 }
 
 /// A domain id of this run (1–200), from the clock and the process id.
@@ -83,10 +85,10 @@ fn node_log(out: &Path) -> String {
 }
 
 #[test]
+#[ignore = "needs root for its network namespace (unshare --net); scripts/test.sh runs it as root"]
 fn live_region_matches_replay_frame_for_frame() {
     if let Some(why) = cannot_run() {
-        eprintln!("{why}");
-        return;
+        panic!("{why}");
     }
     let dir = temp_dir("live-equal");
     let log = simulate(&dir, "10", "7");
@@ -148,10 +150,10 @@ fn live_region_matches_replay_frame_for_frame() {
 }
 
 #[test]
+#[ignore = "needs root for its network namespace (unshare --net); scripts/test.sh runs it as root"]
 fn live_keeps_running_through_restarts_garbage_and_disorder() {
     if let Some(why) = cannot_run() {
-        eprintln!("{why}");
-        return;
+        panic!("{why}");
     }
     let dir = temp_dir("live-robust");
     let log = simulate(&dir, "10", "8");

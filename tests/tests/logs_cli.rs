@@ -292,11 +292,30 @@ fn trajectory_file_drives_the_robot() {
 }
 
 #[test]
-fn demo_prints_the_tables() {
+fn demo_prints_a_summary_in_100_columns_and_the_tables_on_request() {
     let o = pqs(&["demo", "--duration", "20"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.starts_with("PQS demo:"), "{out}");
+    assert!(out.contains("600 frames"), "{out}");
+    assert!(out.contains("Accuracy (%) by landmarks"), "{out}");
+    assert!(!out.contains("Table 2."), "{out}");
+    let widest = out.lines().map(|l| l.chars().count()).max();
+    assert!(
+        widest <= Some(100),
+        "a line of {widest:?} characters:\n{out}"
+    );
+    for mode in ["pp", "pqs", "metric", "best"] {
+        assert!(
+            out.lines()
+                .any(|l| l.split_whitespace().next() == Some(mode)),
+            "no {mode} row:\n{out}"
+        );
+    }
+
+    let o = pqs(&["demo", "--duration", "20", "--tables"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
     assert!(out.contains("600 frames"), "{out}");
     assert!(out.contains("Table 2.") && out.contains("Table 3."));
 }

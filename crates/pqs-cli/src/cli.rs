@@ -2,19 +2,79 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::builder::PossibleValue;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use pqs_filter::Mode;
 use roc_core::{DeriveOptions, RelationModel};
 
-/// The values `--filter` takes (a usage error otherwise, exit code 2).
-const FILTER_NAMES: [&str; 9] = [
-    "pqs", "paper", "soft", "odometry", "recovery", "learned", "metric", "best", "all",
-];
+/// What `--filter` asks for: one mode (compared with PP and paper mode) or every mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FilterChoice {
+    /// This mode.
+    One(Mode),
+    /// Every mode (the learned one only with models).
+    All,
+}
 
-/// The values `pqs live --filter` takes: one mode, not `all`.
-#[cfg(feature = "live")]
-const LIVE_FILTER_NAMES: [&str; 8] = [
-    "pqs", "paper", "soft", "odometry", "recovery", "learned", "metric", "best",
-];
+impl FilterChoice {
+    /// The chosen mode; `None` for all.
+    pub fn mode(self) -> Option<Mode> {
+        match self {
+            FilterChoice::One(m) => Some(m),
+            FilterChoice::All => None,
+        }
+    }
+}
+
+impl ValueEnum for FilterChoice {
+    fn value_variants<'a>() -> &'a [Self] {
+        const CHOICES: [FilterChoice; Mode::ALL.len() + 1] = {
+            let mut c = [FilterChoice::All; Mode::ALL.len() + 1];
+            let mut k = 0;
+            while k < Mode::ALL.len() {
+                c[k] = FilterChoice::One(Mode::ALL[k]);
+                k += 1;
+            }
+            c
+        };
+        &CHOICES
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(match self {
+            FilterChoice::One(mode) => possible_mode(*mode),
+            FilterChoice::All => PossibleValue::new("all"),
+        })
+    }
+}
+
+/// One mode, as `pqs live --filter` takes it (not `all`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModeArg(pub Mode);
+
+impl ValueEnum for ModeArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        const MODES: [ModeArg; Mode::ALL.len()] = {
+            let mut m = [ModeArg(Mode::Paper); Mode::ALL.len()];
+            let mut k = 0;
+            while k < Mode::ALL.len() {
+                m[k] = ModeArg(Mode::ALL[k]);
+                k += 1;
+            }
+            m
+        };
+        &MODES
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(possible_mode(self.0))
+    }
+}
+
+/// A mode's name and aliases as clap shows and parses them.
+fn possible_mode(mode: Mode) -> PossibleValue {
+    PossibleValue::new(mode.name()).aliases(mode.aliases().iter().copied())
+}
 
 /// Localise a robot on a qualitative map of occlusions (Santos et al., JETAI 2016).
 #[derive(Debug, Parser)]
@@ -85,8 +145,8 @@ pub struct LiveArgs {
     pub namespace: String,
     /// Filter mode whose region is published: pqs (= paper), soft, odometry, recovery,
     /// learned (needs --models), metric, best.
-    #[arg(long, default_value = "best", value_parser = LIVE_FILTER_NAMES)]
-    pub filter: String,
+    #[arg(long, default_value = "best")]
+    pub filter: ModeArg,
     /// Models from `pqs fit`, used by the learned and best modes.
     #[arg(long)]
     pub models: Option<PathBuf>,
@@ -313,8 +373,8 @@ pub struct ReplayArgs {
     pub topics: TopicArgs,
     /// Filter mode compared with PP and paper-mode PQS, and published in `-o`:
     /// pqs (= paper), soft, odometry, recovery, learned (needs --models), metric, best, or all.
-    #[arg(long, default_value = "best", value_parser = FILTER_NAMES)]
-    pub filter: String,
+    #[arg(long, default_value = "best")]
+    pub filter: FilterChoice,
     /// Write one CSV row per frame.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -563,6 +623,10 @@ pub struct DemoArgs {
     /// Print the report JSON instead of the tables.
     #[arg(long)]
     pub json: bool,
+    /// Print the paper's Tables 2 and 3 in full (a column per mode, a row per region) and the
+    /// intervals, instead of the summary that fits 100 columns.
+    #[arg(long, conflicts_with = "json")]
+    pub tables: bool,
     /// Driving time of the simulated run, seconds.
     #[arg(long, default_value_t = 60.0)]
     pub duration: f64,

@@ -26,25 +26,17 @@ pub fn error_text(e: &anyhow::Error) -> String {
     msg.join(": ")
 }
 
-/// The modes of a `--filter` value: paper mode first, then the chosen one (or all; the
-/// learned mode only when there are models).
-pub fn modes_of(filter: &str, have_models: bool) -> Result<Vec<Mode>> {
-    if filter == "all" {
-        return Ok(Mode::ALL
+/// The modes to run for a chosen one: paper mode first, then `chosen`; `None` chooses every
+/// mode (the learned one only when there are models).
+pub fn modes_of(chosen: Option<Mode>, have_models: bool) -> Vec<Mode> {
+    match chosen {
+        None => Mode::ALL
             .into_iter()
             .filter(|m| have_models || *m != Mode::Learned)
-            .collect());
+            .collect(),
+        Some(Mode::Paper) => vec![Mode::Paper],
+        Some(mode) => vec![Mode::Paper, mode],
     }
-    let Some(mode) = Mode::from_name(filter) else {
-        bail!(
-            "unknown --filter {filter:?}: use one of pqs, paper, soft, odometry, recovery, learned, metric, best, all"
-        );
-    };
-    let mut modes = vec![Mode::Paper];
-    if mode != Mode::Paper {
-        modes.push(mode);
-    }
-    Ok(modes)
 }
 
 /// A progress bar over `total` bytes on stderr; drawn only on a terminal.

@@ -59,3 +59,44 @@ pub enum LogError {
     #[error(transparent)]
     Learn(#[from] pqs_learn::LearnError),
 }
+
+impl LogError {
+    /// Whether this is damage to a log of the right kind (a truncated or corrupt file, a
+    /// failed read, a message that does not decode): the frames read before it are good and
+    /// worth reporting. A file that is no MCAP, a missing topic, map or models, or a log that
+    /// cannot teach a map is not damage: nothing was read that could be reported.
+    pub fn is_damage(&self) -> bool {
+        match self {
+            LogError::NotMcap { .. }
+            | LogError::MissingTopic { .. }
+            | LogError::NoMap(_)
+            | LogError::Map(_)
+            | LogError::Models(_) => false,
+            #[cfg(feature = "learn")]
+            LogError::Learn(_) => false,
+            LogError::Read { .. }
+            | LogError::Truncated { .. }
+            | LogError::Corrupt { .. }
+            | LogError::Write(_)
+            | LogError::Schema(_) => true,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LogError;
+
+    /// The CLI tabulated the frames before a fault and Python raised them with the error: a
+    /// file that is no MCAP was damage to one and not to the other.
+    #[test]
+    fn not_mcap_is_no_damage_but_truncation_is() {
+        let not_mcap = LogError::NotMcap {
+            reason: "empty".into(),
+        };
+        assert!(!not_mcap.is_damage());
+        assert!(!LogError::NoMap("no map".into()).is_damage());
+        assert!(LogError::Truncated { offset: 10 }.is_damage());
+        assert!(LogError::Schema("bad".into()).is_damage());
+    }
+}

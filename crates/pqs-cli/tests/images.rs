@@ -397,16 +397,29 @@ fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
         }
     }
     let bytes = w.finish().expect("finish").into_inner();
-    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
-    let mut reader = LogReader::new(bytes.as_slice());
-    let mut frames = 0;
-    while let Some(record) = reader.next_record() {
-        if let Some(f) = replay.feed(&record.expect("record")).expect("feed") {
-            frames += 1;
-            assert!(f.observation.landmarks_seen > 0 || f.objects == 0);
+    // Landmarks seen per frame: colour finds the boxes; depth says how far they are, and drops
+    // a box whose depth it cannot read, so colour alone sees at least as many.
+    let seen_per_frame = |log: &[u8]| {
+        let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+        let mut reader = LogReader::new(log);
+        let mut seen = Vec::new();
+        while let Some(record) = reader.next_record() {
+            if let Some(f) = replay.feed(&record.expect("record")).expect("feed") {
+                seen.push(f.observation.landmarks_seen);
+            }
         }
-    }
-    replay.finish().expect("images");
+        replay.finish().expect("images");
+        (seen, replay)
+    };
+    let (with_depth, _) = seen_per_frame(&a);
+    let (colour_only, replay) = seen_per_frame(&bytes);
+    assert!(with_depth.iter().any(|&n| n > 0), "{with_depth:?}");
+    assert_eq!(colour_only.len(), with_depth.len());
+    assert!(
+        colour_only.iter().zip(&with_depth).all(|(c, d)| c >= d),
+        "colour only {colour_only:?}, with depth {with_depth:?}"
+    );
+    let frames = colour_only.len();
     assert_eq!(replay.source(), Some(Source::Images));
     assert_eq!(replay.image_topics(), (Some(COLOR_TOPIC), None));
     assert_eq!(frames, written);

@@ -64,6 +64,43 @@ impl Default for FilterOptions {
     }
 }
 
+/// A name that is no [`Mode`]'s: its error says which names are.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown mode {name:?}: use one of {}", Mode::names_text())]
+pub struct ParseModeError {
+    /// The name given.
+    pub name: String,
+}
+
+impl std::str::FromStr for Mode {
+    type Err = ParseModeError;
+
+    /// A mode from its [`Mode::name`] or one of its [`Mode::aliases`] (case-sensitive).
+    fn from_str(s: &str) -> Result<Mode, ParseModeError> {
+        Mode::ALL
+            .into_iter()
+            .find(|m| m.name() == s || m.aliases().contains(&s))
+            .ok_or_else(|| ParseModeError { name: s.to_owned() })
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Mode {
+    /// Every name and alias, comma-separated, for messages ("pqs, paper, soft, …").
+    pub fn names_text() -> String {
+        Mode::ALL
+            .into_iter()
+            .flat_map(|m| std::iter::once(m.name()).chain(m.aliases().iter().copied()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// Paper mode's σ of the image model (hops) on a map of `relations`.
 ///
 /// The paper: "we assumed a discretised Gaussian model. This is a N × N matrix that shows
@@ -129,17 +166,11 @@ impl Mode {
         }
     }
 
-    /// Parses a name of [`Mode::name`] (`paper` is accepted for `pqs`).
-    pub fn from_name(s: &str) -> Option<Mode> {
-        match s {
-            "paper" | "pqs" => Some(Mode::Paper),
-            "soft" => Some(Mode::Soft),
-            "odometry" => Some(Mode::Odometry),
-            "recovery" => Some(Mode::Recovery),
-            "learned" => Some(Mode::Learned),
-            "metric" => Some(Mode::Metric),
-            "best" => Some(Mode::Best),
-            _ => None,
+    /// Other names a mode answers to on the command line and in Python: `paper` for `pqs`.
+    pub fn aliases(self) -> &'static [&'static str] {
+        match self {
+            Mode::Paper => &["paper"],
+            _ => &[],
         }
     }
 

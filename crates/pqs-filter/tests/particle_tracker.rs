@@ -74,7 +74,10 @@ fn belief_stays_a_distribution_under_any_input() {
         let total: f64 = f.belief().iter().sum();
         assert!(best < q.mapped_regions().len());
         assert!(f.belief().iter().all(|b| b.is_finite() && *b >= 0.0));
-        assert!(total == 0.0 || (total - 1.0).abs() < 1e-9, "total {total}");
+        assert!(
+            (total - 1.0).abs() < 1e-9,
+            "the belief sums to {total}, not 1"
+        );
     }
 }
 

@@ -144,11 +144,9 @@ impl PyFilter {
         models: Option<PathBuf>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyFilter> {
-        let m = Mode::from_name(mode).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "unknown mode {mode:?}: use one of pqs, paper, soft, odometry, recovery, learned, metric, best"
-            ))
-        })?;
+        let m: Mode = mode
+            .parse()
+            .map_err(|e: pqs_filter::ParseModeError| PyValueError::new_err(e.to_string()))?;
         let options = options_with(m, map.qmap.relations(), params)?;
         let models = models
             .as_deref()

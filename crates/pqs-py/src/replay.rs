@@ -6,9 +6,10 @@ use std::sync::Arc;
 use anyhow::Context;
 use indicatif::ProgressBar;
 use numpy::{PyArray1, ToPyArray};
-use pqs_cli::LogError;
 use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_filter::Mode;
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -118,13 +119,19 @@ pub fn replay(
             }
         },
     };
-    let mode = mode.to_owned();
+    // `--filter`'s values: a mode, or every mode.
+    let chosen = match mode {
+        "all" => None,
+        name => Some(name.parse::<Mode>().map_err(|e| {
+            PyValueError::new_err(format!("unknown --filter {name:?}: {e}, or all"))
+        })?),
+    };
     let log_name = path.display().to_string();
     let (replay, cols, fault) = py
         .detach(
             move || -> anyhow::Result<(Replay, Columns, Option<Fault>)> {
                 let models = models.as_deref().map(load_models).transpose()?;
-                let modes = modes_of(&mode, models.is_some())?;
+                let modes = modes_of(chosen, models.is_some());
                 let (file, size) = open_log(&path)?;
                 let mut replay = Replay::new(ReplayOptions {
                     map,
@@ -163,13 +170,7 @@ pub fn replay(
                 bar.finish_and_clear();
                 // As `pqs replay` says it: the log's name, then what went wrong.
                 let fault = fault.map(|e| {
-                    let damaged = !matches!(
-                        e,
-                        LogError::MissingTopic { .. }
-                            | LogError::NoMap(_)
-                            | LogError::Map(_)
-                            | LogError::Models(_)
-                    );
+                    let damaged = e.is_damage();
                     (
                         damaged,
                         anyhow::Error::new(e).context(path.display().to_string()),

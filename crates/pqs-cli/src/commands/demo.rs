@@ -37,7 +37,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         );
         return Ok(());
     }
-    println!(
+    let headline = format!(
         "PQS demo: {} mapped regions on the embedded three-box map; simulated {:.0} s of driving \
          ({:.1} MB log, seed {}): {}",
         qmap.mapped_regions().len(),
@@ -46,7 +46,53 @@ pub fn run(args: DemoArgs) -> Result<()> {
         options.seed,
         summary_text(&summary)
     );
-    println!();
-    print_tables(&report, None);
+    println!("{}\n", wrap(&headline, COLUMNS));
+    if args.tables {
+        print_tables(&report, None);
+    } else {
+        print!("{}", report.summary_text());
+        println!("\n{}", wrap(MODES_AND_TABLES, COLUMNS));
+    }
     Ok(())
+}
+
+/// The width the default output keeps to.
+const COLUMNS: usize = 100;
+
+/// What the summary's rows are, and where the full tables are.
+const MODES_AND_TABLES: &str = "pp is the paper's perceptual procedure alone and pqs its filter \
+    (Algorithm 1); the other modes are this project's (README, \"pqs demo\"). The paper's Tables 2 \
+    and 3 in full, a row per region and a column per mode: pqs demo --tables";
+
+/// `text` broken at spaces into lines of at most `width` characters (a longer word stays whole).
+fn wrap(text: &str, width: usize) -> String {
+    let mut out = String::new();
+    let mut line_len = 0;
+    for word in text.split_whitespace() {
+        let n = word.chars().count();
+        if line_len > 0 && line_len + 1 + n > width {
+            out.push('\n');
+            line_len = 0;
+        } else if line_len > 0 {
+            out.push(' ');
+            line_len += 1;
+        }
+        out.push_str(word);
+        line_len += n;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap;
+
+    #[test]
+    fn wrap_keeps_words_and_width() {
+        let text = "one two three four five six seven eight nine ten eleven twelve";
+        let w = wrap(text, 12);
+        assert!(w.lines().all(|l| l.chars().count() <= 12), "{w}");
+        assert_eq!(w.split_whitespace().collect::<Vec<_>>().join(" "), text);
+        assert_eq!(wrap("a-very-long-word b", 4), "a-very-long-word\nb");
+    }
 }

@@ -5,7 +5,6 @@ use futures::StreamExt;
 use pqs_cli::live::Network;
 use pqs_cli::live::node::{self, LiveOptions};
 use pqs_cli::replay::{Replay, ReplayOptions};
-use pqs_filter::Mode;
 use roc_core::DeriveOptions;
 use ros2_client::ServiceMapping;
 
@@ -45,9 +44,7 @@ pub fn network(dds: &DdsArgs) -> Network {
 /// Runs `pqs live`.
 pub fn run(args: LiveArgs) -> Result<()> {
     init_logging();
-    let Some(mode) = Mode::from_name(&args.filter) else {
-        bail!("unknown --filter {:?}", args.filter);
-    };
+    let mode = args.filter.0;
     if !(args.stats_every.is_finite() && args.stats_every >= 0.0) {
         bail!("--stats-every must be a non-negative number of seconds");
     }

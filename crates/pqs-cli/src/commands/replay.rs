@@ -56,7 +56,7 @@ pub fn replay_all_modes(
     replay_bytes(
         bytes,
         ReplayOptions {
-            modes: modes_of("all", models.is_some())?,
+            modes: modes_of(None, models.is_some()),
             models,
             qmap: Some(qmap),
             ..ReplayOptions::default()
@@ -242,7 +242,7 @@ fn truth_frame(
 /// Runs `pqs replay`.
 pub fn run(args: ReplayArgs) -> Result<()> {
     let models = args.models.as_deref().map(load_models).transpose()?;
-    let modes = modes_of(&args.filter, models.is_some())?;
+    let modes = modes_of(args.filter.mode(), models.is_some());
     let map = args.map.as_deref().map(load_map).transpose()?;
     let truth_frame = truth_frame(args.truth_map.as_deref(), map.as_ref())?;
     let (file, size) = open_log(&args.log)?;
@@ -351,13 +351,9 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             replay.problems().messages()
         ),
         None => Ok(()),
-        Some(
-            e @ (LogError::MissingTopic { .. }
-            | LogError::NotMcap { .. }
-            | LogError::NoMap(_)
-            | LogError::Map(_)
-            | LogError::Models(_)),
-        ) => Err(anyhow::Error::new(e).context(args.log.display().to_string())),
+        Some(e) if !e.is_damage() => {
+            Err(anyhow::Error::new(e).context(args.log.display().to_string()))
+        }
         Some(e) => {
             eprintln!(
                 "{}: read {} frames before the fault (tables above cover them)",

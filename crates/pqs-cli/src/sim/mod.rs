@@ -30,9 +30,10 @@ use sensors::{Odometer, SensorNoise};
 /// Log time of the first message: 2026-01-01T00:00:00Z, so logs do not depend on the clock.
 pub const START_NS: u64 = 1_767_225_600 * 1_000_000_000;
 
-/// Time between runs in one log, s (replay starts a new run after a gap longer than
-/// [`crate::replay::RUN_GAP_S`]).
-pub const RUN_GAP_S: f64 = 30.0;
+/// Silence between the simulated runs of one log, s: longer than the gap after which replay
+/// starts a new run ([`crate::replay::RUN_GAP_S`]), so each run is scored as one.
+pub const RUN_SPACING_S: f64 = 30.0;
+const _: () = assert!(RUN_SPACING_S > crate::replay::RUN_GAP_S);
 
 /// Which route the simulated robot drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -457,7 +458,7 @@ pub fn simulate<W: Write + Seek>(
             writer.write(ch_path, last_time_ns, &segment)?;
             summary.messages += 1;
         }
-        run_start += ((duration + RUN_GAP_S) * 1e9).round() as u64;
+        run_start += ((duration + RUN_SPACING_S) * 1e9).round() as u64;
     }
     progress(1.0);
     summary.regions_visited = visited.iter().filter(|&&v| v).count();

@@ -118,14 +118,8 @@ impl Report {
         let mut rows = vec![header];
         let cells = |pick: &dyn Fn(&MethodReport) -> Option<ScoreInterval>| -> Vec<String> {
             let cis: Vec<Option<ScoreInterval>> = self.methods.iter().map(pick).collect();
-            let range = |i: Option<super::Interval>| {
-                i.map_or_else(
-                    || "-".to_owned(),
-                    |i| format!("{:.1}–{:.1}", 100.0 * i.lo, 100.0 * i.hi),
-                )
-            };
-            let plain = cis.iter().map(|c| range(c.map(|c| c.accuracy)));
-            let n = cis.iter().map(|c| range(c.map(|c| c.accuracy_n)));
+            let plain = cis.iter().map(|c| range_cell(c.map(|c| c.accuracy)));
+            let n = cis.iter().map(|c| range_cell(c.map(|c| c.accuracy_n)));
             plain.chain(n).collect()
         };
         for b in 0..OBJECT_BUCKETS {
@@ -172,10 +166,7 @@ impl Report {
                 pct(m.overall.accuracy_n()),
             ];
             if distances {
-                row.push(
-                    m.median_distance
-                        .map_or("-".to_owned(), |d| format!("{d:.2}")),
-                );
+                row.push(distance_cell(m));
             }
             rows.push(row);
         }
@@ -184,6 +175,44 @@ impl Report {
             self.frames,
             self.frames_evaluated,
             shares.join("  "),
+            align(&rows)
+        )
+    }
+
+    /// One row per method: its accuracy per landmark bucket and over all frames, the 95 %
+    /// interval of the overall accuracy, accuracy-n and the median distance: Tables 2 and 3
+    /// condensed to fit 100 columns whatever the map (the full tables grow with the modes
+    /// and regions).
+    pub fn summary_text(&self) -> String {
+        let distances = self.methods.iter().any(|m| m.median_distance.is_some());
+        let mut header = vec!["Method".to_owned()];
+        header.extend((0..OBJECT_BUCKETS).map(|b| {
+            if b + 1 == OBJECT_BUCKETS {
+                format!("{b}+")
+            } else {
+                b.to_string()
+            }
+        }));
+        header.extend(["All", "95 % interval", "All-n"].map(str::to_owned));
+        if distances {
+            header.push("Median dist(m)".to_owned());
+        }
+        let mut rows = vec![header];
+        for m in &self.methods {
+            let mut row = vec![m.name.clone()];
+            row.extend(m.by_objects.iter().map(|o| pct(o.score.accuracy())));
+            row.push(pct(m.overall.accuracy()));
+            row.push(range_cell(m.overall_ci.map(|c| c.accuracy)));
+            row.push(pct(m.overall.accuracy_n()));
+            if distances {
+                row.push(distance_cell(m));
+            }
+            rows.push(row);
+        }
+        format!(
+            "Accuracy (%) by landmarks in the image, over all {} frames (All-n: a neighbour counts \
+             as right).\n{}",
+            self.frames_evaluated,
             align(&rows)
         )
     }
@@ -202,6 +231,20 @@ impl Report {
         let n = scores.iter().map(|s| pct(s.and_then(|s| s.accuracy_n())));
         plain.chain(n).collect()
     }
+}
+
+/// An interval of fractions as percentages ("12.2–60.3"), or "-".
+fn range_cell(interval: Option<super::Interval>) -> String {
+    interval.map_or_else(
+        || "-".to_owned(),
+        |i| format!("{:.1}–{:.1}", 100.0 * i.lo, 100.0 * i.hi),
+    )
+}
+
+/// A method's median distance from the truth in metres with two decimals, or "-".
+fn distance_cell(m: &MethodReport) -> String {
+    m.median_distance
+        .map_or("-".to_owned(), |d| format!("{d:.2}"))
 }
 
 /// A fraction as a percentage with one decimal, or "-".
@@ -239,6 +282,7 @@ pub(super) fn align(rows: &[Vec<String>]) -> String {
 mod tests {
     use super::super::test_support::sample_report;
     use super::super::{Evaluation, RegionSet};
+    use super::{OBJECT_BUCKETS, pct};
 
     #[test]
     fn table1_aligned() {
@@ -310,6 +354,22 @@ mod tests {
             ["All", "33.3–33.3", "55.6–55.6", "66.7–66.7", "88.9–88.9"]
         );
         assert_eq!(lines[2].split_whitespace().nth(1), Some("0.0–0.0"));
+    }
+
+    #[test]
+    fn summary_rows_fit_100_columns() {
+        let r = sample_report();
+        let t = r.summary_text();
+        assert!(t.lines().all(|l| l.chars().count() <= 100), "{t}");
+        let pqs = t.lines().find(|l| l.starts_with("pqs")).expect("pqs line");
+        let cells: Vec<&str> = pqs.split_whitespace().collect();
+        let m = r.method("pqs").expect("pqs");
+        assert_eq!(cells[OBJECT_BUCKETS + 1], pct(m.overall.accuracy()));
+        assert_eq!(cells[OBJECT_BUCKETS + 3], pct(m.overall.accuracy_n()));
+        assert_eq!(
+            cells.len(),
+            OBJECT_BUCKETS + 4 + usize::from(m.median_distance.is_some())
+        );
     }
 
     #[test]
