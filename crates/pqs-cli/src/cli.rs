@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use pqs_cli::driver::{SimFlags, parse_pair};
 use pqs_filter::Mode;
 use roc_core::{DeriveOptions, RelationModel};
 
@@ -280,41 +281,13 @@ pub struct SimulateArgs {
     /// Output MCAP log.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Random seed: the same seed writes the same bytes.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Number of runs, each starting somewhere new on the loop.
-    #[arg(long, default_value_t = 1)]
-    pub runs: u32,
-    /// Driving time per run, seconds (at 30 Hz, 334 s is about 10,000 frames).
-    #[arg(long, default_value_t = 60.0)]
-    pub duration: f64,
-    /// Follow this trajectory (CSV lines `t,x,y,yaw_deg`) instead of driving loops.
-    #[arg(long, conflicts_with_all = ["runs", "duration"])]
-    pub trajectory: Option<PathBuf>,
-    /// People entering the scene per minute (they occlude landmarks).
-    #[arg(long, default_value_t = 2.0)]
-    pub people_per_minute: f64,
-    /// Range of loop radii about the landmarks' centre, m (one drawn per loop).
-    #[arg(long, value_name = "MIN,MAX", value_parser = parse_point)]
-    pub loop_radius: Option<[f64; 2]>,
-    /// Standard deviation of the random veering off course, degrees.
-    #[arg(long)]
-    pub veer_deg: Option<f64>,
-    /// Chance the detector misses a fully visible landmark.
-    #[arg(long)]
-    pub miss_rate: Option<f64>,
-    /// Landmarks showing less than this share of their width are not detected.
-    #[arg(long)]
-    pub min_visible: Option<f64>,
+    /// The run: seed, duration, route, noise.
+    #[command(flatten)]
+    pub sim: SimFlags,
     /// A detector without depth: detections carry no centre estimate (a zero pose, as
     /// vision_msgs has it), only the box.
     #[arg(long)]
     pub no_depth: bool,
-    /// The route: `tour` (default), a closed route through free space visiting every mapped
-    /// region it can reach, or `loops` about the landmarks (the paper's).
-    #[arg(long, default_value = "tour", value_name = "tour|loops")]
-    pub route: pqs_cli::sim::RouteKind,
     /// Also render RGB-D images (rgb8 + 16UC1 mm depth, sensor_msgs/msg/Image) from the
     /// camera's true pose, next to the detections.
     #[arg(long)]
@@ -593,7 +566,7 @@ pub struct PointsArgs {
     pub map: MapArgs,
     /// A viewpoint `X,Y` in metres (world frame); repeat for more. Negative values are fine:
     /// `--at -2.5,3`.
-    #[arg(long = "at", value_name = "X,Y", required = true, allow_hyphen_values = true, value_parser = parse_point)]
+    #[arg(long = "at", value_name = "X,Y", required = true, allow_hyphen_values = true, value_parser = parse_pair)]
     pub at: Vec<[f64; 2]>,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -685,20 +658,6 @@ fn parse_seeds(s: &str) -> Result<SeedRange, String> {
     Ok(range)
 }
 
-fn parse_point(s: &str) -> Result<[f64; 2], String> {
-    let (x, y) = s
-        .split_once(',')
-        .ok_or_else(|| format!("expected X,Y, got \"{s}\""))?;
-    let num = |t: &str| {
-        t.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("\"{t}\" is not a finite number"))
-    };
-    Ok([num(x)?, num(y)?])
-}
-
 impl SimulateArgs {
     /// The derivation options the flags ask for.
     pub fn derive(&self) -> DeriveOptions {
@@ -733,8 +692,8 @@ mod tests {
 
     #[test]
     fn negative_points_parse() {
-        assert_eq!(parse_point("-2.5,3"), Ok([-2.5, 3.0]));
-        assert!(parse_point("nan,1").is_err());
-        assert!(parse_point("1;2").is_err());
+        assert_eq!(parse_pair("-2.5,3"), Ok([-2.5, 3.0]));
+        assert!(parse_pair("nan,1").is_err());
+        assert!(parse_pair("1;2").is_err());
     }
 }

@@ -201,28 +201,40 @@ pub fn summary_text(s: &SimSummary) -> String {
     )
 }
 
-/// The simulator's settings as `pqs simulate` takes them (flags, before validation).
-#[derive(Debug, Clone, PartialEq)]
+/// The simulator's settings as `pqs simulate` and `pqs.simulate` take them (flags, before
+/// validation: [`sim_options`] checks them and names the flag at fault).
+#[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct SimFlags {
-    /// Random seed.
+    /// Random seed: the same seed writes the same bytes.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Number of runs.
+    /// Number of runs, each starting somewhere new on the loop.
+    #[arg(long, default_value_t = 1)]
     pub runs: u32,
-    /// Driving time per run, s.
+    /// Driving time per run, seconds (at 30 Hz, 334 s is about 10,000 frames).
+    #[arg(long, default_value_t = 60.0)]
     pub duration: f64,
-    /// A trajectory file (CSV lines `t,x,y,yaw_deg`) to follow instead of driving loops.
+    /// Follow this trajectory (CSV lines `t,x,y,yaw_deg`) instead of driving loops.
+    #[arg(long, conflicts_with_all = ["runs", "duration"])]
     pub trajectory: Option<PathBuf>,
-    /// People entering the scene per minute.
+    /// People entering the scene per minute (they occlude landmarks).
+    #[arg(long, default_value_t = 2.0)]
     pub people_per_minute: f64,
-    /// Range of loop radii, m.
+    /// Range of loop radii about the landmarks' centre, m (one drawn per loop).
+    #[arg(long, value_name = "MIN,MAX", value_parser = parse_pair)]
     pub loop_radius: Option<[f64; 2]>,
-    /// σ of veering off course, degrees.
+    /// Standard deviation of the random veering off course, degrees.
+    #[arg(long)]
     pub veer_deg: Option<f64>,
-    /// Chance of missing a fully visible landmark.
+    /// Chance the detector misses a fully visible landmark.
+    #[arg(long)]
     pub miss_rate: Option<f64>,
-    /// Smallest visible share of a landmark that is detected.
+    /// Landmarks showing less than this share of their width are not detected.
+    #[arg(long)]
     pub min_visible: Option<f64>,
-    /// Which route to drive.
+    /// The route: `tour` (default), a closed route through free space visiting every mapped
+    /// region it can reach, or `loops` about the landmarks (the paper's).
+    #[arg(long, default_value = "tour", value_name = "tour|loops")]
     pub route: RouteKind,
 }
 
@@ -241,6 +253,21 @@ impl Default for SimFlags {
             route: RouteKind::default(),
         }
     }
+}
+
+/// Two finite numbers `X,Y` (a point, or a range `MIN,MAX`), as flags take them.
+pub fn parse_pair(s: &str) -> std::result::Result<[f64; 2], String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected X,Y, got \"{s}\""))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("\"{t}\" is not a finite number"))
+    };
+    Ok([num(x)?, num(y)?])
 }
 
 /// The checks of `pqs simulate` made before its map is loaded.

@@ -48,9 +48,18 @@ pub enum LogError {
     /// A map stored in the log or given does not load.
     #[error("the map does not load: {0}")]
     Map(#[from] roc_core::MapError),
-    /// Learned models that are missing or do not fit the map.
-    #[error("{0}")]
-    Models(String),
+    /// The map's regions could not be derived (a resolution too fine, nothing co-observable).
+    #[error("deriving the map's regions failed")]
+    Derive(#[source] roc_core::DeriveError),
+    /// Learned models that do not fit the map.
+    #[error(transparent)]
+    Models(#[from] pqs_filter::ModelError),
+    /// A mode that needs learned models, and none were given.
+    #[error("the {mode} mode needs models: fit them with `pqs fit` and pass --models")]
+    NoModels {
+        /// The mode's name.
+        mode: &'static str,
+    },
     /// A channel's schema layout is not one PQS can decode.
     #[error("{0}")]
     Schema(String),
@@ -71,7 +80,9 @@ impl LogError {
             | LogError::MissingTopic { .. }
             | LogError::NoMap(_)
             | LogError::Map(_)
-            | LogError::Models(_) => false,
+            | LogError::Derive(_)
+            | LogError::Models(_)
+            | LogError::NoModels { .. } => false,
             #[cfg(feature = "learn")]
             LogError::Learn(_) => false,
             LogError::Read { .. }

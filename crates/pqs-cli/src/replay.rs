@@ -248,9 +248,7 @@ impl Tracker {
                 ConfusionModel::from_neighbourhood(options.p_correct, options.confusion_decay);
             let models = models.filter(|_| mode.uses_models());
             if let Some(models) = models {
-                models
-                    .check(qmap)
-                    .map_err(|e| LogError::Models(e.to_string()))?;
+                models.check(qmap)?;
             }
             return Ok(Tracker::Particles(Box::new(ParticleFilter::new(
                 qmap,
@@ -260,13 +258,9 @@ impl Tracker {
             ))));
         }
         let filter = match (models, mode.uses_models()) {
-            (Some(models), true) => Filter::with_models(qmap, options, models)
-                .map_err(|e| LogError::Models(e.to_string()))?,
+            (Some(models), true) => Filter::with_models(qmap, options, models)?,
             (None, true) if mode == Mode::Learned => {
-                return Err(LogError::Models(
-                    "the learned mode needs models: fit them with `pqs fit` and pass --models"
-                        .into(),
-                ));
+                return Err(LogError::NoModels { mode: mode.name() });
             }
             _ => Filter::new(qmap, options),
         };
@@ -547,8 +541,8 @@ impl Replay {
     }
 
     fn start(&mut self, map: Map) -> Result<(), LogError> {
-        let qmap = QualitativeMap::derive_with(map, self.options.derive)
-            .map_err(|e| LogError::NoMap(format!("deriving the map's regions failed: {e}")))?;
+        let qmap =
+            QualitativeMap::derive_with(map, self.options.derive).map_err(LogError::Derive)?;
         self.start_derived(Arc::new(qmap))
     }
 

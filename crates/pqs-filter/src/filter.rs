@@ -64,23 +64,65 @@ impl Default for FilterOptions {
     }
 }
 
-/// A name that is no [`Mode`]'s: its error says which names are.
+/// A name that is no mode's (or evidence or motion model's): the error says which names are.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown mode {name:?}: use one of {}", Mode::names_text())]
-pub struct ParseModeError {
+#[error("unknown {kind} {name:?}: use {expected}")]
+pub struct UnknownName {
+    /// What was named: "mode", "evidence", "motion".
+    pub kind: &'static str,
     /// The name given.
     pub name: String,
+    /// The names there are, comma-separated.
+    pub expected: String,
 }
 
 impl std::str::FromStr for Mode {
-    type Err = ParseModeError;
+    type Err = UnknownName;
 
     /// A mode from its [`Mode::name`] or one of its [`Mode::aliases`] (case-sensitive).
-    fn from_str(s: &str) -> Result<Mode, ParseModeError> {
+    fn from_str(s: &str) -> Result<Mode, UnknownName> {
         Mode::ALL
             .into_iter()
             .find(|m| m.name() == s || m.aliases().contains(&s))
-            .ok_or_else(|| ParseModeError { name: s.to_owned() })
+            .ok_or_else(|| UnknownName {
+                kind: "mode",
+                name: s.to_owned(),
+                expected: Mode::names_text(),
+            })
+    }
+}
+
+impl std::str::FromStr for EvidenceModel {
+    type Err = UnknownName;
+
+    /// `argmax` (the paper's) or `soft`.
+    fn from_str(s: &str) -> Result<EvidenceModel, UnknownName> {
+        match s {
+            "argmax" => Ok(EvidenceModel::Argmax),
+            "soft" => Ok(EvidenceModel::Soft),
+            _ => Err(UnknownName {
+                kind: "evidence",
+                name: s.to_owned(),
+                expected: "argmax or soft".to_owned(),
+            }),
+        }
+    }
+}
+
+impl std::str::FromStr for MotionModel {
+    type Err = UnknownName;
+
+    /// `nominal` (the paper's) or `odometry`.
+    fn from_str(s: &str) -> Result<MotionModel, UnknownName> {
+        match s {
+            "nominal" => Ok(MotionModel::Nominal),
+            "odometry" => Ok(MotionModel::Odometry),
+            _ => Err(UnknownName {
+                kind: "motion",
+                name: s.to_owned(),
+                expected: "nominal or odometry".to_owned(),
+            }),
+        }
     }
 }
 

@@ -28,8 +28,10 @@ pub fn to_py(e: anyhow::Error) -> PyErr {
     for cause in e.chain() {
         if let Some(le) = cause.downcast_ref::<pqs_cli::LogError>() {
             return match le {
-                pqs_cli::LogError::Models(_) => ModelError::new_err(msg),
-                pqs_cli::LogError::Map(_) => MapError::new_err(msg),
+                pqs_cli::LogError::Models(_) | pqs_cli::LogError::NoModels { .. } => {
+                    ModelError::new_err(msg)
+                }
+                pqs_cli::LogError::Map(_) | pqs_cli::LogError::Derive(_) => MapError::new_err(msg),
                 _ => LogError::new_err(msg),
             };
         }

@@ -9,7 +9,7 @@ use pqs_cli::driver::load_models;
 use pqs_cli::replay::Tracker;
 use pqs_filter::perception::Perceiver;
 use pqs_filter::pp::{Evidence, RuleSet};
-use pqs_filter::{EvidenceModel, FilterOptions, Mode, MotionModel, Observation};
+use pqs_filter::{FilterOptions, Mode, Observation, UnknownName};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -47,6 +47,16 @@ fn slot(p: &Predicate) -> (usize, i16) {
     }
 }
 
+/// A Python string parsed as `T` names it; an unknown name raises `ValueError`.
+fn parse<T: std::str::FromStr<Err = UnknownName>>(v: &Bound<'_, PyAny>) -> PyResult<T> {
+    v.extract::<String>()?.parse().map_err(unknown_name)
+}
+
+/// An unknown name as Python's `ValueError`, saying which names there are.
+fn unknown_name(e: UnknownName) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
 fn options_with(
     mode: Mode,
     relations: RelationModel,
@@ -65,28 +75,8 @@ fn options_with(
             "recovery" => o.recovery = v.extract()?,
             "p_correct" => o.p_correct = v.extract()?,
             "confusion_decay" => o.confusion_decay = v.extract()?,
-            "evidence" => {
-                o.evidence = match v.extract::<String>()?.as_str() {
-                    "argmax" => EvidenceModel::Argmax,
-                    "soft" => EvidenceModel::Soft,
-                    other => {
-                        return Err(PyValueError::new_err(format!(
-                            "unknown evidence {other:?}: use argmax or soft"
-                        )));
-                    }
-                }
-            }
-            "motion" => {
-                o.motion = match v.extract::<String>()?.as_str() {
-                    "nominal" => MotionModel::Nominal,
-                    "odometry" => MotionModel::Odometry,
-                    other => {
-                        return Err(PyValueError::new_err(format!(
-                            "unknown motion {other:?}: use nominal or odometry"
-                        )));
-                    }
-                }
-            }
+            "evidence" => o.evidence = parse(&v)?,
+            "motion" => o.motion = parse(&v)?,
             other => {
                 return Err(PyTypeError::new_err(format!(
                     "Filter() got an unexpected parameter {other:?}: use sigma, second_ring, nominal_step, recovery, p_correct, confusion_decay, evidence, motion"
@@ -144,9 +134,7 @@ impl PyFilter {
         models: Option<PathBuf>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyFilter> {
-        let m: Mode = mode
-            .parse()
-            .map_err(|e: pqs_filter::ParseModeError| PyValueError::new_err(e.to_string()))?;
+        let m: Mode = mode.parse().map_err(unknown_name)?;
         let options = options_with(m, map.qmap.relations(), params)?;
         let models = models
             .as_deref()

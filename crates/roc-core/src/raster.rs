@@ -24,6 +24,20 @@ impl Grid {
     pub fn index(&self, i: usize, j: usize) -> usize {
         j * self.nx + i
     }
+    /// The 4-connected neighbours of cell `c` (a linear index) inside the grid: west, east,
+    /// south, north, in that order.
+    #[inline]
+    pub fn neighbours4(&self, c: usize) -> impl Iterator<Item = usize> + use<> {
+        let (i, j, nx) = (c % self.nx, c / self.nx, self.nx);
+        [
+            (i > 0).then(|| c - 1),
+            (i + 1 < nx).then(|| c + 1),
+            (j > 0).then(|| c - nx),
+            (j + 1 < self.ny).then(|| c + nx),
+        ]
+        .into_iter()
+        .flatten()
+    }
     /// Centre of cell `(i, j)`, m.
     #[inline]
     pub fn center(&self, i: usize, j: usize) -> Point2<f64> {
@@ -69,24 +83,11 @@ pub fn components(grid: &Grid, values: &[u32], skip: impl Fn(u32) -> bool) -> (V
         comp[start] = next;
         stack.push(start);
         while let Some(c) = stack.pop() {
-            let (i, j) = (c % grid.nx, c / grid.nx);
-            let mut visit = |n: usize| {
+            for n in grid.neighbours4(c) {
                 if comp[n] == u32::MAX && values[n] == v {
                     comp[n] = next;
                     stack.push(n);
                 }
-            };
-            if i > 0 {
-                visit(c - 1);
-            }
-            if i + 1 < grid.nx {
-                visit(c + 1);
-            }
-            if j > 0 {
-                visit(c - grid.nx);
-            }
-            if j + 1 < grid.ny {
-                visit(c + grid.nx);
             }
         }
         next += 1;

@@ -1,7 +1,7 @@
 //! `pqs simulate MAP -o log.mcap`: record a log of the paper's robot on a map.
 
 use anyhow::Result;
-use pqs_cli::driver::{SimFlags, check_sim_rates, sim_options};
+use pqs_cli::driver::{check_sim_rates, sim_options};
 pub use pqs_cli::driver::{simulate_to, summary_text};
 
 use super::output::AtomicFile;
@@ -11,21 +11,9 @@ use pqs_cli::sim::render::ImageOptions;
 
 /// Runs `pqs simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {
-    let flags = SimFlags {
-        seed: args.seed,
-        runs: args.runs,
-        duration: args.duration,
-        trajectory: args.trajectory.clone(),
-        people_per_minute: args.people_per_minute,
-        loop_radius: args.loop_radius,
-        veer_deg: args.veer_deg,
-        miss_rate: args.miss_rate,
-        min_visible: args.min_visible,
-        route: args.route,
-    };
-    check_sim_rates(&flags)?;
+    check_sim_rates(&args.sim)?;
     let qmap = load_qualitative_map(&args.map, args.derive())?;
-    let mut options = sim_options(&flags)?;
+    let mut options = sim_options(&args.sim)?;
     if args.no_depth {
         options.noise.max_depth = 0.0;
     }
