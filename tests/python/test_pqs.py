@@ -182,6 +182,10 @@ def test_bad_arguments(three_boxes):
         pqs.Filter(three_boxes, "nope")
     with pytest.raises(TypeError, match="unexpected parameter"):
         pqs.Filter(three_boxes, sigmaa=1.0)
+    with pytest.raises(ValueError, match="unknown evidence \"nope\": use argmax or soft"):
+        pqs.Filter(three_boxes, evidence="nope")
+    with pytest.raises(ValueError, match="unknown motion \"fly\": use nominal or odometry"):
+        pqs.Filter(three_boxes, motion="fly")
     with pytest.raises(ValueError, match="unknown --filter"):
         pqs.replay(ROOT / "README.md", mode="nope")
 

@@ -1,6 +1,6 @@
 //! What one frame says about the pairs of landmarks: the observed relations.
 
-use roc_core::{Depth, Occlusion, PairRelation, Side};
+use roc_core::{Depth, Occlusion, PairRelation, Predicate, SLOTS_PER_PAIR, Side};
 
 /// The relations observed for one ordered pair `(x, y)` of map order; each part is `None`
 /// when the frame cannot tell it (no depth, an occluded bearing).
@@ -54,6 +54,26 @@ pub struct Observation {
 }
 
 impl Observation {
+    /// The observation in the flat relation arrays of [`Predicate::slot_code`]
+    /// ([`SLOTS_PER_PAIR`] slots per pair), -2 in every slot the frame cannot tell.
+    pub fn slot_codes(&self) -> Vec<i16> {
+        let mut codes = vec![-2i16; SLOTS_PER_PAIR * self.pairs.len()];
+        for (pair, seen) in self.pairs.iter().enumerate() {
+            let Some(seen) = seen else { continue };
+            let predicates = [
+                seen.occlusion
+                    .map(|relation| Predicate::Occlusion { pair, relation }),
+                seen.side.map(|side| Predicate::Side { pair, side }),
+                seen.depth.map(|depth| Predicate::Depth { pair, depth }),
+            ];
+            for p in predicates.into_iter().flatten() {
+                let (slot, code) = p.slot_code();
+                codes[slot] = code;
+            }
+        }
+        codes
+    }
+
     /// True when at least one pair was observed.
     pub fn has_pairs(&self) -> bool {
         self.pairs.iter().any(Option::is_some)
@@ -78,5 +98,35 @@ impl Observation {
             seen_mask: 0,
             views: Vec::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use roc_core::{PairRelation, rule_of};
+
+    use super::Observation;
+
+    /// Python compares `perceive`'s array with `rule_codes`' rows slot by slot: a frame that
+    /// shows a region's relations must code them as the region's rule does.
+    #[test]
+    fn slot_codes_match_the_rule_codes_and_mark_unseen_pairs() {
+        let mut checked = 0;
+        for code in 0..126u8 {
+            let Some(r) = PairRelation::from_code(code) else {
+                continue;
+            };
+            let mut o = Observation::from_signature(&[r, r], 2);
+            o.pairs[1] = None;
+            let codes = o.slot_codes();
+            assert_eq!(codes.len(), 6);
+            assert_eq!(codes[3..], [-2, -2, -2]);
+            for p in rule_of(&[r]) {
+                let (slot, c) = p.slot_code();
+                assert_eq!(codes[slot], c, "{r:?}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 40, "{checked} relations");
     }
 }

@@ -14,7 +14,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use roc_core::camera::Intrinsics;
-use roc_core::{Predicate, QualitativeMap, RelationModel};
+use roc_core::{Predicate, QualitativeMap, RelationModel, SLOTS_PER_PAIR};
 
 use crate::convert;
 use crate::errors::to_py;
@@ -35,16 +35,6 @@ pub struct PyFilter {
     pp: Option<Evidence>,
     /// The mapped regions' ids as Python strings, made once (`update` returns one per call).
     ids: Vec<Py<PyString>>,
-}
-
-/// Code of a relation part in the arrays of `rule_codes` and `perceive`: slot `3·pair` is the
-/// occlusion relation, `3·pair + 1` Left/Right, `3·pair + 2` Closer/Further.
-fn slot(p: &Predicate) -> (usize, i16) {
-    match *p {
-        Predicate::Occlusion { pair, relation } => (3 * pair, i16::from(relation.code())),
-        Predicate::Side { pair, side } => (3 * pair + 1, side as i16),
-        Predicate::Depth { pair, depth } => (3 * pair + 2, depth as i16),
-    }
 }
 
 /// A Python string parsed as `T` names it; an unknown name raises `ValueError`.
@@ -280,11 +270,11 @@ impl PyFilter {
     /// occlusion relation, 3p+1 its Left/Right, 3p+2 its Closer/Further; -1 where the rule
     /// states nothing.
     fn rule_codes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<i16>> {
-        let slots = 3 * self.qmap.map().pairs().len();
+        let slots = SLOTS_PER_PAIR * self.qmap.map().pairs().len();
         let mut a = Array2::from_elem((self.rules.len(), slots), -1i16);
         for (i, rule) in self.rules.iter().enumerate() {
             for p in rule {
-                let (s, c) = slot(p);
+                let (s, c) = p.slot_code();
                 a[[i, s]] = c;
             }
         }
@@ -301,20 +291,7 @@ impl PyFilter {
         detections: &Bound<'_, PyAny>,
         camera: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<i16>>> {
-        let observation = self.observation(detections, camera)?;
-        let mut codes = vec![-2i16; 3 * observation.pairs.len()];
-        for (p, seen) in observation.pairs.iter().enumerate() {
-            let Some(seen) = seen else { continue };
-            if let Some(o) = seen.occlusion {
-                codes[3 * p] = i16::from(o.code());
-            }
-            if let Some(s) = seen.side {
-                codes[3 * p + 1] = s as i16;
-            }
-            if let Some(d) = seen.depth {
-                codes[3 * p + 2] = d as i16;
-            }
-        }
+        let codes = self.observation(detections, camera)?.slot_codes();
         Ok(PyArray1::from_vec(py, codes))
     }
 

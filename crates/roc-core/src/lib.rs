@@ -87,7 +87,7 @@ pub use map::{Bounds, Camera, Landmark, Map, Tolerances};
 pub use observable::{ObservableView, co_observable, observe_observable};
 pub use qmap::{Coverage, DeriveOptions, Location, Neighbour, QualitativeMap, Region};
 pub use relation::{
-    Depth, Member, Occlusion, PairRelation, Predicate, Rcc8, RocName, Side, rule_of,
+    Depth, Member, Occlusion, PairRelation, Predicate, Rcc8, RocName, SLOTS_PER_PAIR, Side, rule_of,
 };
 pub use rule::{PairRule, predicates_of};
 pub use spec::RelationModel;

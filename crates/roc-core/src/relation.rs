@@ -362,6 +362,10 @@ pub enum Predicate {
     },
 }
 
+/// Slots per pair in the flat relation arrays of [`Predicate::slot_code`]: occlusion, side,
+/// depth.
+pub const SLOTS_PER_PAIR: usize = 3;
+
 impl Predicate {
     /// The pair the predicate is about.
     pub fn pair(&self) -> usize {
@@ -369,6 +373,18 @@ impl Predicate {
             Predicate::Occlusion { pair, .. }
             | Predicate::Side { pair, .. }
             | Predicate::Depth { pair, .. } => pair,
+        }
+    }
+
+    /// The predicate in flat relation arrays of [`SLOTS_PER_PAIR`] slots per pair: `(slot,
+    /// code)`. Slot `3·pair` holds the occlusion relation ([`Occlusion::code`], `0..14`),
+    /// `3·pair + 1` the side (Left 0, Right 1, NonLeftRight 2), `3·pair + 2` the depth
+    /// (Closer 0, Further 1, NonCloserFurther 2).
+    pub fn slot_code(&self) -> (usize, i16) {
+        match *self {
+            Predicate::Occlusion { pair, relation } => (3 * pair, i16::from(relation.code())),
+            Predicate::Side { pair, side } => (3 * pair + 1, side as i16),
+            Predicate::Depth { pair, depth } => (3 * pair + 2, depth as i16),
         }
     }
 

@@ -349,6 +349,11 @@ pub fn play<R: std::io::Read>(
         if !wait_until(timeout, || junk.matched() > 0) {
             warn!("the malformed messages have no subscriber");
         }
+        // This writer matches at once (its participant already knows the node's reader), but
+        // the node learns of the writer only from the next discovery message, and a DDS
+        // reader drops data from writers it has not discovered: give discovery a moment.
+        // (In CI the node once logged 0 malformed messages of 3 written and acknowledged.)
+        std::thread::sleep(Duration::from_millis(500));
         for i in 0..options.malformed {
             junk.write(i as u8)?;
         }
