@@ -18,6 +18,7 @@ use pqs_cli::replay::{Replay, ReplayOptions};
 use pqs_cli::ros::decode;
 use pqs_cli::ros::msgs::Detection2DArray;
 use pqs_cli::sim::{SimOptions, simulate};
+use pqs_engine::LocalizerOptions;
 use pqs_filter::Mode;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
@@ -84,7 +85,10 @@ fn bench_replay(c: &mut Criterion) {
                 || {
                     Replay::new(ReplayOptions {
                         qmap: Some(qmap.clone()),
-                        modes: modes.clone(),
+                        localizer: LocalizerOptions {
+                            modes: modes.clone(),
+                            ..LocalizerOptions::default()
+                        },
                         ..ReplayOptions::default()
                     })
                     .expect("replay")

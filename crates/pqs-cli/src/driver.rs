@@ -17,7 +17,8 @@ use crate::LogError;
 use crate::log::{LogReader, LogRecord, LogWriter};
 use crate::replay::{Frame, Replay};
 use crate::sim::motion::Trajectory;
-use crate::sim::{RouteKind, SimOptions, SimSummary, simulate};
+use crate::sim::sink::SimSink;
+use crate::sim::{RouteKind, SimOptions, SimSummary, simulate, simulate_into};
 
 /// An error as one line: the chain of causes, outermost first (what `pqs` prints after
 /// `error: `).
@@ -178,6 +179,20 @@ pub fn simulate_with<W: Write + Seek>(
     })?;
     bar.finish_and_clear();
     Ok(result)
+}
+
+/// Simulates into `sink` (a log, a localiser or both), with a progress bar.
+pub fn simulate_into_sink(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+    sink: &mut impl SimSink,
+) -> Result<SimSummary> {
+    let bar = frame_progress();
+    let summary = simulate_into(qmap, options, sink, |share| {
+        bar.set_position((share * 1000.0) as u64)
+    })?;
+    bar.finish_and_clear();
+    Ok(summary)
 }
 
 /// The summary line of a simulation.

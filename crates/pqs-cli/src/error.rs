@@ -51,15 +51,10 @@ pub enum LogError {
     /// The map's regions could not be derived (a resolution too fine, nothing co-observable).
     #[error("deriving the map's regions failed")]
     Derive(#[source] roc_core::DeriveError),
-    /// Learned models that do not fit the map.
+    /// The localiser could not be set up (models that do not fit the map, or none for a mode
+    /// that needs them).
     #[error(transparent)]
-    Models(#[from] pqs_filter::ModelError),
-    /// A mode that needs learned models, and none were given.
-    #[error("the {mode} mode needs models: fit them with `pqs fit` and pass --models")]
-    NoModels {
-        /// The mode's name.
-        mode: &'static str,
-    },
+    Engine(#[from] pqs_engine::EngineError),
     /// A channel's schema layout is not one PQS can decode.
     #[error("{0}")]
     Schema(String),
@@ -81,8 +76,7 @@ impl LogError {
             | LogError::NoMap(_)
             | LogError::Map(_)
             | LogError::Derive(_)
-            | LogError::Models(_)
-            | LogError::NoModels { .. } => false,
+            | LogError::Engine(_) => false,
             #[cfg(feature = "learn")]
             LogError::Learn(_) => false,
             LogError::Read { .. }

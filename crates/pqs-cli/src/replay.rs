@@ -8,17 +8,13 @@
 //! asked with [`TopicChoice::from_images`]) colour and registered depth images, segmented by
 //! [`pqs_vision::Segmenter`] into the same detections.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 
-use pqs_filter::evaluation::{Evaluation, RegionSet, Report};
-use pqs_filter::models::ConfusionModel;
-use pqs_filter::perception::{Perceiver, PerceptionWarnings};
-use pqs_filter::pp::Evidence;
-use pqs_filter::{
-    Detection, Filter, FilterOptions, FitOptions, LearnedModels, Mode, ModelFitter, Observation,
-    ParticleFilter, ParticleOptions, PixelBox,
-};
+use pqs_engine::{Localizer, LocalizerOptions};
+use pqs_filter::evaluation::Report;
+use pqs_filter::perception::PerceptionWarnings;
+use pqs_filter::{Detection, FitOptions, LearnedModels, Mode, PixelBox};
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
 
@@ -30,23 +26,13 @@ use crate::ros::msgs::{
 };
 use crate::ros::schema::{self, DetectionLayout};
 use crate::ros::{CdrError, decode, decode_borrowed};
-use pqs_vision::{
-    ColorEncoding, ColorImage, DepthEncoding, DepthImage, SegmentOptions, Segmenter, VisionError,
-};
+use pqs_vision::{ColorEncoding, ColorImage, DepthEncoding, DepthImage, VisionError};
 
-/// A gap in the detections longer than this starts a new run: the filters restart from the
-/// uniform prior (logs of several runs, or a recording paused and resumed), s.
-pub const RUN_GAP_S: f64 = 5.0;
+pub use pqs_engine::{Frame, PP_VIEW, RUN_GAP_S};
 
-/// The report's name for PP over view rules: each region's rule restricted to the pairs its
-/// camera saw in the training log ([`pqs_filter::pp::view_rules`]).
-pub const PP_VIEW: &str = "pp-view";
-
-/// Ground-truth ids of negligible regions: `N17`, or `negligible` for a sliver thinner than a
-/// cell.
-fn is_negligible_id(id: &str) -> bool {
-    id == "negligible" || (id.starts_with('N') && id[1..].bytes().all(|b| b.is_ascii_digit()))
-}
+/// Inputs kept before the map is known (a log whose map attachment comes after its first
+/// messages), at most this many: only the last ones change what the first frames see.
+const EARLY_INPUTS: usize = 1024;
 
 /// Which topics to use; `None` chooses by type (ground truth by its topic name).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -121,55 +107,8 @@ impl Problems {
     }
 }
 
-/// What one detection frame gave.
-#[derive(Debug, Clone)]
-pub struct Frame {
-    /// 0-based frame index.
-    pub index: u64,
-    /// Log time, ns.
-    pub time_ns: u64,
-    /// Run number (0-based; a new run after a gap of [`RUN_GAP_S`]).
-    pub run: u32,
-    /// The ground truth as published (`R3`, `N17`, …), empty when unknown.
-    pub truth_id: String,
-    /// The true mapped region scored against: the published one, or in a negligible region the
-    /// last mapped region of the run.
-    pub truth: Option<usize>,
-    /// True when the robot is in `truth` itself, not in a negligible region beside it.
-    pub truth_exact: bool,
-    /// The true position `(x, y)` in the map frame, m, when the log has the true pose.
-    pub truth_position: Option<[f64; 2]>,
-    /// True when this frame starts a new run.
-    pub new_run: bool,
-    /// Odometry since the previous frame: distance (m) and heading change (rad).
-    pub motion: Option<(f64, f64)>,
-    /// Distinct landmarks detected.
-    pub objects: u8,
-
-    /// PP's answer.
-    pub pp: Option<usize>,
-    /// PP's answer over the view rules of the models (`pp-view`), when they have them.
-    pub pp_view: Option<usize>,
-    /// Each filter's most probable region, in [`Replay::modes`] order.
-    pub outputs: Vec<usize>,
-    /// The observation perception made.
-    pub observation: Observation,
-}
-
-impl Frame {
-    /// Ids of the landmarks detected, in map order.
-    pub fn landmarks<'m>(&self, map: &'m Map) -> impl Iterator<Item = &'m str> + 'm {
-        let mask = self.observation.seen_mask;
-        map.landmarks()
-            .iter()
-            .enumerate()
-            .filter(move |(i, _)| *i < 64 && mask & (1 << i) != 0)
-            .map(|(_, l)| l.id.as_str())
-    }
-}
-
 /// Options of a replay.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct ReplayOptions {
     /// The map to use instead of the one stored in the log.
     pub map: Option<Map>,
@@ -178,45 +117,35 @@ pub struct ReplayOptions {
     pub qmap: Option<Arc<QualitativeMap>>,
     /// Topic choices.
     pub topics: TopicChoice,
-    /// Filter modes run side by side (PP always runs); the last is the one published.
-    pub modes: Vec<Mode>,
     /// Region derivation.
     pub derive: DeriveOptions,
-    /// Models learned from a labelled log, for the modes that use them.
-    pub models: Option<LearnedModels>,
-    /// Count frames for fitting models ([`Replay::fitted_models`]).
-    pub fit: bool,
-    /// Score against the true pose (`/pqs/ground_truth/pose`) mapped into the map's frame by
-    /// `map_from_truth` = (yaw rad, x m, y m), not against the logged region ids, which name
-    /// regions of the map the log was recorded on: for replaying on another map of the same
-    /// place (a learned one). Frames without a true pose are not scored.
-    pub truth_frame: Option<[f64; 3]>,
+    /// What the localiser runs and records; its `truth_frame` scores against the true pose
+    /// (`/pqs/ground_truth/pose`).
+    pub localizer: LocalizerOptions,
 }
 
-impl Default for ReplayOptions {
-    fn default() -> Self {
-        ReplayOptions {
-            map: None,
-            qmap: None,
-            topics: TopicChoice::default(),
-            modes: vec![Mode::Paper, Mode::Best],
-            derive: DeriveOptions::default(),
-            models: None,
-            fit: false,
-            truth_frame: None,
-        }
-    }
-}
-
+/// The inputs a replay takes one channel each of.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Role {
-    Detections(DetectionLayout),
+enum Slot {
+    Detections,
     Odometry,
     CameraInfo,
     GroundTruth,
     GroundTruthPose,
     ColorImage,
     DepthImage,
+}
+
+impl Slot {
+    /// How many slots there are (the last is the highest).
+    const COUNT: usize = Slot::DepthImage as usize + 1;
+}
+
+/// What a channel's messages are to the replay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Role {
+    /// The input of its slot.
+    Input(Slot),
     /// A wanted topic whose messages cannot be used: each is counted.
     BadSchema,
     /// A wanted topic not in CDR: each message is counted.
@@ -224,162 +153,37 @@ enum Role {
     Other,
 }
 
-/// One mode's estimator: a Bayes filter over regions, or particles on the map.
+/// An input that came before the map, handed to the localiser once it is made.
 #[derive(Debug, Clone)]
-pub enum Tracker {
-    /// A Bayes filter over the mapped regions.
-    Regions(Box<Filter>),
-    /// The metric particle tracker.
-    Particles(Box<ParticleFilter>),
+enum EarlyInput {
+    CameraInfo(Intrinsics),
+    Odometry {
+        time_ns: u64,
+        x: f64,
+        y: f64,
+        yaw: f64,
+    },
+    GroundTruthRegion(String),
 }
 
-impl Tracker {
-    /// The estimator of mode `mode` on `qmap` with filter options `options` (the mode's own
-    /// in a replay); `models` are used by the modes that use them, and the learned mode needs
-    /// them.
-    pub fn for_mode(
-        qmap: &QualitativeMap,
-        mode: Mode,
-        options: FilterOptions,
-        models: Option<&LearnedModels>,
-    ) -> Result<Tracker, LogError> {
-        if mode.is_metric() {
-            let confusion =
-                ConfusionModel::from_neighbourhood(options.p_correct, options.confusion_decay);
-            let models = models.filter(|_| mode.uses_models());
-            if let Some(models) = models {
-                models.check(qmap)?;
-            }
-            return Ok(Tracker::Particles(Box::new(ParticleFilter::new(
-                qmap,
-                ParticleOptions::default(),
-                confusion,
-                models,
-            ))));
-        }
-        let filter = match (models, mode.uses_models()) {
-            (Some(models), true) => Filter::with_models(qmap, options, models)?,
-            (None, true) if mode == Mode::Learned => {
-                return Err(LogError::NoModels { mode: mode.name() });
-            }
-            _ => Filter::new(qmap, options),
-        };
-        Ok(Tracker::Regions(Box::new(filter)))
-    }
-
-    /// Back to the prior.
-    pub fn reset(&mut self) {
-        match self {
-            Tracker::Regions(f) => f.reset(),
-            Tracker::Particles(p) => p.reset(),
-        }
-    }
-
-    /// The belief over the mapped regions.
-    pub fn belief(&self) -> &[f64] {
-        match self {
-            Tracker::Regions(f) => f.belief(),
-            Tracker::Particles(p) => p.belief(),
-        }
-    }
-
-    /// The most probable region.
-    pub fn best(&self) -> usize {
-        match self {
-            Tracker::Regions(f) => f.best(),
-            Tracker::Particles(p) => p.best(),
-        }
-    }
-
-    /// Prediction with the odometry `(distance, turn)` since the last frame.
-    pub fn predict(&mut self, motion: Option<(f64, f64)>) {
-        match self {
-            Tracker::Regions(f) => f.predict(motion.map(|(d, _)| d)),
-            Tracker::Particles(p) => p.predict(motion),
-        }
-    }
-
-    /// The measurement update with a frame's observation and PP's evidence for it; the most
-    /// probable region after it.
-    pub fn update(&mut self, observation: &Observation, evidence: &Option<Evidence>) -> usize {
-        match self {
-            Tracker::Regions(f) => f.update_with_evidence(observation, evidence.as_ref()).best,
-            Tracker::Particles(p) => p.update(observation),
-        }
-    }
-
-    /// Prediction with the odometry `(distance, turn)` since the last frame, then the update.
-    pub fn step(
-        &mut self,
-        predict: bool,
-        motion: Option<(f64, f64)>,
-        observation: &Observation,
-        evidence: &Option<Evidence>,
-    ) -> usize {
-        match self {
-            // One fused pass on small maps (the same result as the two calls, up to rounding).
-            Tracker::Regions(f) if predict => {
-                f.step(motion.map(|(d, _)| d), observation, evidence.as_ref())
-                    .best
-            }
-            _ => {
-                if predict {
-                    self.predict(motion);
-                }
-                self.update(observation, evidence)
-            }
-        }
-    }
-}
-
-/// The filters and perception, once the map is known.
-struct Engine {
-    qmap: Arc<QualitativeMap>,
-    perceiver: Perceiver,
-    /// The rules PP scores (shared by every mode), compiled.
-    rules: pqs_filter::pp::RuleSet,
-    /// PP over view rules (`pp-view`), when the models say which pairs each region sees.
-    view_rules: Option<pqs_filter::pp::RuleSet>,
-    filters: Vec<Tracker>,
-    evaluation: Evaluation,
-    region_ids: BTreeMap<String, usize>,
-    fitter: Option<ModelFitter>,
-}
-
-/// Replays one log.
+/// Replays one log: routes its records to a [`Localizer`].
 pub struct Replay {
     options: ReplayOptions,
     roles: BTreeMap<u16, Role>,
-    /// Chosen channel per slot: detections, odometry, camera info, ground truth, true pose,
-    /// colour image, depth image.
-    chosen: [Option<u16>; 7],
-    engine: Option<Engine>,
+    /// The channel chosen for each [`Slot`].
+    chosen: [Option<u16>; Slot::COUNT],
+    /// How the chosen detection channel lays its messages out.
+    detection_layout: DetectionLayout,
+    localizer: Option<Localizer>,
+    /// Inputs before the map is known.
+    early: VecDeque<EarlyInput>,
     problems: Problems,
-    frames: u64,
-    run: u32,
-    last_frame_ns: Option<u64>,
-    truth_id: String,
-    truth: Option<usize>,
-    /// The last ground-truth pose message, for frames whose true region is negligible.
+    /// The last ground-truth pose message, decoded once, by the next frame.
     truth_pose_bytes: Vec<u8>,
-    /// Odometry: distance travelled up to the last message, m.
-    odom_total: f64,
-    /// The last odometry message: time, x, y.
-    odom_last_pose: Option<(u64, f64, f64)>,
-    /// Speed between the last two odometry messages, m/s.
-    odom_speed: f64,
-    /// Heading change up to the last message, rad; the last heading; the turn rate, rad/s.
-    odom_turn_total: f64,
-    odom_last_yaw: Option<f64>,
-    odom_turn_rate: f64,
-    odom_at_last_frame: (f64, f64),
-    intrinsics: Option<Intrinsics>,
     seen_topics: Vec<(String, String)>,
     detections: Vec<Detection>,
     source: Option<Source>,
     images: ImagePath,
-    /// Set by [`Replay::reset`]: the next frame starts a new run.
-    reset_pending: bool,
 }
 
 /// A colour or depth image waiting for its partner: stamp, size, step, encoding, bytes.
@@ -421,11 +225,9 @@ impl<E> Pending<E> {
     }
 }
 
-/// The image path's state: the segmenter (once the map is known), the image waiting for its
-/// partner, the topics used.
+/// The image path's state: the image waiting for its partner, the topics used.
 #[derive(Default)]
 struct ImagePath {
-    segmenter: Option<Segmenter>,
     color: Pending<ColorEncoding>,
     depth: Pending<DepthEncoding>,
     color_topic: Option<String>,
@@ -443,31 +245,19 @@ impl Replay {
         let mut replay = Replay {
             options,
             roles: BTreeMap::new(),
-            chosen: [None; 7],
-            engine: None,
+            chosen: [None; Slot::COUNT],
+            detection_layout: DetectionLayout::V4,
+            localizer: None,
+            early: VecDeque::new(),
             problems: Problems::default(),
-            frames: 0,
-            run: 0,
-            last_frame_ns: None,
-            truth_id: String::new(),
-            truth: None,
             truth_pose_bytes: Vec::new(),
-            odom_total: 0.0,
-            odom_last_pose: None,
-            odom_speed: 0.0,
-            odom_turn_total: 0.0,
-            odom_last_yaw: None,
-            odom_turn_rate: 0.0,
-            odom_at_last_frame: (0.0, 0.0),
-            intrinsics: None,
             seen_topics: Vec::new(),
             detections: Vec::new(),
             source: None,
             images: ImagePath::default(),
-            reset_pending: false,
         };
-        if replay.options.modes.is_empty() {
-            replay.options.modes.push(Mode::Paper);
+        if replay.options.localizer.modes.is_empty() {
+            replay.options.localizer.modes.push(Mode::Paper);
         }
         if let Some(qmap) = replay.options.qmap.take() {
             replay.start_derived(qmap)?;
@@ -477,67 +267,58 @@ impl Replay {
         Ok(replay)
     }
 
-    /// Back to the uniform belief now (a live node's reset): every filter restarts from its
-    /// prior, perception and odometry forget, and the next frame starts a new run (no
-    /// prediction), as the first frame of a log does.
+    /// The localiser, once the map is known.
+    pub fn localizer(&self) -> Option<&Localizer> {
+        self.localizer.as_ref()
+    }
+
+    /// Back to the uniform belief now ([`Localizer::reset`]).
     pub fn reset(&mut self) {
-        if let Some(e) = &mut self.engine {
-            for f in &mut e.filters {
-                f.reset();
-            }
-            e.perceiver.clear_memory();
+        if let Some(l) = &mut self.localizer {
+            l.reset();
         }
-        self.odom_total = 0.0;
-        self.odom_last_pose = None;
-        self.odom_speed = 0.0;
-        self.odom_turn_total = 0.0;
-        self.odom_last_yaw = None;
-        self.odom_turn_rate = 0.0;
-        self.odom_at_last_frame = (0.0, 0.0);
-        self.reset_pending = true;
+        self.early
+            .retain(|e| !matches!(e, EarlyInput::Odometry { .. }));
     }
 
     /// The filter modes, in output order.
     pub fn modes(&self) -> &[Mode] {
-        &self.options.modes
+        &self.options.localizer.modes
     }
 
     /// The qualitative map, once known.
     pub fn qmap(&self) -> Option<&Arc<QualitativeMap>> {
-        self.engine.as_ref().map(|e| &e.qmap)
+        self.localizer.as_ref().map(Localizer::qmap)
     }
 
     /// The belief of filter `k` (mode order), once the map is known.
     pub fn belief(&self, k: usize) -> Option<&[f64]> {
-        self.engine
-            .as_ref()
-            .and_then(|e| e.filters.get(k))
-            .map(Tracker::belief)
+        self.localizer.as_ref()?.belief(k)
     }
 
     /// The problems met so far.
     pub fn problems(&self) -> Problems {
         let mut p = self.problems.clone();
-        if let Some(e) = &self.engine {
-            p.perception = e.perceiver.warnings();
-        }
+        p.perception = self
+            .localizer
+            .as_ref()
+            .map_or_else(PerceptionWarnings::default, Localizer::perception_warnings);
         p
     }
 
     /// Frames replayed so far.
     pub fn frames(&self) -> u64 {
-        self.frames
+        self.localizer.as_ref().map_or(0, Localizer::frames)
     }
 
-    /// Models fitted from the frames so far (with [`ReplayOptions::fit`]).
+    /// Models fitted from the frames so far (with [`LocalizerOptions::fit`]).
     pub fn fitted_models(&self, options: FitOptions) -> Option<LearnedModels> {
-        let fitter = self.engine.as_ref()?.fitter.as_ref()?;
-        Some(fitter.fit(options))
+        self.localizer.as_ref()?.fitted_models(options)
     }
 
     /// The tables over the frames so far (`None` before the map is known).
     pub fn report(&self) -> Option<Report> {
-        self.engine.as_ref().map(|e| e.evaluation.report())
+        self.localizer.as_ref().map(Localizer::report)
     }
 
     fn start(&mut self, map: Map) -> Result<(), LogError> {
@@ -547,76 +328,28 @@ impl Replay {
     }
 
     fn start_derived(&mut self, qmap: Arc<QualitativeMap>) -> Result<(), LogError> {
-        let mapped = qmap.mapped_regions();
-        let region_ids: BTreeMap<String, usize> = mapped
-            .iter()
-            .enumerate()
-            .map(|(i, r)| (r.id.clone(), i))
-            .collect();
-        let regions = RegionSet {
-            ids: mapped.iter().map(|r| r.id.clone()).collect(),
-            neighbours: mapped
-                .iter()
-                .map(|r| {
-                    r.neighbours
-                        .iter()
-                        .filter(|n| n.region < mapped.len())
-                        .map(|n| n.region)
-                        .collect()
-                })
-                .collect(),
-        };
-        let predicates: Vec<Vec<roc_core::Predicate>> =
-            mapped.iter().map(|r| r.predicates()).collect();
-        // View rules from models that list what each region's camera saw (and fit the map);
-        // none when they are the map's rules (observable rules often hold only what is seen).
-        let view_rules = self
-            .options
-            .models
-            .as_ref()
-            .filter(|m| !m.view_pairs.is_empty() && m.check(&qmap).is_ok())
-            .and_then(|m| {
-                let view = pqs_filter::pp::view_rules(&predicates, &m.view_pairs);
-                (view != predicates)
-                    .then(|| pqs_filter::pp::RuleSet::new(view.iter().map(Vec::as_slice)))
-            });
-        let mut names = vec!["pp"];
-        if view_rules.is_some() {
-            names.push(PP_VIEW);
+        let mut localizer = Localizer::new(qmap, self.options.localizer.clone())?;
+        for input in self.early.drain(..) {
+            match input {
+                EarlyInput::CameraInfo(k) => localizer.on_camera_info(k),
+                EarlyInput::Odometry { time_ns, x, y, yaw } => {
+                    if !localizer.on_odometry(time_ns, x, y, yaw) {
+                        self.problems.undecodable += 1;
+                    }
+                }
+                EarlyInput::GroundTruthRegion(id) => localizer.on_ground_truth_region(&id),
+            }
         }
-        names.extend(self.options.modes.iter().map(|m| m.name()));
-        let evaluation = Evaluation::new(regions, &names).with_centroids(
-            mapped
-                .iter()
-                .map(|r| [r.centroid.x, r.centroid.y])
-                .collect(),
-        );
-        let intrinsics = self
-            .intrinsics
-            .unwrap_or_else(|| Intrinsics::from_camera(&qmap.map().camera));
-        let perceiver = Perceiver::new(qmap.map(), intrinsics);
-        let mut filters = Vec::with_capacity(self.options.modes.len());
-        for &m in &self.options.modes {
-            filters.push(Tracker::for_mode(
-                &qmap,
-                m,
-                m.options_for(qmap.relations()),
-                self.options.models.as_ref(),
-            )?);
-        }
-        let rules = pqs_filter::pp::RuleSet::new(predicates.iter().map(Vec::as_slice));
-        let fitter = self.options.fit.then(|| ModelFitter::new(&qmap));
-        self.engine = Some(Engine {
-            qmap,
-            perceiver,
-            rules,
-            view_rules,
-            filters,
-            evaluation,
-            region_ids,
-            fitter,
-        });
+        self.localizer = Some(localizer);
         Ok(())
+    }
+
+    /// An input for the localiser, kept for it while the map is not known.
+    fn early(&mut self, input: EarlyInput) {
+        if self.early.len() == EARLY_INPUTS {
+            self.early.pop_front();
+        }
+        self.early.push_back(input);
     }
 
     fn classify(&mut self, channel: &ChannelInfo) -> Role {
@@ -630,40 +363,40 @@ impl Replay {
         // Ground truth is never a detector's output (simulated logs carry the true boxes too).
         let truth_topic = t.detections.is_none() && channel.topic.starts_with("/pqs/ground_truth/");
         let slot_role = if want(&t.detections, DETECTIONS_TYPE) && !truth_topic {
-            Some((0, Role::Detections(DetectionLayout::V4)))
+            Some(Slot::Detections)
         } else if want(&t.odometry, ODOMETRY_TYPE) {
-            Some((1, Role::Odometry))
+            Some(Slot::Odometry)
         } else if want(&t.camera_info, CAMERA_INFO_TYPE) {
-            Some((2, Role::CameraInfo))
+            Some(Slot::CameraInfo)
         } else if t.ground_truth.as_deref().unwrap_or(GROUND_TRUTH_REGION) == channel.topic {
-            Some((3, Role::GroundTruth))
+            Some(Slot::GroundTruth)
         } else if channel.topic == GROUND_TRUTH_POSE {
-            Some((4, Role::GroundTruthPose))
+            Some(Slot::GroundTruthPose)
         } else if t.depth_image.as_deref() == Some(channel.topic.as_str()) {
-            Some((6, Role::DepthImage))
+            Some(Slot::DepthImage)
         } else if t.color_image.as_deref() == Some(channel.topic.as_str()) {
-            Some((5, Role::ColorImage))
+            Some(Slot::ColorImage)
         } else if same_type(&channel.schema_name, IMAGE_TYPE) {
             // By name: depth topics say so (`/camera/depth/image_raw`, `…/aligned_depth_to_color/…`).
             let depth = channel.topic.to_ascii_lowercase().contains("depth");
             match (depth, &t.depth_image, &t.color_image) {
-                (true, None, _) => Some((6, Role::DepthImage)),
-                (false, _, None) => Some((5, Role::ColorImage)),
+                (true, None, _) => Some(Slot::DepthImage),
+                (false, _, None) => Some(Slot::ColorImage),
                 _ => None,
             }
         } else {
             None
         };
-        let Some((slot, mut role)) = slot_role else {
+        let Some(slot) = slot_role else {
             return Role::Other;
         };
-        if let Some(first) = self.chosen[slot]
+        if let Some(first) = self.chosen[slot as usize]
             && first != channel.id
         {
             self.problems.ignored_channels.push(channel.topic.clone());
             return Role::Other;
         }
-        self.chosen[slot] = Some(channel.id);
+        self.chosen[slot as usize] = Some(channel.id);
         if channel.schema_encoding != "ros2msg" {
             // The layout is checked from ros2msg text; other schema encodings (ros2idl,
             // jsonschema, …) cannot be checked, so their bytes are not trusted.
@@ -675,22 +408,22 @@ impl Replay {
                 ),
             );
         }
-        if let Role::Detections(_) = role {
+        if slot == Slot::Detections {
             let text = String::from_utf8_lossy(&channel.schema_data);
             match schema::detection_layout(&text) {
-                Ok(Some(layout)) => role = Role::Detections(layout),
+                Ok(Some(layout)) => self.detection_layout = layout,
                 Ok(None) => {
                     return self.bad_schema(channel, "a Detection2DArray layout PQS does not know (neither vision_msgs 4.x nor 3.x)".into());
                 }
                 Err(e) => return self.bad_schema(channel, e.to_string()),
             }
         } else {
-            let wanted = match role {
-                Role::Odometry => ODOMETRY_TYPE,
-                Role::CameraInfo => CAMERA_INFO_TYPE,
-                Role::GroundTruthPose => POSE_STAMPED_TYPE,
-                Role::ColorImage | Role::DepthImage => IMAGE_TYPE,
-                _ => STRING_TYPE,
+            let wanted = match slot {
+                Slot::Odometry => ODOMETRY_TYPE,
+                Slot::CameraInfo => CAMERA_INFO_TYPE,
+                Slot::GroundTruthPose => POSE_STAMPED_TYPE,
+                Slot::ColorImage | Slot::DepthImage => IMAGE_TYPE,
+                Slot::GroundTruth | Slot::Detections => STRING_TYPE,
             };
             let text = String::from_utf8_lossy(&channel.schema_data);
             match schema::matches_known(wanted, &text) {
@@ -701,9 +434,9 @@ impl Replay {
                 Err(e) => return self.bad_schema(channel, e.to_string()),
             }
         }
-        match role {
-            Role::ColorImage => self.images.color_topic = Some(channel.topic.clone()),
-            Role::DepthImage => self.images.depth_topic = Some(channel.topic.clone()),
+        match slot {
+            Slot::ColorImage => self.images.color_topic = Some(channel.topic.clone()),
+            Slot::DepthImage => self.images.depth_topic = Some(channel.topic.clone()),
             _ => {}
         }
         if channel.message_encoding != "cdr" {
@@ -713,7 +446,7 @@ impl Replay {
             ));
             return Role::WrongEncoding;
         }
-        role
+        Role::Input(slot)
     }
 
     fn bad_schema(&mut self, channel: &ChannelInfo, why: String) -> Role {
@@ -733,7 +466,7 @@ impl Replay {
                 Ok(None)
             }
             LogRecord::Attachment { name, data, .. } => {
-                if name == MAP_ATTACHMENT && self.engine.is_none() {
+                if name == MAP_ATTACHMENT && self.localizer.is_none() {
                     let text = String::from_utf8_lossy(data);
                     let map = Map::from_toml(&text)?;
                     self.start(map)?;
@@ -770,42 +503,35 @@ impl Replay {
             Role::BadSchema => self.problems.bad_schema += 1,
             Role::WrongEncoding => self.problems.wrong_encoding += 1,
             // Region ids of another map: the truth comes from the pose instead.
-            Role::GroundTruth if self.options.truth_frame.is_some() => {}
-            Role::GroundTruth => match decode::<StringMsg>(data) {
-                Ok(m) => {
-                    if let Some(e) = &self.engine {
-                        if let Some(&r) = e.region_ids.get(&m.data) {
-                            self.truth = Some(r);
-                        } else if !is_negligible_id(&m.data) {
-                            // Inside a footprint, outside the bounds: nothing to score.
-                            self.truth = None;
-                        }
-                    }
-                    self.truth_id = m.data;
-                }
+            Role::Input(Slot::GroundTruth) if self.options.localizer.truth_frame.is_some() => {}
+            Role::Input(Slot::GroundTruth) => match decode::<StringMsg>(data) {
+                Ok(m) => match &mut self.localizer {
+                    Some(l) => l.on_ground_truth_region(&m.data),
+                    None => self.early(EarlyInput::GroundTruthRegion(m.data)),
+                },
                 Err(e) => self.undecodable(&channel.topic, e),
             },
-            Role::GroundTruthPose => {
+            Role::Input(Slot::GroundTruthPose) => {
                 // Decoded once, by the next frame: its true position and, in a negligible
                 // region, the mapped region it is scored against.
                 self.truth_pose_bytes.clear();
                 self.truth_pose_bytes.extend_from_slice(data);
             }
-            Role::Odometry => match decode::<Odometry>(data) {
+            Role::Input(Slot::Odometry) => match decode::<Odometry>(data) {
                 Ok(m) => self.odometry(time_ns, &m),
                 Err(e) => self.undecodable(&channel.topic, e),
             },
-            Role::CameraInfo => match decode::<CameraInfo>(data) {
+            Role::Input(Slot::CameraInfo) => match decode::<CameraInfo>(data) {
                 Ok(m) => self.camera_info(&m),
                 Err(e) => self.undecodable(&channel.topic, e),
             },
-            Role::ColorImage | Role::DepthImage => {
-                return self.image(role == Role::DepthImage, &channel.topic, data);
+            Role::Input(slot @ (Slot::ColorImage | Slot::DepthImage)) => {
+                return self.image(slot == Slot::DepthImage, &channel.topic, data);
             }
-            Role::Detections(_) if self.options.topics.from_images => {}
-            Role::Detections(layout) => {
+            Role::Input(Slot::Detections) if self.options.topics.from_images => {}
+            Role::Input(Slot::Detections) => {
                 self.source = Some(Source::Detections);
-                let decoded = match layout {
+                let decoded = match self.detection_layout {
                     DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
                         to_detections(m, &mut self.detections);
                     }),
@@ -849,7 +575,8 @@ impl Replay {
         data: &[u8],
     ) -> Result<Option<Frame>, LogError> {
         let detections_run = self.source == Some(Source::Detections)
-            || (!self.options.topics.from_images && self.chosen[0].is_some());
+            || (!self.options.topics.from_images
+                && self.chosen[Slot::Detections as usize].is_some());
         if detections_run {
             return Ok(None);
         }
@@ -894,7 +621,7 @@ impl Replay {
         // A pair of one stamp, or a colour image in a log without a depth topic.
         let paired = self.images.color.stamp_ns.is_some()
             && self.images.color.stamp_ns == self.images.depth.stamp_ns;
-        let color_only = !is_depth && self.chosen[6].is_none();
+        let color_only = !is_depth && self.chosen[Slot::DepthImage as usize].is_none();
         if !(paired || color_only) {
             return Ok(None);
         }
@@ -914,18 +641,11 @@ impl Replay {
         if with_depth {
             self.images.depth.stamp_ns = None;
         }
-        let Some(engine) = self.engine.as_ref() else {
-            // No map yet: `frame` says so.
-            return self.frame(time_ns);
-        };
-        let intrinsics = self
-            .intrinsics
-            .unwrap_or_else(|| Intrinsics::from_camera(&engine.qmap.map().camera));
-        let segmenter = self.images.segmenter.get_or_insert_with(|| {
-            Segmenter::for_map(engine.qmap.map(), intrinsics, SegmentOptions::default())
-        });
+        if self.localizer.is_none() {
+            return Err(no_map());
+        }
         let (c, d) = (&self.images.color, &self.images.depth);
-        let result = c
+        let images = c
             .encoding
             .ok_or_else(|| VisionError::UnknownEncoding(String::new()))
             .and_then(|enc| ColorImage::new(&c.data, c.width, c.height, c.step as usize, enc))
@@ -941,10 +661,20 @@ impl Replay {
                     )?),
                     _ => None,
                 };
-                segmenter.detections(&color, depth.as_ref(), &mut self.detections)
+                Ok((color, depth))
             });
+        let result = match images {
+            Ok((color, depth)) => {
+                let localizer = self.localizer.as_mut().ok_or_else(no_map)?;
+                if let Some(xy) = take_truth_pose(&mut self.truth_pose_bytes, &mut self.problems) {
+                    localizer.on_ground_truth_pose(xy);
+                }
+                localizer.on_images(time_ns, &color, depth.as_ref())
+            }
+            Err(e) => Err(e),
+        };
         match result {
-            Ok(()) => self.frame(time_ns),
+            Ok(frame) => Ok(Some(frame)),
             Err(e) => {
                 self.bad_image(topic, &e);
                 Ok(None)
@@ -954,38 +684,20 @@ impl Replay {
 
     fn odometry(&mut self, time_ns: u64, m: &Odometry) {
         let p = m.pose.pose.position;
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            self.problems.undecodable += 1;
-            return;
-        }
         let yaw = m.pose.pose.orientation.yaw();
-        if let Some((t0, x0, y0)) = self.odom_last_pose {
-            let ds = ((p.x - x0).powi(2) + (p.y - y0).powi(2)).sqrt();
-            let dt = time_ns.saturating_sub(t0) as f64 * 1e-9;
-            let dyaw = self
-                .odom_last_yaw
-                .map_or(0.0, |y0| roc_core::angle::wrap(yaw - y0));
-            // A jump (odometry reset, a new run) is not motion.
-            if ds < 2.0 && dyaw.is_finite() {
-                self.odom_total += ds;
-                self.odom_turn_total += dyaw;
-                self.odom_speed = if dt > 0.0 { ds / dt } else { 0.0 };
-                self.odom_turn_rate = if dt > 0.0 { dyaw / dt } else { 0.0 };
+        match &mut self.localizer {
+            Some(l) => {
+                if !l.on_odometry(time_ns, p.x, p.y, yaw) {
+                    self.problems.undecodable += 1;
+                }
             }
+            None => self.early(EarlyInput::Odometry {
+                time_ns,
+                x: p.x,
+                y: p.y,
+                yaw,
+            }),
         }
-        self.odom_last_pose = Some((time_ns, p.x, p.y));
-        self.odom_last_yaw = yaw.is_finite().then_some(yaw);
-    }
-
-    /// Odometry distance and heading change at `time_ns`, extrapolated from the last message
-    /// at its speed and turn rate (for at most 0.2 s).
-    fn odom_motion_at(&self, time_ns: u64) -> Option<(f64, f64)> {
-        let (t0, _, _) = self.odom_last_pose?;
-        let ahead = (time_ns.saturating_sub(t0) as f64 * 1e-9).min(0.2);
-        Some((
-            self.odom_total + self.odom_speed * ahead,
-            self.odom_turn_total + self.odom_turn_rate * ahead,
-        ))
     }
 
     fn camera_info(&mut self, m: &CameraInfo) {
@@ -995,142 +707,30 @@ impl Replay {
                 .note("camera info with unusable intrinsics".into());
             return;
         };
-        if self.intrinsics != Some(k) {
-            self.intrinsics = Some(k);
-            if let Some(e) = &mut self.engine {
-                e.perceiver.set_intrinsics(k);
-            }
-            if let Some(s) = &mut self.images.segmenter {
-                s.set_intrinsics(k);
-            }
+        match &mut self.localizer {
+            Some(l) => l.on_camera_info(k),
+            None => self.early(EarlyInput::CameraInfo(k)),
         }
     }
 
+    /// The frame of the detections just decoded.
     fn frame(&mut self, time_ns: u64) -> Result<Option<Frame>, LogError> {
-        let odom_now = self.odom_motion_at(time_ns);
-        let Some(engine) = self.engine.as_mut() else {
-            return Err(LogError::NoMap(
-                "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
-            ));
+        let Some(localizer) = self.localizer.as_mut() else {
+            return Err(no_map());
         };
-        let new_run = std::mem::take(&mut self.reset_pending)
-            || self
-                .last_frame_ns
-                .is_some_and(|t| time_ns.saturating_sub(t) as f64 * 1e-9 > RUN_GAP_S);
-        if new_run {
-            self.run += 1;
-            for f in &mut engine.filters {
-                f.reset();
-            }
-            engine.perceiver.clear_memory();
+        if let Some(xy) = take_truth_pose(&mut self.truth_pose_bytes, &mut self.problems) {
+            localizer.on_ground_truth_pose(xy);
         }
-        let motion = match (odom_now, self.last_frame_ns) {
-            (Some((d, t)), Some(_)) if !new_run => Some((
-                (d - self.odom_at_last_frame.0).max(0.0),
-                t - self.odom_at_last_frame.1,
-            )),
-            _ => None,
-        };
-        if let Some(now) = odom_now {
-            self.odom_at_last_frame = now;
-        }
-        self.last_frame_ns = Some(time_ns);
-        let observation = engine.perceiver.perceive(&self.detections);
-        // One PP run serves every filter: they share the map's rules.
-        let evidence = engine.rules.evidence(&observation);
-        let pp = evidence.as_ref().and_then(|e| e.answer());
-        let view_evidence = engine.view_rules.as_ref().map(|r| r.evidence(&observation));
-        let pp_view = view_evidence.as_ref().and_then(|e| e.as_ref()?.answer());
-        let mut outputs = Vec::with_capacity(engine.filters.len());
-        let predict = self.frames > 0 && !new_run;
-        for f in &mut engine.filters {
-            outputs.push(f.step(predict, motion, &observation, &evidence));
-        }
-        // In a negligible sliver the robot's body lies mostly in the mapped regions beside it:
-        // score against the nearest one (the last mapped region when no true pose is logged).
-        // The true position also measures how far each answer's centroid is.
-        let mut position = None;
-        if !self.truth_pose_bytes.is_empty() {
-            match decode::<msgs::PoseStamped>(&self.truth_pose_bytes) {
-                Ok(m) => {
-                    let mut p = nalgebra::Point2::new(m.pose.position.x, m.pose.position.y);
-                    if let Some([yaw, x, y]) = self.options.truth_frame {
-                        p = nalgebra::Isometry2::new(nalgebra::Vector2::new(x, y), yaw) * p;
-                        self.truth = match engine.qmap.locate(p) {
-                            roc_core::Location::Mapped(r) => Some(r),
-                            roc_core::Location::Negligible(_) => engine.qmap.nearest_mapped(p),
-                            roc_core::Location::Inside(_) | roc_core::Location::Outside => None,
-                        };
-                    }
-                    position = Some([p.x, p.y]);
-                    if is_negligible_id(&self.truth_id)
-                        && let Some(r) = engine.qmap.nearest_mapped(p)
-                    {
-                        self.truth = Some(r);
-                    }
-                }
-                Err(e) => {
-                    self.problems.undecodable += 1;
-                    self.problems.note(format!("{GROUND_TRUTH_POSE}: {e}"));
-                }
-            }
-            self.truth_pose_bytes.clear();
-        }
-        let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
-        let mut record_outputs = Vec::with_capacity(outputs.len() + 2);
-        record_outputs.push(pp);
-        if view_evidence.is_some() {
-            record_outputs.push(pp_view);
-        }
-        record_outputs.extend(outputs.iter().map(|&o| Some(o)));
-        if new_run {
-            engine.evaluation.start_run();
-        }
-        engine
-            .evaluation
-            .record_at(self.truth, position, &record_outputs, objects);
-        let tie_sets =
-            std::iter::once(evidence.as_ref()).chain(view_evidence.iter().map(Option::as_ref));
-        for (k, e) in tie_sets.enumerate() {
-            engine
-                .evaluation
-                .record_tie_set(k, self.truth, e.map(|e| e.regions.len()), objects);
-        }
-        let truth_exact = self.truth.is_some() && engine.region_ids.contains_key(&self.truth_id);
-        if let Some(fitter) = engine.fitter.as_mut() {
-            fitter.record(
-                self.truth,
-                truth_exact,
-                &observation,
-                new_run || self.frames == 0,
-            );
-        }
-        let frame = Frame {
-            index: self.frames,
-            time_ns,
-            run: self.run,
-            truth_id: self.truth_id.clone(),
-            truth: self.truth,
-            truth_exact,
-            truth_position: position,
-            new_run,
-            motion,
-            objects,
-            pp,
-            pp_view,
-            outputs,
-            observation,
-        };
-        self.frames += 1;
-        Ok(Some(frame))
+        Ok(Some(localizer.on_detections(time_ns, &self.detections)))
     }
 
     /// Ends the replay: an error when the log had neither detections nor images (or no images
     /// with [`TopicChoice::from_images`]), listing what it has.
     pub fn finish(&self) -> Result<(), LogError> {
-        let images = self.chosen[5].is_some();
-        if self.frames > 0
-            || (self.chosen[0].is_some() && !self.options.topics.from_images)
+        let images = self.chosen[Slot::ColorImage as usize].is_some();
+        if self.frames() > 0
+            || (self.chosen[Slot::Detections as usize].is_some()
+                && !self.options.topics.from_images)
             || images
         {
             return Ok(());
@@ -1162,6 +762,31 @@ impl Replay {
                 }
             ),
         })
+    }
+}
+
+/// A detection before the map is known.
+fn no_map() -> LogError {
+    LogError::NoMap(
+        "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
+    )
+}
+
+/// The true position of the ground-truth pose message kept for the next frame, if any; a
+/// message that does not decode is counted.
+fn take_truth_pose(bytes: &mut Vec<u8>, problems: &mut Problems) -> Option<[f64; 2]> {
+    if bytes.is_empty() {
+        return None;
+    }
+    let decoded = decode::<msgs::PoseStamped>(bytes);
+    bytes.clear();
+    match decoded {
+        Ok(m) => Some([m.pose.position.x, m.pose.position.y]),
+        Err(e) => {
+            problems.undecodable += 1;
+            problems.note(format!("{GROUND_TRUTH_POSE}: {e}"));
+            None
+        }
     }
 }
 

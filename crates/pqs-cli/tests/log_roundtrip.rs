@@ -9,6 +9,7 @@ use pqs_cli::replay::{Replay, ReplayOptions};
 use pqs_cli::ros::msgs::{self, Detection2DArray, StringMsg};
 use pqs_cli::ros::{decode, schema};
 use pqs_cli::sim::{SimOptions, simulate};
+use pqs_engine::LocalizerOptions;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 fn simulated(seconds: f64) -> Vec<u8> {
@@ -302,8 +303,11 @@ mod learn {
     ) -> String {
         let mut replay = Replay::new(ReplayOptions {
             qmap: Some(qmap),
-            modes: vec![Mode::Paper, Mode::Best],
-            truth_frame,
+            localizer: pqs_engine::LocalizerOptions {
+                modes: vec![Mode::Paper, Mode::Best],
+                truth_frame,
+                ..Default::default()
+            },
             ..ReplayOptions::default()
         })
         .expect("replay");
@@ -323,5 +327,63 @@ mod learn {
             best_report(&bytes, qmap.clone(), None),
             best_report(&bytes, qmap, Some([0.0, 0.0, 0.0]))
         );
+    }
+}
+
+/// `pqs demo` and `pqs experiment` localise a simulation as it is made instead of replaying
+/// its log: they must get what a replay of the recorded log gets, frame for frame.
+#[test]
+fn localising_while_simulating_gives_the_replay_of_the_log() {
+    use pqs_cli::sim::simulate_into;
+    use pqs_cli::sim::sink::{LocalizerSink, LogSink, Tee};
+    use pqs_engine::Localizer;
+    use pqs_filter::Mode;
+    use std::sync::Arc;
+
+    let qmap = Arc::new(
+        QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap"),
+    );
+    let modes = vec![Mode::Paper, Mode::Odometry, Mode::Metric];
+    let localizer = Localizer::new(
+        Arc::clone(&qmap),
+        LocalizerOptions {
+            modes: modes.clone(),
+            ..LocalizerOptions::default()
+        },
+    )
+    .expect("localizer");
+    let options = SimOptions {
+        seed: 9,
+        duration: 15.0,
+        runs: 2,
+        ..SimOptions::default()
+    };
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let log = LogSink::new(writer, qmap.map(), &options).expect("log");
+    let mut tee = Tee(log, LocalizerSink::new(localizer));
+    simulate_into(&qmap, &options, &mut tee, |_| {}).expect("simulate");
+    let Tee(log, direct) = tee;
+    let direct = direct.into_localizer();
+    let bytes = log.finish().expect("log").into_inner();
+
+    let mut replay = Replay::new(ReplayOptions {
+        qmap: Some(Arc::clone(&qmap)),
+        localizer: LocalizerOptions {
+            modes,
+            ..LocalizerOptions::default()
+        },
+        ..ReplayOptions::default()
+    })
+    .expect("replay");
+    let mut reader = LogReader::new(&bytes[..]);
+    while let Some(record) = reader.next_record() {
+        replay.feed(&record.expect("record")).expect("feed");
+    }
+    assert_eq!(replay.frames(), 2 * 15 * 30);
+    assert_eq!(direct.frames(), replay.frames());
+    let replayed = replay.report().expect("report").to_json();
+    assert_eq!(direct.report().to_json(), replayed);
+    for k in 0..3 {
+        assert_eq!(direct.belief(k), replay.belief(k), "belief of mode {k}");
     }
 }

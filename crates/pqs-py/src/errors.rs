@@ -28,9 +28,7 @@ pub fn to_py(e: anyhow::Error) -> PyErr {
     for cause in e.chain() {
         if let Some(le) = cause.downcast_ref::<pqs_cli::LogError>() {
             return match le {
-                pqs_cli::LogError::Models(_) | pqs_cli::LogError::NoModels { .. } => {
-                    ModelError::new_err(msg)
-                }
+                pqs_cli::LogError::Engine(_) => ModelError::new_err(msg),
                 pqs_cli::LogError::Map(_) | pqs_cli::LogError::Derive(_) => MapError::new_err(msg),
                 _ => LogError::new_err(msg),
             };
@@ -38,7 +36,10 @@ pub fn to_py(e: anyhow::Error) -> PyErr {
         if cause.is::<roc_core::MapError>() || cause.is::<roc_core::DeriveError>() {
             return MapError::new_err(msg);
         }
-        if cause.is::<pqs_filter::ModelError>() || cause.is::<serde_json::Error>() {
+        if cause.is::<pqs_filter::ModelError>()
+            || cause.is::<pqs_engine::EngineError>()
+            || cause.is::<serde_json::Error>()
+        {
             return ModelError::new_err(msg);
         }
         if let Some(io) = cause.downcast_ref::<std::io::Error>() {

@@ -6,14 +6,12 @@ use std::sync::Arc;
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, ToPyArray};
 use pqs_cli::driver::load_models;
-use pqs_cli::replay::Tracker;
-use pqs_filter::perception::Perceiver;
-use pqs_filter::pp::{Evidence, RuleSet};
+use pqs_engine::{Estimators, Tracker};
+use pqs_filter::pp::Evidence;
 use pqs_filter::{FilterOptions, Mode, Observation, UnknownName};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use roc_core::camera::Intrinsics;
 use roc_core::{Predicate, QualitativeMap, RelationModel, SLOTS_PER_PAIR};
 
 use crate::convert;
@@ -27,11 +25,9 @@ pub struct PyFilter {
     qmap: Arc<QualitativeMap>,
     mode: Mode,
     options: FilterOptions,
-    tracker: Tracker,
-    perceiver: Perceiver,
+    /// Perception, PP and the one estimator of `mode`.
+    estimators: Estimators,
     rules: Vec<Vec<Predicate>>,
-    /// The same rules compiled for PP.
-    rule_set: RuleSet,
     pp: Option<Evidence>,
     /// The mapped regions' ids as Python strings, made once (`update` returns one per call).
     ids: Vec<Py<PyString>>,
@@ -85,8 +81,13 @@ impl PyFilter {
             .map_or_else(String::new, |r| r.id.clone())
     }
 
+    /// The one estimator.
+    fn tracker(&self) -> &Tracker {
+        &self.estimators.trackers()[0]
+    }
+
     fn region_filter(&self) -> PyResult<&pqs_filter::Filter> {
-        match &self.tracker {
+        match self.tracker() {
             Tracker::Regions(f) => Ok(f),
             Tracker::Particles(_) => Err(PyValueError::new_err(format!(
                 "mode {} is the particle tracker: it has no transition or image model",
@@ -102,9 +103,9 @@ impl PyFilter {
     ) -> PyResult<Observation> {
         let detections = convert::detections(self.qmap.map(), detections)?;
         if let Some(c) = camera {
-            self.perceiver.set_intrinsics(convert::intrinsics(c)?);
+            self.estimators.set_intrinsics(convert::intrinsics(c)?);
         }
-        Ok(self.perceiver.perceive(&detections))
+        Ok(self.estimators.perceive(&detections))
     }
 }
 
@@ -134,7 +135,6 @@ impl PyFilter {
         let qmap = Arc::clone(&map.qmap);
         let tracker =
             Tracker::for_mode(&qmap, m, options, models.as_ref()).map_err(|e| to_py(e.into()))?;
-        let perceiver = Perceiver::new(qmap.map(), Intrinsics::from_camera(&qmap.map().camera));
         let rules = qmap
             .mapped_regions()
             .iter()
@@ -145,16 +145,13 @@ impl PyFilter {
             .iter()
             .map(|r| PyString::new(py, &r.id).unbind())
             .collect();
-        let rule_set = RuleSet::from_map(&qmap);
         Ok(PyFilter {
             ids,
+            estimators: Estimators::new(Arc::clone(&qmap), vec![tracker]),
             qmap,
             mode: m,
             options,
-            tracker,
-            perceiver,
             rules,
-            rule_set,
             pp: None,
         })
     }
@@ -186,10 +183,9 @@ impl PyFilter {
         camera: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Py<PyString>> {
         let observation = self.observation(detections, camera)?;
-        let evidence = self.rule_set.evidence(&observation);
-        let best = self.tracker.update(&observation, &evidence);
-        self.pp = evidence;
-        match self.ids.get(best) {
+        let step = self.estimators.step(false, None, &observation);
+        self.pp = step.evidence;
+        match step.outputs.first().and_then(|&best| self.ids.get(best)) {
             Some(id) => Ok(id.clone_ref(py)),
             None => Ok(PyString::new(py, "").unbind()),
         }
@@ -209,19 +205,19 @@ impl PyFilter {
                 })?,
             }),
         };
-        self.tracker.predict(motion);
+        self.estimators.predict(motion);
         Ok(())
     }
 
     /// The belief over the regions (float64, sums to 1).
     #[getter]
     fn belief<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.tracker.belief().to_pyarray(py)
+        self.tracker().belief().to_pyarray(py)
     }
 
     /// The most probable region's id.
     fn best(&self) -> String {
-        self.id(self.tracker.best())
+        self.id(self.tracker().best())
     }
 
     /// PP's answer at the last update (the lowest region of its tie set), or None.
@@ -243,8 +239,7 @@ impl PyFilter {
 
     /// Back to the prior; perception forgets its total-occlusion memory.
     fn reset(&mut self) {
-        self.tracker.reset();
-        self.perceiver.clear_memory();
+        self.estimators.reset();
         self.pp = None;
     }
 
@@ -299,7 +294,7 @@ impl PyFilter {
         format!(
             "Filter(mode={:?}, regions={}, best={:?})",
             self.mode.name(),
-            self.tracker.belief().len(),
+            self.tracker().belief().len(),
             self.best()
         )
     }

@@ -8,6 +8,7 @@ use indicatif::ProgressBar;
 use numpy::{PyArray1, ToPyArray};
 use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
 use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_engine::LocalizerOptions;
 use pqs_filter::Mode;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -136,9 +137,12 @@ pub fn replay(
                 let mut replay = Replay::new(ReplayOptions {
                     map,
                     qmap,
-                    modes: modes.clone(),
                     derive,
-                    models,
+                    localizer: LocalizerOptions {
+                        modes: modes.clone(),
+                        models,
+                        ..LocalizerOptions::default()
+                    },
                     ..ReplayOptions::default()
                 })
                 .with_context(|| path.display().to_string())?;

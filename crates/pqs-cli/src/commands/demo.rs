@@ -1,5 +1,6 @@
-//! `pqs demo`: the built-in default. Simulates a short log on the embedded three-box map (in
-//! memory), replays it with every filter mode and prints the paper's tables.
+//! `pqs demo`: the built-in default. Simulates a short drive on the embedded three-box map,
+//! localises it frame by frame with every filter mode as it is made, and prints the paper's
+//! tables.
 
 use std::sync::Arc;
 
@@ -8,7 +9,7 @@ use pqs_cli::sim::SimOptions;
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 
 use super::fit::trained_simulation;
-use super::replay::{print_tables, replay_all_modes};
+use super::replay::print_tables;
 use super::simulate::summary_text;
 use crate::cli::DemoArgs;
 
@@ -27,9 +28,8 @@ pub fn run(args: DemoArgs) -> Result<()> {
         duration: args.duration,
         ..SimOptions::default()
     };
-    let (bytes, summary, models) = trained_simulation(&qmap, &options)?;
-    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(&qmap))?;
-    let report = replay.report().context("the demo log stores its map")?;
+    let run = trained_simulation(&qmap, &options, false)?;
+    let report = run.localizer.report();
     if args.json {
         println!(
             "{}",
@@ -39,12 +39,11 @@ pub fn run(args: DemoArgs) -> Result<()> {
     }
     let headline = format!(
         "PQS demo: {} mapped regions on the embedded three-box map; simulated {:.0} s of driving \
-         ({:.1} MB log, seed {}): {}",
+         (seed {}): {}",
         qmap.mapped_regions().len(),
         args.duration,
-        bytes.len() as f64 / 1e6,
         options.seed,
-        summary_text(&summary)
+        summary_text(&run.summary)
     );
     println!("{}\n", wrap(&headline, COLUMNS));
     if args.tables {

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use super::fit::trained_simulation;
 use super::output::write_atomically;
-use super::replay::{replay_all_modes, report_problems};
+use super::replay::report_perception_warnings;
 use super::simulate::summary_text;
 use crate::cli::ExperimentArgs;
 use crate::map_load::load_map;
@@ -248,12 +248,14 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
     out
 }
 
-/// One seed of the protocol: the simulated log, its summary and the report of every mode.
+/// One seed of the protocol: the simulated log (when `keep_log`), its summary and the report of
+/// every mode.
 pub(super) fn one_seed(
     qmap: &Arc<QualitativeMap>,
     args: &ExperimentArgs,
     seed: u64,
-) -> Result<(Vec<u8>, SimSummary, Report)> {
+    keep_log: bool,
+) -> Result<(Option<Vec<u8>>, SimSummary, Report)> {
     let options = SimOptions {
         seed,
         runs: args.runs,
@@ -261,13 +263,9 @@ pub(super) fn one_seed(
         route: args.route,
         ..SimOptions::default()
     };
-    let (bytes, summary, models) = trained_simulation(qmap, &options)?;
-    let replay = replay_all_modes(&bytes, Some(models), Arc::clone(qmap))?;
-    report_problems(&replay);
-    let report = replay
-        .report()
-        .context("the simulated log stores its map")?;
-    Ok((bytes, summary, report))
+    let run = trained_simulation(qmap, &options, keep_log)?;
+    report_perception_warnings(run.localizer.perception_warnings());
+    Ok((run.log, run.summary, run.localizer.report()))
 }
 
 /// The command that reproduces the experiment (`seeds` as given to `--seeds`, if any).
@@ -308,8 +306,8 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     if let Some(range) = args.seeds {
         return super::experiment_seeds::run(&args, &qmap, &map_name, &range.seeds(args.seed));
     }
-    let (bytes, summary, report) = one_seed(&qmap, &args, args.seed)?;
-    if let Some(path) = &args.log {
+    let (log, summary, report) = one_seed(&qmap, &args, args.seed, args.log.is_some())?;
+    if let (Some(path), Some(bytes)) = (&args.log, log) {
         write_atomically(path, &bytes)?;
     }
 

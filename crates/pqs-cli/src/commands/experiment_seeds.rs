@@ -113,7 +113,7 @@ fn run_all(
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&seed) = seeds.get(k) else { break };
-                    let result = one_seed(qmap, args, seed).map(|(_, s, r)| (s, r));
+                    let result = one_seed(qmap, args, seed, false).map(|(_, s, r)| (s, r));
                     let failed = result.is_err();
                     if let Ok(mut slots) = slots.lock() {
                         slots[k] = Some(result);

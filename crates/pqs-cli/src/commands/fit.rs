@@ -6,53 +6,88 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
+use pqs_cli::driver::{LIBRARY, modes_of, simulate_into_sink};
+use pqs_cli::log::LogWriter;
 use pqs_cli::replay::{Replay, ReplayOptions};
-use pqs_filter::{FitOptions, LearnedModels, Mode};
+use pqs_cli::sim::sink::{LocalizerSink, LogSink, Tee};
+use pqs_engine::{Localizer, LocalizerOptions};
+use pqs_filter::{FitOptions, Mode};
 use roc_core::DeriveOptions;
 
 use super::output::write_atomically;
 use pqs_cli::sim::{SimOptions, SimSummary};
 use roc_core::QualitativeMap;
 
-use super::replay::{byte_progress, drive, open_log, replay_bytes, report_problems, topic_choice};
-use super::simulate::simulate_to;
+use super::replay::{byte_progress, drive, open_log, report_problems, topic_choice};
 use crate::cli::FitArgs;
 use crate::map_load::load_map;
 
 /// Seed offset of the training log `trained_simulation` fits models on.
 const TRAINING_SEED_OFFSET: u64 = 1_000_003;
 
-/// Simulates a training log (another seed) and fits models on it, then simulates the log to
-/// score: `(log bytes, its summary, models)`. Models are never fitted on the log they score.
+/// A simulation localised as it was made, with every mode and models fitted on a training
+/// simulation of another seed (models are never fitted on the run they score).
+pub struct TrainedRun {
+    /// The run's log, when asked for.
+    pub log: Option<Vec<u8>>,
+    /// The simulation's summary.
+    pub summary: SimSummary,
+    /// The localiser with every frame seen.
+    pub localizer: Localizer,
+}
+
+/// Simulates a training run (another seed) into a localiser that fits models, then the run to
+/// score into one running every mode with them; the scored run's log too when `keep_log`.
 pub fn trained_simulation(
     qmap: &Arc<QualitativeMap>,
     options: &SimOptions,
-) -> Result<(Vec<u8>, SimSummary, LearnedModels)> {
+    keep_log: bool,
+) -> Result<TrainedRun> {
     let training = SimOptions {
         seed: options.seed.wrapping_add(TRAINING_SEED_OFFSET),
         ..options.clone()
     };
-    let (train_log, _) = simulate_to(qmap, &training, Cursor::new(Vec::new()))?;
-    let models = fit_bytes(&train_log.into_inner(), Some(Arc::clone(qmap)))?;
-    let (log, summary) = simulate_to(qmap, options, Cursor::new(Vec::new()))?;
-    Ok((log.into_inner(), summary, models))
-}
-
-/// Fits models from a log held in memory (experiment, demo); `qmap`, if given, is the log's
-/// map already derived.
-pub fn fit_bytes(bytes: &[u8], qmap: Option<Arc<QualitativeMap>>) -> Result<LearnedModels> {
-    let replay = replay_bytes(
-        bytes,
-        ReplayOptions {
+    let fitting = Localizer::new(
+        Arc::clone(qmap),
+        LocalizerOptions {
             modes: vec![Mode::Paper],
             fit: true,
-            qmap,
-            ..ReplayOptions::default()
+            ..LocalizerOptions::default()
         },
     )?;
-    replay
+    let mut sink = LocalizerSink::new(fitting);
+    simulate_into_sink(qmap, &training, &mut sink)?;
+    let models = sink
+        .into_localizer()
         .fitted_models(FitOptions::default())
-        .context("the training log stores no map")
+        .context("fitting models on the training run")?;
+    let scoring = LocalizerSink::new(Localizer::new(
+        Arc::clone(qmap),
+        LocalizerOptions {
+            modes: modes_of(None, true),
+            models: Some(models),
+            ..LocalizerOptions::default()
+        },
+    )?);
+    if keep_log {
+        let writer = LogWriter::new(Cursor::new(Vec::new()), LIBRARY)?;
+        let mut tee = Tee(LogSink::new(writer, qmap.map(), options)?, scoring);
+        let summary = simulate_into_sink(qmap, options, &mut tee)?;
+        let Tee(log, scoring) = tee;
+        Ok(TrainedRun {
+            log: Some(log.finish()?.into_inner()),
+            summary,
+            localizer: scoring.into_localizer(),
+        })
+    } else {
+        let mut sink = scoring;
+        let summary = simulate_into_sink(qmap, options, &mut sink)?;
+        Ok(TrainedRun {
+            log: None,
+            summary,
+            localizer: sink.into_localizer(),
+        })
+    }
 }
 
 /// Runs `pqs fit`.
@@ -63,15 +98,16 @@ pub fn run(args: FitArgs) -> Result<()> {
         map,
         qmap: None,
         topics: topic_choice(&args.topics),
-        modes: vec![Mode::Paper],
         derive: DeriveOptions {
             resolution: args.resolution,
             relations: args.relations,
             ..DeriveOptions::default()
         },
-        models: None,
-        fit: true,
-        truth_frame: None,
+        localizer: LocalizerOptions {
+            modes: vec![Mode::Paper],
+            fit: true,
+            ..LocalizerOptions::default()
+        },
     })?;
     let progress = byte_progress(size);
     progress.set_message("fit");

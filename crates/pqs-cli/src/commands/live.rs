@@ -1,11 +1,13 @@
 //! `pqs live --map MAP`: the localiser as a ROS 2 node (see [`pqs_cli::live::node`]).
 
+use std::sync::Arc;
+
 use anyhow::{Context, Result, bail};
 use futures::StreamExt;
 use pqs_cli::live::Network;
 use pqs_cli::live::node::{self, LiveOptions};
-use pqs_cli::replay::{Replay, ReplayOptions};
-use roc_core::DeriveOptions;
+use pqs_engine::{Localizer, LocalizerOptions};
+use roc_core::{DeriveOptions, QualitativeMap};
 use ros2_client::ServiceMapping;
 
 use crate::cli::{DdsArgs, LiveArgs};
@@ -50,17 +52,22 @@ pub fn run(args: LiveArgs) -> Result<()> {
     }
     let models = args.models.as_deref().map(load_models).transpose()?;
     let map = load_map(&args.map)?;
-    let replay = Replay::new(ReplayOptions {
-        map: Some(map),
-        modes: vec![mode],
-        derive: DeriveOptions {
-            resolution: args.resolution,
-            relations: args.relations,
-            ..DeriveOptions::default()
+    let derive = DeriveOptions {
+        resolution: args.resolution,
+        relations: args.relations,
+        ..DeriveOptions::default()
+    };
+    let qmap = QualitativeMap::derive_with(map, derive)
+        .map_err(pqs_cli::LogError::Derive)
+        .with_context(|| args.map.display().to_string())?;
+    let localizer = Localizer::new(
+        Arc::new(qmap),
+        LocalizerOptions {
+            modes: vec![mode],
+            models,
+            ..LocalizerOptions::default()
         },
-        models,
-        ..ReplayOptions::default()
-    })
+    )
     .with_context(|| args.map.display().to_string())?;
     let options = LiveOptions {
         node_name: args.node_name,
@@ -89,6 +96,6 @@ pub fn run(args: LiveArgs) -> Result<()> {
     let stop = async move {
         signals.next().await;
     };
-    node::run(&options, replay, stop)?;
+    node::run(&options, localizer, stop)?;
     Ok(())
 }

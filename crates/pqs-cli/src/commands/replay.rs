@@ -2,7 +2,6 @@
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use pqs_cli::LogError;
@@ -12,8 +11,10 @@ use pqs_cli::log::{LogRecord, LogWriter};
 use pqs_cli::markers::{BeliefMarkers, PathMarkers, map_markers};
 use pqs_cli::published::{belief_label, belief_message, belief_pose, region_message};
 use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
+use pqs_engine::LocalizerOptions;
+use pqs_filter::Mode;
 use pqs_filter::evaluation::Report;
-use pqs_filter::{LearnedModels, Mode};
+use pqs_filter::perception::PerceptionWarnings;
 use roc_core::{DeriveOptions, QualitativeMap};
 
 use super::output::{AtomicFile, write_atomically};
@@ -44,35 +45,6 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
         depth_image: t.depth_topic.clone(),
         from_images: t.from_images,
     }
-}
-
-/// Replays a log held in memory with every filter mode (demo, experiment); `models` adds the
-/// learned mode; `qmap` is the log's map, already derived.
-pub fn replay_all_modes(
-    bytes: &[u8],
-    models: Option<LearnedModels>,
-    qmap: Arc<QualitativeMap>,
-) -> Result<Replay> {
-    replay_bytes(
-        bytes,
-        ReplayOptions {
-            modes: modes_of(None, models.is_some()),
-            models,
-            qmap: Some(qmap),
-            ..ReplayOptions::default()
-        },
-    )
-}
-
-/// Replays a log held in memory to the end (no outputs but the replay's own tallies).
-pub fn replay_bytes(bytes: &[u8], options: ReplayOptions) -> Result<Replay> {
-    let mut replay = Replay::new(options)?;
-    let progress = byte_progress(bytes.len() as u64);
-    if let Some(e) = drive(bytes, &mut replay, &progress, |_, _, _| Ok(()))? {
-        return Err(anyhow::Error::new(e).context("replaying the simulated log"));
-    }
-    progress.finish_and_clear();
-    Ok(replay)
 }
 
 /// Prints Tables 2 and 3, the intervals of Table 3 and the overall figures (and Table 1 of `confusion_of` if given).
@@ -250,15 +222,17 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         map,
         qmap: None,
         topics: topic_choice(&args.topics),
-        modes: modes.clone(),
         derive: DeriveOptions {
             resolution: args.resolution,
             relations: args.relations,
             ..DeriveOptions::default()
         },
-        models,
-        fit: false,
-        truth_frame,
+        localizer: LocalizerOptions {
+            modes: modes.clone(),
+            models,
+            fit: false,
+            truth_frame,
+        },
     })
     .with_context(|| args.log.display().to_string())?;
 
@@ -398,7 +372,19 @@ pub fn report_problems(replay: &Replay) {
             p.undecodable
         );
     }
-    let w = p.perception;
+    report_perception_warnings(p.perception);
+    for e in &p.examples {
+        eprintln!("  {e}");
+    }
+    for t in &p.ignored_channels {
+        eprintln!(
+            "warning: ignored {t}: another topic of its type was chosen first (see --help for topic flags)"
+        );
+    }
+}
+
+/// Prints a warning line for the detections perception skipped, if any.
+pub fn report_perception_warnings(w: PerceptionWarnings) {
     if w.total() > 0 {
         eprintln!(
             "warning: skipped {} detections ({} unknown landmark, {} invalid box, {} outside image, {} duplicate)",
@@ -407,14 +393,6 @@ pub fn report_problems(replay: &Replay) {
             w.invalid_box,
             w.outside_image,
             w.duplicate
-        );
-    }
-    for e in &p.examples {
-        eprintln!("  {e}");
-    }
-    for t in &p.ignored_channels {
-        eprintln!(
-            "warning: ignored {t}: another topic of its type was chosen first (see --help for topic flags)"
         );
     }
 }

@@ -6,9 +6,9 @@
 //! of type `pkg::msg::dds_::Type_`, as every ROS 2 middleware names them; the messages are the
 //! serde mirrors of [`crate::ros::msgs`], serialised as CDR.
 //!
-//! The frames are made by the same [`crate::replay::Replay`] that replays logs: each received
-//! message is fed to it as a log record stamped with the message's header time, so a log played
-//! into the node gives, frame for frame, what `pqs replay` computes.
+//! The frames are made by the same [`pqs_engine::Localizer`] that replays logs: each received
+//! message is handed to it stamped with the message's header time, so a log played into the
+//! node gives, frame for frame, what `pqs replay` computes.
 
 pub mod node;
 pub mod play;

@@ -1,15 +1,15 @@
 //! `pqs live`: the localiser as a ROS 2 node.
 //!
-//! Subscribes to detections (and optionally odometry and camera info), feeds each message to a
-//! [`Replay`] as a log record stamped with its header time (the receive time when the stamp is
-//! zero), and publishes every frame's region (latched), belief and pose. One thread runs the
+//! Subscribes to detections (and optionally odometry and camera info), hands each message to a
+//! [`Localizer`] stamped with its header time (the receive time when the stamp is zero), and
+//! publishes every frame's region (latched), belief and pose. One thread runs the
 //! node: inputs are taken camera info first, then odometry, then detections, so a message that
 //! arrived before a detection is used by that detection's frame, as in a log.
 //!
 //! It keeps running through what live topics do: a malformed message is logged and skipped, a
 //! message older than the last one of its topic is logged and dropped, and a publisher that
 //! goes away and comes back is matched again by DDS discovery (a pause longer than
-//! [`crate::replay::RUN_GAP_S`] starts a new run, as in a log).
+//! [`RUN_GAP_S`] starts a new run, as in a log).
 
 use std::pin::pin;
 use std::sync::Arc;
@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use futures::stream::{FusedStream, StreamExt};
 use futures::{FutureExt, select_biased};
-use log::{debug, error, info, warn};
+use log::{debug, info, warn};
 use ros2_client::{
     Message, MessageInfo, NodeName, NodeOptions, Publisher, ServiceMapping, ServiceTypeName,
 };
@@ -31,15 +31,14 @@ use crate::log::topics::{
     BELIEF_MARKERS, CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, MAP_MARKERS,
     MARKER_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
 };
-use crate::log::{ChannelInfo, LogRecord};
 use crate::markers::{BeliefMarkers, map_markers};
 use crate::published::{belief_label, belief_message, belief_pose, region_message};
-use crate::replay::{Frame, RUN_GAP_S, Replay};
+use crate::replay::to_detections;
 use crate::ros::msgs::{
     CameraInfo, Detection2DArray, Float64MultiArray, MarkerArray, Odometry,
     PoseWithCovarianceStamped, StringMsg,
 };
-use crate::ros::{encode, schema};
+use pqs_engine::{Localizer, RUN_GAP_S};
 
 /// `std_msgs/msg/Empty` (and `std_srvs/srv/Empty`'s request and response): ROS 2 gives an empty
 /// message one placeholder byte.
@@ -138,50 +137,17 @@ pub struct LiveSummary {
     pub publish_errors: u64,
 }
 
-/// A fake log channel for one input topic, so [`Replay`] classifies it as in a log.
-fn channel(id: u16, topic: &str, type_name: &str) -> Arc<ChannelInfo> {
-    Arc::new(ChannelInfo {
-        id,
-        topic: topic.to_owned(),
-        message_encoding: "cdr".into(),
-        metadata: Default::default(),
-        schema_id: id,
-        schema_name: type_name.to_owned(),
-        schema_encoding: "ros2msg".into(),
-        schema_data: schema::full_text(type_name).into_bytes().into(),
-    })
-}
-
-/// One input topic: its fake channel, and the stamp of its last message used.
+/// One input topic: its name, and the stamp of its last message used.
 struct Input {
-    channel: Arc<ChannelInfo>,
+    topic: String,
     last_ns: Option<u64>,
-    sequence: u32,
 }
 
 impl Input {
-    fn new(id: u16, topic: &str, type_name: &str) -> Input {
+    fn new(topic: &str) -> Input {
         Input {
-            channel: channel(id, topic, type_name),
+            topic: topic.to_owned(),
             last_ns: None,
-            sequence: 0,
-        }
-    }
-
-    fn feed(&self, replay: &mut Replay, time_ns: u64, bytes: &[u8]) -> Option<Frame> {
-        let record = LogRecord::Message {
-            channel: self.channel.clone(),
-            sequence: self.sequence,
-            log_time: time_ns,
-            publish_time: time_ns,
-            data: bytes,
-        };
-        match replay.feed(&record) {
-            Ok(frame) => frame,
-            Err(e) => {
-                error!("{}: {e}", self.channel.topic);
-                None
-            }
         }
     }
 }
@@ -207,7 +173,7 @@ impl Inputs {
         k: usize,
         stamp_ns: u64,
         summary: &mut LiveSummary,
-        replay: &mut Replay,
+        localizer: &mut Localizer,
     ) -> Option<u64> {
         let t = if stamp_ns == 0 { now_ns() } else { stamp_ns };
         let input = &self.0[k];
@@ -218,9 +184,9 @@ impl Inputs {
             if back > RUN_GAP_S {
                 info!(
                     "{}: time went back {back:.3} s: a new timeline, starting a new run",
-                    input.channel.topic
+                    input.topic
                 );
-                replay.reset();
+                localizer.reset();
                 for i in &mut self.0 {
                     i.last_ns = None;
                 }
@@ -228,16 +194,14 @@ impl Inputs {
                 summary.out_of_order += 1;
                 warn!(
                     "{}: dropped a message stamped {:.6} s, older than the last one ({:.6} s)",
-                    input.channel.topic,
+                    input.topic,
                     t as f64 * 1e-9,
                     last as f64 * 1e-9
                 );
                 return None;
             }
         }
-        let input = &mut self.0[k];
-        input.last_ns = Some(t);
-        input.sequence = input.sequence.wrapping_add(1);
+        self.0[k].last_ns = Some(t);
         Some(t)
     }
 }
@@ -256,11 +220,15 @@ struct Outputs {
 impl Outputs {
     /// Publishes the last mode's region, belief and pose at `time_ns`, and the belief's markers
     /// when they changed visibly.
-    fn publish(&mut self, replay: &Replay, best: usize, time_ns: u64, summary: &mut LiveSummary) {
-        let (Some(qmap), Some(belief)) = (
-            replay.qmap(),
-            replay.belief(replay.modes().len().saturating_sub(1)),
-        ) else {
+    fn publish(
+        &mut self,
+        localizer: &Localizer,
+        best: usize,
+        time_ns: u64,
+        summary: &mut LiveSummary,
+    ) {
+        let qmap = localizer.qmap();
+        let Some(belief) = localizer.belief(localizer.modes().len().saturating_sub(1)) else {
             return;
         };
         let results = [
@@ -297,17 +265,14 @@ fn node_name(options: &LiveOptions) -> Result<NodeName, LiveError> {
     })
 }
 
-/// Runs the node until `stop` completes; `replay` holds the map and the filter modes (the last
-/// mode's region is published). Returns what it did.
+/// Runs the node until `stop` completes; `localizer` holds the map and the filter modes (the
+/// last mode's region is published). Returns what it did.
 pub fn run(
     options: &LiveOptions,
-    mut replay: Replay,
+    mut localizer: Localizer,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<LiveSummary, LiveError> {
-    let qmap = replay
-        .qmap()
-        .cloned()
-        .ok_or_else(|| LiveError::Dds("the node needs a map".into()))?;
+    let qmap = Arc::clone(localizer.qmap());
     let ctx = context(options.network)?;
     let mut node = ctx
         .new_node(node_name(options)?, NodeOptions::new().enable_rosout(true))
@@ -407,26 +372,16 @@ pub fn run(
     };
     let spinner = node.spinner().map_err(LiveError::dds)?;
 
-    let det_in = Input::new(1, &options.detections_topic, DETECTIONS_TYPE);
-    let odom_in = Input::new(
-        2,
-        options.odometry_topic.as_deref().unwrap_or("/odom"),
-        ODOMETRY_TYPE,
-    );
-    let info_in = Input::new(
-        3,
-        options
-            .camera_info_topic
-            .as_deref()
-            .unwrap_or("/camera_info"),
-        CAMERA_INFO_TYPE,
-    );
-    for input in [&det_in, &odom_in, &info_in] {
-        if let Err(e) = replay.feed(&LogRecord::Channel(input.channel.clone())) {
-            return Err(e.into());
-        }
-    }
-    let mut inputs = Inputs([det_in, odom_in, info_in]);
+    let mut inputs = Inputs([
+        Input::new(&options.detections_topic),
+        Input::new(options.odometry_topic.as_deref().unwrap_or("/odom")),
+        Input::new(
+            options
+                .camera_info_topic
+                .as_deref()
+                .unwrap_or("/camera_info"),
+        ),
+    ]);
 
     info!(
         "node {} on domain {}{}: {} → {}, {}, {} ({} mode, {} regions)",
@@ -441,7 +396,7 @@ pub fn run(
         options.region_topic,
         options.belief_topic,
         options.pose_topic,
-        replay.modes().last().map_or("?", |m| m.name()),
+        localizer.modes().last().map_or("?", |m| m.name()),
         qmap.mapped_regions().len(),
     );
     info!("ready");
@@ -465,7 +420,8 @@ pub fn run(
     let stats_every = Duration::from_secs_f64(options.stats_every_s.max(0.0));
     let mut busy = Duration::ZERO;
 
-    let mut step = |replay: &mut Replay,
+    let mut detections = Vec::new();
+    let mut step = |localizer: &mut Localizer,
                     summary: &mut LiveSummary,
                     event: Event,
                     busy: &mut Duration| {
@@ -473,26 +429,42 @@ pub fn run(
         match event {
             Event::Info(Ok((m, _))) => {
                 debug!("camera info stamped {}", m.header.stamp.to_nanos());
-                if let Some(t) = inputs.admit(INFO, m.header.stamp.to_nanos(), summary, replay) {
-                    inputs.0[INFO].feed(replay, t, &encode(&m));
-                    summary.other_messages += 1;
+                if inputs
+                    .admit(INFO, m.header.stamp.to_nanos(), summary, localizer)
+                    .is_some()
+                {
+                    match m.intrinsics() {
+                        Some(k) => {
+                            localizer.on_camera_info(k);
+                            summary.other_messages += 1;
+                        }
+                        None => {
+                            summary.malformed += 1;
+                            warn!("skipped a camera info with unusable intrinsics");
+                        }
+                    }
                 }
             }
             Event::Odom(Ok((m, _))) => {
                 debug!("odometry stamped {}", m.header.stamp.to_nanos());
-                if let Some(t) = inputs.admit(ODOM, m.header.stamp.to_nanos(), summary, replay) {
-                    inputs.0[ODOM].feed(replay, t, &encode(&m));
-                    summary.other_messages += 1;
+                if let Some(t) = inputs.admit(ODOM, m.header.stamp.to_nanos(), summary, localizer) {
+                    let p = m.pose.pose.position;
+                    if localizer.on_odometry(t, p.x, p.y, m.pose.pose.orientation.yaw()) {
+                        summary.other_messages += 1;
+                    } else {
+                        summary.malformed += 1;
+                        warn!("skipped an odometry message whose position is not finite");
+                    }
                 }
             }
             Event::Detections(Ok((m, _))) => {
                 debug!("detections stamped {}", m.header.stamp.to_nanos());
-                if let Some(t) = inputs.admit(DET, m.header.stamp.to_nanos(), summary, replay)
-                    && let Some(frame) = inputs.0[DET].feed(replay, t, &encode(&m))
-                {
+                if let Some(t) = inputs.admit(DET, m.header.stamp.to_nanos(), summary, localizer) {
+                    to_detections(m, &mut detections);
+                    let frame = localizer.on_detections(t, &detections);
                     summary.frames += 1;
                     let best = frame.outputs.last().copied().unwrap_or(0);
-                    outputs.publish(replay, best, frame.time_ns, summary);
+                    outputs.publish(localizer, best, frame.time_ns, summary);
                     debug!(
                         "frame {} at {:.6} s: {} landmarks → {}",
                         frame.index,
@@ -507,7 +479,7 @@ pub fn run(
                 warn!("skipped a message that does not decode: {e:?}");
             }
             Event::Reset(why) => {
-                replay.reset();
+                localizer.reset();
                 summary.resets += 1;
                 info!("reset to the uniform belief ({why})");
             }
@@ -546,7 +518,7 @@ pub fn run(
                     continue;
                 }
             };
-            step(&mut replay, &mut summary, event, &mut busy);
+            step(&mut localizer, &mut summary, event, &mut busy);
             if !stats_every.is_zero() && last_stats.elapsed() >= stats_every {
                 let elapsed = last_stats.elapsed();
                 last_stats = Instant::now();

@@ -8,16 +8,16 @@ pub mod render;
 pub mod rng;
 pub mod route;
 pub mod sensors;
+pub mod sink;
 
-use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::{Location, QualitativeMap};
 
 use crate::error::LogError;
+use crate::log::LogWriter;
 use crate::log::topics::*;
-use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
 use crate::markers::PathMarkers;
 use crate::ros::msgs::*;
 use motion::{DriveOptions, LoopDriver, Pose2, Trajectory, landmarks_center};
@@ -26,6 +26,7 @@ use render::{ImageOptions, RenderedFrame, Renderer};
 use rng::SimRng;
 use route::{Route, RouteDriver, plan_route};
 use sensors::{Odometer, SensorNoise};
+use sink::{LogSink, SimSink};
 
 /// Log time of the first message: 2026-01-01T00:00:00Z, so logs do not depend on the clock.
 pub const START_NS: u64 = 1_767_225_600 * 1_000_000_000;
@@ -234,45 +235,27 @@ fn true_boxes(
 pub fn simulate<W: Write + Seek>(
     qmap: &QualitativeMap,
     options: &SimOptions,
-    mut writer: LogWriter<W>,
-    mut progress: impl FnMut(f64),
+    writer: LogWriter<W>,
+    progress: impl FnMut(f64),
 ) -> Result<(W, SimSummary), LogError> {
+    let mut sink = LogSink::new(writer, qmap.map(), options)?;
+    let summary = simulate_into(qmap, options, &mut sink, progress)?;
+    Ok((sink.finish()?, summary))
+}
+
+/// Simulates `options.runs` runs on `qmap` into `sink`, message by message in log order.
+/// `progress` is called with the share done in `[0, 1]`.
+pub fn simulate_into(
+    qmap: &QualitativeMap,
+    options: &SimOptions,
+    sink: &mut impl SimSink,
+    mut progress: impl FnMut(f64),
+) -> Result<SimSummary, LogError> {
     let map = qmap.map();
     let k = Intrinsics::from_camera(&map.camera);
     let mut summary = SimSummary::default();
-    writer.attach(
-        MAP_ATTACHMENT,
-        MAP_MEDIA_TYPE,
-        START_NS,
-        map.source().as_bytes(),
-    )?;
-    let mut meta = BTreeMap::new();
-    meta.insert("seed".to_owned(), options.seed.to_string());
-    meta.insert("runs".to_owned(), options.runs.to_string());
-    meta.insert("duration_s".to_owned(), options.duration.to_string());
-    meta.insert("map".to_owned(), map.name.clone());
-    meta.insert(
-        "generator".to_owned(),
-        format!("pqs {}", env!("CARGO_PKG_VERSION")),
-    );
-    writer.metadata("pqs_simulation", meta)?;
-
-    let ch_det = writer.channel(DETECTIONS, DETECTIONS_TYPE)?;
-    let ch_info = writer.channel(CAMERA_INFO, CAMERA_INFO_TYPE)?;
-    let ch_odom = writer.channel(ODOMETRY, ODOMETRY_TYPE)?;
-    let ch_region = writer.channel(GROUND_TRUTH_REGION, STRING_TYPE)?;
-    let ch_pose = writer.channel(GROUND_TRUTH_POSE, POSE_STAMPED_TYPE)?;
-    let ch_path = writer.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
     let mut path = PathMarkers::new();
     let mut last_time_ns = 0;
-    let image_channels = match options.images {
-        Some(_) => Some((
-            writer.channel(render::COLOR_TOPIC, IMAGE_TYPE)?,
-            writer.channel(render::DEPTH_TOPIC, IMAGE_TYPE)?,
-            writer.channel(render::TRUE_BOXES_TOPIC, DETECTIONS_TYPE)?,
-        )),
-        None => None,
-    };
     let mut renderer = options
         .images
         .map(|o| (Renderer::new(o, options.noise), RenderedFrame::default()));
@@ -348,10 +331,9 @@ pub fn simulate<W: Write + Seek>(
                 Location::Inside(l) => format!("inside:{}", map.landmarks()[l].id),
                 Location::Outside => "outside".to_owned(),
             };
-            writer.write(ch_region, time_ns, &StringMsg { data: region })?;
-            writer.write(
-                ch_pose,
+            sink.ground_truth(
                 time_ns,
+                &StringMsg { data: region },
                 &PoseStamped {
                     header: header(time_ns, MAP_FRAME),
                     pose: pose_msg(truth),
@@ -360,11 +342,11 @@ pub fn simulate<W: Write + Seek>(
             summary.messages += 2;
             last_time_ns = time_ns;
             if let Some(segment) = path.push(time_ns, truth.point()) {
-                writer.write(ch_path, time_ns, &segment)?;
+                sink.path(time_ns, &segment)?;
                 summary.messages += 1;
             }
             if frame % info_every == 0 {
-                writer.write(ch_info, time_ns, &camera_info(&k, time_ns))?;
+                sink.camera_info(time_ns, &camera_info(&k, time_ns))?;
                 summary.messages += 1;
             }
             if frame % odom_every == 0 {
@@ -396,7 +378,7 @@ pub fn simulate<W: Write + Seek>(
                 for (i, var) in [(0, 0.01), (7, 0.01), (35, 0.005)] {
                     msg.pose.covariance.0[i] = var;
                 }
-                writer.write(ch_odom, time_ns, &msg)?;
+                sink.odometry(time_ns, &msg)?;
                 summary.messages += 1;
             }
 
@@ -407,8 +389,7 @@ pub fn simulate<W: Write + Seek>(
             let detections =
                 sensors::detections(map, &boxes, &options.noise, &hdr, &mut sensor_rng);
             summary.objects[detections.len().min(3)] += 1;
-            writer.write(
-                ch_det,
+            sink.detections(
                 time_ns,
                 &Detection2DArray {
                     header: hdr,
@@ -416,8 +397,7 @@ pub fn simulate<W: Write + Seek>(
                 },
             )?;
             summary.messages += 1;
-            if let (Some((renderer, frame_px)), Some((ch_color, ch_depth, ch_boxes))) =
-                (renderer.as_mut(), image_channels)
+            if let Some((renderer, frame_px)) = renderer.as_mut()
                 && frame % image_every == 0
             {
                 renderer.render(
@@ -438,14 +418,13 @@ pub fn simulate<W: Write + Seek>(
                     step,
                     data,
                 };
-                writer.write(
-                    ch_color,
+                let truth = true_boxes(map, frame_px, &boxes, &header(time_ns, OPTICAL_FRAME));
+                sink.images(
                     time_ns,
                     &image("rgb8", 3 * k.width, &frame_px.rgb),
+                    &image("16UC1", 2 * k.width, &depth),
+                    &truth,
                 )?;
-                writer.write(ch_depth, time_ns, &image("16UC1", 2 * k.width, &depth))?;
-                let truth = true_boxes(map, frame_px, &boxes, &header(time_ns, OPTICAL_FRAME));
-                writer.write(ch_boxes, time_ns, &truth)?;
                 summary.messages += 3;
                 summary.images += 1;
             }
@@ -455,12 +434,12 @@ pub fn simulate<W: Write + Seek>(
             }
         }
         if let Some(segment) = path.end_run(last_time_ns) {
-            writer.write(ch_path, last_time_ns, &segment)?;
+            sink.path(last_time_ns, &segment)?;
             summary.messages += 1;
         }
         run_start += ((duration + RUN_SPACING_S) * 1e9).round() as u64;
     }
     progress(1.0);
     summary.regions_visited = visited.iter().filter(|&&v| v).count();
-    Ok((writer.finish()?, summary))
+    Ok(summary)
 }

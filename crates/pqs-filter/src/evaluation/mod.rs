@@ -56,6 +56,19 @@ pub struct RegionSet {
 }
 
 impl RegionSet {
+    /// The mapped regions of a qualitative map, with their neighbours (through negligible
+    /// regions included, as [`crate::RegionGraph`] has them).
+    pub fn from_map(qmap: &roc_core::QualitativeMap) -> RegionSet {
+        RegionSet {
+            ids: qmap.mapped_regions().iter().map(|r| r.id.clone()).collect(),
+            neighbours: crate::RegionGraph::from_map(qmap)
+                .neighbours
+                .into_iter()
+                .map(|n| n.into_iter().map(|(r, _)| r).collect())
+                .collect(),
+        }
+    }
+
     /// Number of regions.
     pub fn len(&self) -> usize {
         self.ids.len()
