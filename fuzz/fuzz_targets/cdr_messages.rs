@@ -4,8 +4,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use pqs_cli::ros::msgs::{self, v3};
-use pqs_cli::ros::{decode, encode};
+use pqs_ros::msgs::{self, v3};
+use pqs_ros::{decode, encode};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 

@@ -10,7 +10,13 @@ fuzz_target!(|text: &str| {
         Ok(map) => {
             // Deriving is the slow part: only small maps, coarsely, so the fuzzer keeps its pace.
             if map.landmarks().len() <= 4 {
-                let _ = QualitativeMap::derive_with(map, DeriveOptions { resolution: 0.5, ..Default::default() });
+                let _ = QualitativeMap::derive_with(
+                    map,
+                    DeriveOptions {
+                        resolution: 0.5,
+                        ..Default::default()
+                    },
+                );
             }
         }
         Err(e) => assert!(!e.to_string().contains('\n'), "one-line errors: {e}"),

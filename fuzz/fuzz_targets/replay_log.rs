@@ -6,9 +6,10 @@
 use std::sync::{Arc, OnceLock};
 
 use libfuzzer_sys::fuzz_target;
-use pqs_cli::log::LogReader;
-use pqs_cli::replay::{Replay, ReplayOptions};
+use pqs_engine::LocalizerOptions;
 use pqs_filter::Mode;
+use pqs_log::LogReader;
+use pqs_log::replay::{Replay, ReplayOptions};
 use roc_core::{Map, QualitativeMap};
 
 fn qmap() -> Arc<QualitativeMap> {
@@ -26,7 +27,10 @@ fuzz_target!(|data: &[u8]| {
         // The region filters: the particle trackers cost ~100 ms an input under ASan, which
         // starves the search (9 inputs/s); the 10^7-step filter test and the replay tests
         // cover them.
-        modes: vec![Mode::Paper, Mode::Soft, Mode::Odometry, Mode::Recovery],
+        localizer: LocalizerOptions {
+            modes: vec![Mode::Paper, Mode::Soft, Mode::Odometry, Mode::Recovery],
+            ..LocalizerOptions::default()
+        },
         ..ReplayOptions::default()
     };
     let Ok(mut replay) = Replay::new(options) else {

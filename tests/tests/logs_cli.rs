@@ -291,13 +291,19 @@ fn trajectory_file_drives_the_robot() {
     assert!(stderr(&o).contains("line 1"), "{}", stderr(&o));
 }
 
+/// `text`'s words joined by single spaces: the demo wraps its headline at spaces, so a phrase
+/// is looked for in the words, not across line breaks.
+fn words(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 #[test]
 fn demo_prints_a_summary_in_100_columns_and_the_tables_on_request() {
     let o = pqs(&["demo", "--duration", "20"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.starts_with("PQS demo:"), "{out}");
-    assert!(out.contains("600 frames"), "{out}");
+    assert!(words(&out).contains("600 frames"), "{out}");
     assert!(out.contains("Accuracy (%) by landmarks"), "{out}");
     assert!(!out.contains("Table 2."), "{out}");
     let widest = out.lines().map(|l| l.chars().count()).max();
@@ -316,7 +322,7 @@ fn demo_prints_a_summary_in_100_columns_and_the_tables_on_request() {
     let o = pqs(&["demo", "--duration", "20", "--tables"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("600 frames"), "{out}");
+    assert!(words(&out).contains("600 frames"), "{out}");
     assert!(out.contains("Table 2.") && out.contains("Table 3."));
 }
 

@@ -13,13 +13,13 @@ use std::hint::black_box;
 use std::io::Cursor;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use pqs_cli::log::{LogReader, LogRecord, LogWriter};
-use pqs_cli::replay::{Replay, ReplayOptions};
-use pqs_cli::ros::decode;
-use pqs_cli::ros::msgs::Detection2DArray;
-use pqs_cli::sim::{SimOptions, simulate};
 use pqs_engine::LocalizerOptions;
 use pqs_filter::Mode;
+use pqs_log::replay::{Replay, ReplayOptions};
+use pqs_log::{LogReader, LogRecord, LogWriter};
+use pqs_ros::decode;
+use pqs_ros::msgs::Detection2DArray;
+use pqs_sim::{SimOptions, simulate};
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 const FRAMES: u64 = 10_000;

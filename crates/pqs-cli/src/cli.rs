@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use pqs_cli::driver::{SimFlags, parse_pair};
 use pqs_filter::Mode;
+use pqs_sim::flags::{SimFlags, parse_pair};
 use roc_core::{DeriveOptions, RelationModel};
 
 /// What `--filter` asks for: one mode (compared with PP and paper mode) or every mode.
@@ -437,7 +437,7 @@ pub struct ExperimentArgs {
     pub relations: Option<RelationModel>,
     /// The route: `tour` (default) or `loops` (see `pqs simulate --help`).
     #[arg(long, default_value = "tour", value_name = "tour|loops")]
-    pub route: pqs_cli::sim::RouteKind,
+    pub route: pqs_sim::RouteKind,
 }
 
 /// `pqs map …`.

@@ -8,8 +8,6 @@
 mod cli;
 mod commands;
 
-use pqs_cli::{map_json, map_load};
-
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -20,7 +18,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // One line: the chain of causes, outermost first.
-            eprintln!("error: {}", pqs_cli::driver::error_text(&e));
+            eprintln!("error: {}", pqs_log::error::error_line(e.as_ref()));
             if e.downcast_ref::<commands::replay::DamagedLog>().is_some() {
                 ExitCode::from(3)
             } else {

@@ -10,12 +10,12 @@
 use std::io::Cursor;
 use std::sync::Arc;
 
-use pqs_cli::log::{LogReader, LogRecord, LogWriter};
-use pqs_cli::replay::{Replay, ReplayOptions, Source, TopicChoice};
-use pqs_cli::ros::msgs::{Detection2DArray, Image};
-use pqs_cli::ros::{decode, decode_borrowed};
-use pqs_cli::sim::render::{COLOR_TOPIC, DEPTH_TOPIC, ImageOptions, TRUE_BOXES_TOPIC};
-use pqs_cli::sim::{SimOptions, simulate};
+use pqs_log::replay::{Replay, ReplayOptions, Source, TopicChoice};
+use pqs_log::{LogReader, LogRecord, LogWriter};
+use pqs_ros::msgs::{Detection2DArray, Image};
+use pqs_ros::{decode, decode_borrowed};
+use pqs_sim::render::{COLOR_TOPIC, DEPTH_TOPIC, ImageOptions, TRUE_BOXES_TOPIC};
+use pqs_sim::{SimOptions, simulate};
 use pqs_vision::{ColorImage, DepthImage, SegmentOptions, Segmenter};
 use roc_core::camera::Intrinsics;
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
@@ -36,7 +36,7 @@ fn simulated() -> (Arc<QualitativeMap>, Vec<u8>) {
     let mut options = SimOptions {
         duration: 60.0,
         detection_hz: 10.0,
-        route: pqs_cli::sim::RouteKind::Loops,
+        route: pqs_sim::RouteKind::Loops,
         images: Some(ImageOptions {
             rate_hz: 10.0,
             ..ImageOptions::default()
@@ -239,11 +239,11 @@ fn images_segment_like_the_truth_and_localise_like_detections() {
 #[test]
 fn bad_images_are_counted_skips_and_32fc1_depth_works() {
     use nalgebra::{Isometry2, Vector2};
-    use pqs_cli::log::{MAP_ATTACHMENT, MAP_MEDIA_TYPE};
-    use pqs_cli::ros::msgs::{Header, IMAGE_TYPE, Time};
-    use pqs_cli::sim::render::{RenderedFrame, Renderer};
-    use pqs_cli::sim::rng::SimRng;
-    use pqs_cli::sim::sensors::SensorNoise;
+    use pqs_log::{MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+    use pqs_ros::msgs::{Header, IMAGE_TYPE, Time};
+    use pqs_sim::render::{RenderedFrame, Renderer};
+    use pqs_sim::rng::SimRng;
+    use pqs_sim::sensors::SensorNoise;
 
     let map = Map::from_toml(THREE_BOXES_TOML).expect("map");
     let k = Intrinsics::from_camera(&map.camera);
@@ -371,14 +371,14 @@ fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
     let map = qmap.map();
     let mut w = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
     w.attach(
-        pqs_cli::log::MAP_ATTACHMENT,
-        pqs_cli::log::MAP_MEDIA_TYPE,
+        pqs_log::MAP_ATTACHMENT,
+        pqs_log::MAP_MEDIA_TYPE,
         0,
         map.source().as_bytes(),
     )
     .expect("map");
     let ch = w
-        .channel(COLOR_TOPIC, pqs_cli::ros::msgs::IMAGE_TYPE)
+        .channel(COLOR_TOPIC, pqs_ros::msgs::IMAGE_TYPE)
         .expect("channel");
     let mut reader = LogReader::new(a.as_slice());
     let mut written = 0;

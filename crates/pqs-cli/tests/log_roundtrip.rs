@@ -3,13 +3,13 @@
 
 use std::io::Cursor;
 
-use pqs_cli::log::topics::*;
-use pqs_cli::log::{LogReader, LogRecord, LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
-use pqs_cli::replay::{Replay, ReplayOptions};
-use pqs_cli::ros::msgs::{self, Detection2DArray, StringMsg};
-use pqs_cli::ros::{decode, schema};
-use pqs_cli::sim::{SimOptions, simulate};
 use pqs_engine::LocalizerOptions;
+use pqs_log::replay::{Replay, ReplayOptions};
+use pqs_log::{LogReader, LogRecord, LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use pqs_ros::msgs::{self, Detection2DArray, StringMsg};
+use pqs_ros::topics::*;
+use pqs_ros::{decode, schema};
+use pqs_sim::{SimOptions, simulate};
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 fn simulated(seconds: f64) -> Vec<u8> {
@@ -154,7 +154,7 @@ fn writer_with_map() -> LogWriter<Cursor<Vec<u8>>> {
 }
 
 /// Replays the log, asserting it gives no frame, and returns what was skipped.
-fn problems_of_frameless(writer: LogWriter<Cursor<Vec<u8>>>) -> pqs_cli::replay::Problems {
+fn problems_of_frameless(writer: LogWriter<Cursor<Vec<u8>>>) -> pqs_log::replay::Problems {
     let bytes = writer.finish().expect("finish").into_inner();
     let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
     let mut reader = LogReader::new(bytes.as_slice());
@@ -185,7 +185,7 @@ fn unknown_detection_layout_is_counted_not_decoded() {
 #[test]
 fn wrong_message_encoding_is_counted_not_decoded() {
     let mut writer = writer_with_map();
-    let channel = pqs_cli::log::ChannelInfo {
+    let channel = pqs_log::ChannelInfo {
         id: 7,
         topic: DETECTIONS.into(),
         message_encoding: "json".into(),
@@ -212,12 +212,12 @@ mod learn {
     use std::io::Cursor;
     use std::sync::Arc;
 
-    use pqs_cli::learn_log::{LearnLogOptions, learn_from_log};
-    use pqs_cli::log::{LogReader, LogRecord, LogWriter};
-    use pqs_cli::replay::{Replay, ReplayOptions};
-    use pqs_cli::sim::{SimOptions, simulate};
     use pqs_filter::Mode;
     use pqs_learn::{LearnOptions, MapFileOptions};
+    use pqs_log::learn::{LearnLogOptions, learn_from_log};
+    use pqs_log::replay::{Replay, ReplayOptions};
+    use pqs_log::{LogReader, LogRecord, LogWriter};
+    use pqs_sim::{SimOptions, simulate};
     use roc_core::camera::Intrinsics;
     use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
@@ -334,10 +334,10 @@ mod learn {
 /// its log: they must get what a replay of the recorded log gets, frame for frame.
 #[test]
 fn localising_while_simulating_gives_the_replay_of_the_log() {
-    use pqs_cli::sim::simulate_into;
-    use pqs_cli::sim::sink::{LocalizerSink, LogSink, Tee};
     use pqs_engine::Localizer;
     use pqs_filter::Mode;
+    use pqs_sim::simulate_into;
+    use pqs_sim::sink::{LocalizerSink, LogSink, Tee};
     use std::sync::Arc;
 
     let qmap = Arc::new(

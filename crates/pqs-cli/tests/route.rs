@@ -2,10 +2,10 @@
 
 use std::io::Cursor;
 
-use pqs_cli::log::LogWriter;
-use pqs_cli::sim::motion::distance_to_footprint;
-use pqs_cli::sim::route::plan_route;
-use pqs_cli::sim::{ROUTE_MARGIN_M, RouteKind, SimOptions, simulate};
+use pqs_log::LogWriter;
+use pqs_sim::motion::distance_to_footprint;
+use pqs_sim::route::plan_route;
+use pqs_sim::{ROUTE_MARGIN_M, RouteKind, SimOptions, simulate};
 use roc_core::{Map, QualitativeMap, THREE_BOXES_TOML};
 
 fn shipped(name: &str) -> QualitativeMap {

@@ -32,6 +32,19 @@ pub fn is_negligible_id(id: &str) -> bool {
     id == "negligible" || (id.starts_with('N') && id[1..].bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// The modes to run for a chosen one: paper mode first, then `chosen`; `None` chooses every
+/// mode (the learned one only when there are models).
+pub fn modes_of(chosen: Option<Mode>, have_models: bool) -> Vec<Mode> {
+    match chosen {
+        None => Mode::ALL
+            .into_iter()
+            .filter(|m| have_models || *m != Mode::Learned)
+            .collect(),
+        Some(Mode::Paper) => vec![Mode::Paper],
+        Some(mode) => vec![Mode::Paper, mode],
+    }
+}
+
 /// What a localiser runs and records.
 #[derive(Debug, Clone)]
 pub struct LocalizerOptions {

@@ -1,6 +1,6 @@
 //! Rust errors as Python exceptions, with the message the CLI prints after `error: `.
 
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyValueError};
 use pyo3::{PyErr, create_exception};
 
 create_exception!(
@@ -23,13 +23,20 @@ create_exception!(
 );
 
 /// The exception class of an error: the first cause in its chain that says what it is.
-pub fn to_py(e: anyhow::Error) -> PyErr {
-    let msg = pqs_cli::driver::error_text(&e);
+pub fn to_py(e: impl Into<anyhow::Error>) -> PyErr {
+    let e: anyhow::Error = e.into();
+    let msg = pqs_log::error::error_line(e.as_ref());
     for cause in e.chain() {
-        if let Some(le) = cause.downcast_ref::<pqs_cli::LogError>() {
+        if let Some(le) = cause.downcast_ref::<pqs_log::LogError>() {
+            use pqs_log::LogError as E;
             return match le {
-                pqs_cli::LogError::Engine(_) => ModelError::new_err(msg),
-                pqs_cli::LogError::Map(_) | pqs_cli::LogError::Derive(_) => MapError::new_err(msg),
+                E::Engine(_) | E::ModelsFile { .. } => ModelError::new_err(msg),
+                E::Map(_) | E::Derive(_) | E::MapFile { .. } | E::DeriveFile { .. } => {
+                    MapError::new_err(msg)
+                }
+                E::File { source, .. } => io_error(source, msg),
+                E::Directory { .. } => PyIsADirectoryError::new_err(msg),
+                E::NotAFileName { .. } => PyValueError::new_err(msg),
                 _ => LogError::new_err(msg),
             };
         }
@@ -43,12 +50,17 @@ pub fn to_py(e: anyhow::Error) -> PyErr {
             return ModelError::new_err(msg);
         }
         if let Some(io) = cause.downcast_ref::<std::io::Error>() {
-            return if io.kind() == std::io::ErrorKind::NotFound {
-                PyFileNotFoundError::new_err(msg)
-            } else {
-                PyOSError::new_err(msg)
-            };
+            return io_error(io, msg);
         }
     }
     PyValueError::new_err(msg)
+}
+
+/// An I/O error as `FileNotFoundError` or `OSError`.
+fn io_error(e: &std::io::Error, msg: String) -> PyErr {
+    if e.kind() == std::io::ErrorKind::NotFound {
+        PyFileNotFoundError::new_err(msg)
+    } else {
+        PyOSError::new_err(msg)
+    }
 }

@@ -5,10 +5,10 @@ use std::sync::Arc;
 
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, ToPyArray};
-use pqs_cli::driver::load_models;
 use pqs_engine::{Estimators, Tracker};
 use pqs_filter::pp::Evidence;
 use pqs_filter::{FilterOptions, Mode, Observation, UnknownName};
+use pqs_log::files::load_models;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -133,8 +133,7 @@ impl PyFilter {
             .transpose()
             .map_err(to_py)?;
         let qmap = Arc::clone(&map.qmap);
-        let tracker =
-            Tracker::for_mode(&qmap, m, options, models.as_ref()).map_err(|e| to_py(e.into()))?;
+        let tracker = Tracker::for_mode(&qmap, m, options, models.as_ref()).map_err(to_py)?;
         let rules = qmap
             .mapped_regions()
             .iter()

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Context;
-use pqs_cli::learn_log::{LearnLogOptions, learn_from_log};
 use pqs_learn::{LearnOptions, MapFileOptions};
+use pqs_log::learn::{LearnLogOptions, learn_from_log};
 use pyo3::prelude::*;
 use roc_core::camera::Intrinsics;
 use roc_core::{Map, QualitativeMap};
@@ -52,7 +52,7 @@ pub fn learn_map(
     };
     let qmap = py
         .detach(|| -> anyhow::Result<QualitativeMap> {
-            let (file, _) = pqs_cli::driver::open_log(&log)?;
+            let (file, _) = pqs_log::files::open_log(&log)?;
             // Named as `pqs map learn` names it in the file's header: by its file name.
             let source = log.file_name().map_or_else(
                 || log.display().to_string(),

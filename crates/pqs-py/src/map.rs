@@ -7,11 +7,11 @@ use anyhow::Context;
 use nalgebra::{Isometry2, Point2, Vector2};
 use numpy::ndarray::Array2;
 use numpy::{PyArray2, PyReadonlyArray2, ToPyArray};
-use pqs_cli::{map_json, map_load};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
+use roc_core::info::{MapInfo, PointLocation, PointView};
 use roc_core::render::{RenderOptions, map_svg};
 use roc_core::{DeriveOptions, Location, Map, QualitativeMap, RelationModel};
 
@@ -90,7 +90,7 @@ impl PyMap {
     ) -> PyResult<PyMap> {
         let options = derive_options(resolution, relations)?;
         let qmap = py
-            .detach(|| map_load::load_qualitative_map(&path, options))
+            .detach(|| pqs_log::files::load_qualitative_map(&path, options))
             .map_err(to_py)?;
         Ok(PyMap {
             qmap: Arc::new(qmap),
@@ -108,7 +108,7 @@ impl PyMap {
         relations: Option<&str>,
     ) -> PyResult<PyMap> {
         let options = derive_options(resolution, relations)?;
-        let map = Map::from_toml(text).map_err(|e| to_py(e.into()))?;
+        let map = Map::from_toml(text).map_err(to_py)?;
         derive(py, map, options)
     }
 
@@ -140,7 +140,7 @@ impl PyMap {
     /// `height`), as `pqs map info --json` lists them.
     #[getter]
     fn landmarks<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::info(&self.qmap, false)["landmarks"])
+        json_to_py(py, &MapInfo::new(&self.qmap, false).landmarks)
     }
 
     /// Each landmark's footprint vertices, counter-clockwise, as (k, 2) float64 arrays
@@ -230,18 +230,18 @@ impl PyMap {
 
     /// Everything `pqs map info --json` prints, as a dict.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::info(&self.qmap, true))
+        json_to_py(py, &MapInfo::new(&self.qmap, true))
     }
 
     /// The relations of every pair seen from `(x, y)`, as `pqs map observe --json` gives
     /// them for one point.
     fn observe<'py>(&self, py: Python<'py>, x: f64, y: f64) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::observation(self.qmap.map(), [x, y]))
+        json_to_py(py, &PointView::at(self.qmap.map(), [x, y]))
     }
 
     /// The region `(x, y)` lies in, as `pqs map locate --json` gives it for one point.
     fn locate<'py>(&self, py: Python<'py>, x: f64, y: f64) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &map_json::location(&self.qmap, [x, y]))
+        json_to_py(py, &PointLocation::at(&self.qmap, [x, y]))
     }
 
     /// The mapped region of each point of an (n, 2) array: its id, or None where

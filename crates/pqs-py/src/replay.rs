@@ -6,10 +6,13 @@ use std::sync::Arc;
 use anyhow::Context;
 use indicatif::ProgressBar;
 use numpy::{PyArray1, ToPyArray};
-use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
-use pqs_cli::replay::{Replay, ReplayOptions};
 use pqs_engine::LocalizerOptions;
+use pqs_engine::modes_of;
 use pqs_filter::Mode;
+use pqs_log::files::{load_models, open_log};
+use pqs_log::progress::byte_progress;
+use pqs_log::replay::{Replay, ReplayOptions};
+use pqs_log::replay::{drive, report_json};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -113,9 +116,7 @@ pub fn replay(
             Ok(m) => (None, Some(Arc::clone(&m.get().qmap))),
             Err(_) => {
                 let p: PathBuf = m.extract()?;
-                let loaded = py
-                    .detach(|| pqs_cli::map_load::load_map(&p))
-                    .map_err(to_py)?;
+                let loaded = py.detach(|| pqs_log::files::load_map(&p)).map_err(to_py)?;
                 (Some(loaded), None)
             }
         },
@@ -157,20 +158,25 @@ pub fn replay(
                     outputs: vec![Vec::new(); modes.len()],
                     ..Columns::default()
                 };
-                let fault = drive(file, &mut replay, &bar, |_, _, frame| {
-                    if let Some(f) = frame {
-                        cols.time.push(f.time_ns as f64 * 1e-9);
-                        cols.run.push(i64::from(f.run));
-                        cols.truth.push(index(f.truth));
-                        cols.truth_id.push(f.truth_id.clone());
-                        cols.pp.push(index(f.pp));
-                        for (c, &o) in cols.outputs.iter_mut().zip(&f.outputs) {
-                            c.push(o as i64);
+                let fault = drive(
+                    file,
+                    &mut replay,
+                    |b| bar.set_position(b),
+                    |_, _, frame| {
+                        if let Some(f) = frame {
+                            cols.time.push(f.time_ns as f64 * 1e-9);
+                            cols.run.push(i64::from(f.run));
+                            cols.truth.push(index(f.truth));
+                            cols.truth_id.push(f.truth_id.clone());
+                            cols.pp.push(index(f.pp));
+                            for (c, &o) in cols.outputs.iter_mut().zip(&f.outputs) {
+                                c.push(o as i64);
+                            }
+                            cols.objects.push(f.objects);
                         }
-                        cols.objects.push(f.objects);
-                    }
-                    Ok(())
-                })?;
+                        Ok::<(), std::convert::Infallible>(())
+                    },
+                )?;
                 bar.finish_and_clear();
                 // As `pqs replay` says it: the log's name, then what went wrong.
                 let fault = fault.map(|e| {

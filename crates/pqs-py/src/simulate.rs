@@ -4,9 +4,11 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use indicatif::ProgressBar;
-use pqs_cli::driver::{SimFlags, frame_progress, sim_options, simulate_with};
-use pqs_cli::map_load::load_qualitative_map;
-use pqs_cli::output::AtomicFile;
+use pqs_log::files::AtomicFile;
+use pqs_log::files::load_qualitative_map;
+use pqs_log::progress::frame_progress;
+use pqs_log::{LIBRARY, LogWriter};
+use pqs_sim::flags::{SimFlags, sim_options};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -72,7 +74,11 @@ pub fn simulate<'py>(
             } else {
                 ProgressBar::hidden()
             };
-            let (_, summary) = simulate_with(qmap, &options, out.file(), bar)?;
+            let writer = LogWriter::new(out.file(), LIBRARY)?;
+            let (_, summary) = pqs_sim::simulate(qmap, &options, writer, |share| {
+                bar.set_position((share * 1000.0) as u64)
+            })?;
+            bar.finish_and_clear();
             out.commit()?;
             let bytes = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
             Ok((summary, bytes))

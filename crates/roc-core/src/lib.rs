@@ -66,6 +66,7 @@ pub mod camera;
 pub mod derive;
 pub mod error;
 pub mod footprint;
+pub mod info;
 pub mod lines_of_sight;
 pub mod map;
 pub mod neighbourhood;

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use pqs_cli::sim::SimOptions;
+use pqs_sim::SimOptions;
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 
 use super::fit::trained_simulation;

@@ -4,17 +4,17 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use pqs_cli::sim::{SimOptions, SimSummary};
 use pqs_filter::evaluation::{Interval, OBJECT_BUCKETS, Report, ScoreInterval};
+use pqs_sim::{SimOptions, SimSummary};
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
 
 use super::fit::trained_simulation;
-use super::output::write_atomically;
 use super::replay::report_perception_warnings;
 use super::simulate::summary_text;
 use crate::cli::ExperimentArgs;
-use crate::map_load::load_map;
+use pqs_log::files::load_map;
+use pqs_log::files::write_atomically;
 
 /// The paper's figures (JETAI 2016, Tables 2–3): overall accuracy and accuracy-n of PP and
 /// PQS, and per number of objects (0/1/2/3) their accuracy, in percent.
@@ -231,7 +231,7 @@ fn goals(report: &Report) -> Vec<(String, bool)> {
         let filters = report
             .methods
             .iter()
-            .filter(|m| m.name != "pp" && m.name != pqs_cli::replay::PP_VIEW);
+            .filter(|m| m.name != "pp" && m.name != pqs_log::replay::PP_VIEW);
         for m in filters {
             for b in [0usize, 1] {
                 let (x, y) = (

@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Result, anyhow};
-use pqs_cli::sim::SimSummary;
 use pqs_filter::evaluation::{OBJECT_BUCKETS, Report, SeedsReport};
+use pqs_sim::SimSummary;
 use roc_core::QualitativeMap;
 use serde_json::json;
 
@@ -16,8 +16,8 @@ use super::experiment::{
     PAPER_BY_OBJECTS, PAPER_OBJECTS_SHARE, PAPER_OVERALL, SHARE_TOLERANCE, command_line, one_seed,
     pct, pqs_and_pp, pqs_below_pp, shares_close,
 };
-use super::output::write_atomically;
 use crate::cli::ExperimentArgs;
+use pqs_log::files::write_atomically;
 
 /// The experiment over `seeds`.
 pub fn run(

@@ -6,21 +6,26 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
-use pqs_cli::driver::{LIBRARY, modes_of, simulate_into_sink};
-use pqs_cli::log::LogWriter;
-use pqs_cli::replay::{Replay, ReplayOptions};
-use pqs_cli::sim::sink::{LocalizerSink, LogSink, Tee};
+use pqs_cli::driver::simulate_into_sink;
+use pqs_engine::modes_of;
 use pqs_engine::{Localizer, LocalizerOptions};
 use pqs_filter::{FitOptions, Mode};
+use pqs_log::LIBRARY;
+use pqs_log::LogWriter;
+use pqs_log::replay::{Replay, ReplayOptions};
+use pqs_sim::sink::{LocalizerSink, LogSink, Tee};
 use roc_core::DeriveOptions;
 
-use super::output::write_atomically;
-use pqs_cli::sim::{SimOptions, SimSummary};
+use pqs_log::files::write_atomically;
+use pqs_sim::{SimOptions, SimSummary};
 use roc_core::QualitativeMap;
 
-use super::replay::{byte_progress, drive, open_log, report_problems, topic_choice};
+use super::replay::{report_problems, topic_choice};
 use crate::cli::FitArgs;
-use crate::map_load::load_map;
+use pqs_log::files::load_map;
+use pqs_log::files::open_log;
+use pqs_log::progress::byte_progress;
+use pqs_log::replay::drive;
 
 /// Seed offset of the training log `trained_simulation` fits models on.
 const TRAINING_SEED_OFFSET: u64 = 1_000_003;
@@ -111,7 +116,12 @@ pub fn run(args: FitArgs) -> Result<()> {
     })?;
     let progress = byte_progress(size);
     progress.set_message("fit");
-    let fault = drive(file, &mut replay, &progress, |_, _, _| Ok(()))?;
+    let fault = drive(
+        file,
+        &mut replay,
+        |b| progress.set_position(b),
+        |_, _, _| anyhow::Ok(()),
+    )?;
     progress.finish_and_clear();
     report_problems(&replay);
     if let Some(e) = fault {

@@ -1,18 +1,18 @@
-//! `pqs live --map MAP`: the localiser as a ROS 2 node (see [`pqs_cli::live::node`]).
+//! `pqs live --map MAP`: the localiser as a ROS 2 node (see [`pqs_live::node`]).
 
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use futures::StreamExt;
-use pqs_cli::live::Network;
-use pqs_cli::live::node::{self, LiveOptions};
 use pqs_engine::{Localizer, LocalizerOptions};
+use pqs_live::Network;
+use pqs_live::ServiceMapping;
+use pqs_live::node::{self, LiveOptions};
 use roc_core::{DeriveOptions, QualitativeMap};
-use ros2_client::ServiceMapping;
 
 use crate::cli::{DdsArgs, LiveArgs};
-use crate::map_load::load_map;
-use pqs_cli::driver::load_models;
+use pqs_log::files::load_map;
+use pqs_log::files::load_models;
 
 /// Logging for the live commands: `RUST_LOG`, by default `info` for PQS and warnings from the
 /// DDS stack, on stderr.
@@ -58,7 +58,7 @@ pub fn run(args: LiveArgs) -> Result<()> {
         ..DeriveOptions::default()
     };
     let qmap = QualitativeMap::derive_with(map, derive)
-        .map_err(pqs_cli::LogError::Derive)
+        .map_err(pqs_log::LogError::Derive)
         .with_context(|| args.map.display().to_string())?;
     let localizer = Localizer::new(
         Arc::new(qmap),

@@ -3,12 +3,13 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
+use roc_core::info::{MapInfo, PointLocation, PointView};
+use roc_core::qmap::signature_text;
 use roc_core::render::{RenderOptions, map_svg};
 use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
 
 use crate::cli::{InfoArgs, MapCommand, PointsArgs, RandomArgs, RenderArgs};
-use crate::map_json;
-use crate::map_load::{load_map, load_qualitative_map};
+use pqs_log::files::{load_map, load_qualitative_map};
 
 /// Runs one map subcommand.
 pub fn run(cmd: MapCommand) -> Result<()> {
@@ -48,7 +49,7 @@ fn random(args: RandomArgs) -> Result<()> {
         args.relations
     ));
     let map = roc_core::Map::from_toml(&text).context("generated map")?;
-    super::output::write_atomically(&args.output, text.as_bytes())?;
+    pqs_log::files::write_atomically(&args.output, text.as_bytes())?;
     eprintln!(
         "wrote {}: {} landmarks over {:.0} m² (asked {})",
         args.output.display(),
@@ -62,7 +63,7 @@ fn random(args: RandomArgs) -> Result<()> {
 fn info(args: InfoArgs) -> Result<()> {
     let qmap = load_qualitative_map(&args.map.map, args.map.derive())?;
     if args.json {
-        return print_json(&map_json::info(&qmap, args.negligible));
+        return print_json(&MapInfo::new(&qmap, args.negligible));
     }
     print!("{}", info_text(&qmap));
     Ok(())
@@ -149,12 +150,8 @@ pub fn info_text(qmap: &QualitativeMap) -> String {
 fn observe_points(args: PointsArgs) -> Result<()> {
     let map = load_map(&args.map.map)?;
     if args.json {
-        let all: Vec<_> = args
-            .at
-            .iter()
-            .map(|&at| map_json::observation(&map, at))
-            .collect();
-        return print_json(&serde_json::Value::Array(all));
+        let all: Vec<_> = args.at.iter().map(|&at| PointView::at(&map, at)).collect();
+        return print_json(&all);
     }
     let mut out = String::new();
     for at in &args.at {
@@ -170,7 +167,7 @@ fn observe_points(args: PointsArgs) -> Result<()> {
                 "({}, {}): {}\n",
                 at[0],
                 at[1],
-                map_json::rule_line(&map, &rels)
+                signature_text(&map, &rels).join(" \u{2227} ")
             )),
         }
     }
@@ -184,9 +181,9 @@ fn locate(args: PointsArgs) -> Result<()> {
         let all: Vec<_> = args
             .at
             .iter()
-            .map(|&at| map_json::location(&qmap, at))
+            .map(|&at| PointLocation::at(&qmap, at))
             .collect();
-        return print_json(&serde_json::Value::Array(all));
+        return print_json(&all);
     }
     let mut out = String::new();
     for at in &args.at {
@@ -220,7 +217,7 @@ fn render(args: RenderArgs) -> Result<()> {
             ..RenderOptions::default()
         },
     );
-    super::output::write_atomically(&args.output, svg.as_bytes())?;
+    pqs_log::files::write_atomically(&args.output, svg.as_bytes())?;
     if args.json {
         return print_json(
             &serde_json::json!({"output": args.output, "bytes": svg.len(), "mapped_regions": qmap.mapped_regions().len()}),
@@ -234,7 +231,7 @@ fn render(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_json(v: &serde_json::Value) -> Result<()> {
+fn print_json(v: &impl serde::Serialize) -> Result<()> {
     let mut stdout = std::io::stdout().lock();
     serde_json::to_writer_pretty(&mut stdout, v).context("cannot write to stdout")?;
     writeln!(stdout).context("cannot write to stdout")?;

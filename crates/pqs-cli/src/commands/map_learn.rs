@@ -4,14 +4,15 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use pqs_cli::driver::{byte_progress, open_log};
-use pqs_cli::learn_log::{LearnLogOptions, learn_from_log};
 use pqs_cli::learn_svg::learned_map_svg;
 use pqs_learn::{LearnOptions, LeftOut, MapFileOptions, compare};
+use pqs_log::files::open_log;
+use pqs_log::learn::{LearnLogOptions, learn_from_log};
+use pqs_log::progress::byte_progress;
 use roc_core::camera::Intrinsics;
 
 use crate::cli::LearnArgs;
-use crate::commands::output::write_atomically;
+use pqs_log::files::write_atomically;
 
 /// Free points sampled for the signature agreement of `--truth`.
 const AGREEMENT_SAMPLES: usize = 4000;
@@ -31,7 +32,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         anyhow::bail!("--camera-yaw-deg must be finite");
     }
     let truth = match &args.truth {
-        Some(p) => Some(pqs_cli::map_load::load_map(p)?),
+        Some(p) => Some(pqs_log::files::load_map(p)?),
         None => None,
     };
     let started = Instant::now();

@@ -14,8 +14,6 @@ pub mod play;
 pub mod replay;
 pub mod simulate;
 
-pub use pqs_cli::output;
-
 use anyhow::Result;
 
 use crate::cli::{Cli, Command};

@@ -1,11 +1,11 @@
-//! `pqs play LOG`: a log's messages over DDS (see [`pqs_cli::live::play`]).
+//! `pqs play LOG`: a log's messages over DDS (see [`pqs_live::play`]).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
-use pqs_cli::driver::open_log;
-use pqs_cli::live::play::{self, Pace, PlayOptions};
+use pqs_live::play::{self, Pace, PlayOptions};
+use pqs_log::files::open_log;
 
 use super::live::{init_logging, network};
 use crate::cli::PlayArgs;

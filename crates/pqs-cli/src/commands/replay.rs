@@ -4,22 +4,25 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use anyhow::{Context, Result, bail};
-use pqs_cli::LogError;
-pub use pqs_cli::driver::{byte_progress, drive, load_models, modes_of, open_log, report_json};
-use pqs_cli::log::topics::*;
-use pqs_cli::log::{LogRecord, LogWriter};
-use pqs_cli::markers::{BeliefMarkers, PathMarkers, map_markers};
-use pqs_cli::published::{belief_label, belief_message, belief_pose, region_message};
-use pqs_cli::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
 use pqs_engine::LocalizerOptions;
+use pqs_engine::modes_of;
 use pqs_filter::Mode;
 use pqs_filter::evaluation::Report;
 use pqs_filter::perception::PerceptionWarnings;
+use pqs_log::LogError;
+use pqs_log::files::{load_models, open_log};
+use pqs_log::progress::byte_progress;
+use pqs_log::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
+use pqs_log::replay::{drive, report_json};
+use pqs_log::{LogRecord, LogWriter};
+use pqs_ros::markers::{BeliefMarkers, PathMarkers, map_markers};
+use pqs_ros::published::{belief_label, belief_message, belief_pose, region_message};
+use pqs_ros::topics::*;
 use roc_core::{DeriveOptions, QualitativeMap};
 
-use super::output::{AtomicFile, write_atomically};
 use crate::cli::{ReplayArgs, TopicArgs};
-use crate::map_load::load_map;
+use pqs_log::files::load_map;
+use pqs_log::files::{AtomicFile, write_atomically};
 
 /// A log that broke part-way: the frames before the fault were reported. `main` maps this to
 /// exit code 3.
@@ -153,7 +156,7 @@ impl Annotation {
             self.correct += u64::from(truth == best);
             let ch = out.channel(ACCURACY, FLOAT64_TYPE)?;
             let data = self.correct as f64 / self.scored as f64;
-            out.write(ch, t, &pqs_cli::ros::msgs::Float64Msg { data })?;
+            out.write(ch, t, &pqs_ros::msgs::Float64Msg { data })?;
         }
         if !self.input_has_path
             && let Some([x, y]) = frame.truth_position
@@ -253,35 +256,40 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let mut annotation = Annotation::default();
     let progress = byte_progress(size);
     progress.set_message("replay");
-    let fault = drive(file, &mut replay, &progress, |replay, record, frame| {
-        if let Some(out) = annotated.as_mut() {
-            match record {
-                LogRecord::Message {
-                    channel,
-                    sequence,
-                    log_time,
-                    publish_time,
-                    data,
-                } => out.copy(channel, *sequence, *log_time, *publish_time, data)?,
-                LogRecord::Attachment {
-                    name,
-                    media_type,
-                    log_time,
-                    data,
-                    ..
-                } => out.attach(name, media_type, *log_time, data)?,
-                LogRecord::Metadata(m) => out.metadata(&m.name, m.metadata.clone())?,
-                LogRecord::Channel(c) => annotation.saw_channel(&c.topic),
+    let fault = drive(
+        file,
+        &mut replay,
+        |b| progress.set_position(b),
+        |replay, record, frame| {
+            if let Some(out) = annotated.as_mut() {
+                match record {
+                    LogRecord::Message {
+                        channel,
+                        sequence,
+                        log_time,
+                        publish_time,
+                        data,
+                    } => out.copy(channel, *sequence, *log_time, *publish_time, data)?,
+                    LogRecord::Attachment {
+                        name,
+                        media_type,
+                        log_time,
+                        data,
+                        ..
+                    } => out.attach(name, media_type, *log_time, data)?,
+                    LogRecord::Metadata(m) => out.metadata(&m.name, m.metadata.clone())?,
+                    LogRecord::Channel(c) => annotation.saw_channel(&c.topic),
+                }
+                if let Some(frame) = frame {
+                    annotation.frame(out, replay, frame)?;
+                }
             }
-            if let Some(frame) = frame {
-                annotation.frame(out, replay, frame)?;
+            if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
+                writeln!(w, "{}", csv_row(qmap, frame)).context("writing CSV")?;
             }
-        }
-        if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
-            writeln!(w, "{}", csv_row(qmap, frame)).context("writing CSV")?;
-        }
-        Ok(())
-    })?;
+            anyhow::Ok(())
+        },
+    )?;
     progress.finish_and_clear();
 
     report_problems(&replay);

@@ -1,13 +1,13 @@
 //! `pqs simulate MAP -o log.mcap`: record a log of the paper's robot on a map.
 
 use anyhow::Result;
-use pqs_cli::driver::{check_sim_rates, sim_options};
 pub use pqs_cli::driver::{simulate_to, summary_text};
+use pqs_sim::flags::{check_sim_rates, sim_options};
 
-use super::output::AtomicFile;
 use crate::cli::SimulateArgs;
-use crate::map_load::load_qualitative_map;
-use pqs_cli::sim::render::ImageOptions;
+use pqs_log::files::AtomicFile;
+use pqs_log::files::load_qualitative_map;
+use pqs_sim::render::ImageOptions;
 
 /// Runs `pqs simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {

@@ -1,10 +1,12 @@
-//! The live ROS 2 side of PQS (feature `live`): a node that localises from detection topics
+//! # pqs-live: PQS on ROS 2
+//!
+//! A node that localises from detection topics
 //! ([`node`]) and a player that publishes a log's messages over DDS ([`play`]).
 //!
 //! DDS is RustDDS through `ros2-client`: pure Rust, no ROS 2 installation, and it speaks RTPS
 //! with real ROS 2 nodes (Fast DDS, Cyclone DDS, Connext). Topic `/x` is the DDS topic `rt/x`
 //! of type `pkg::msg::dds_::Type_`, as every ROS 2 middleware names them; the messages are the
-//! serde mirrors of [`crate::ros::msgs`], serialised as CDR.
+//! serde mirrors of [`pqs_ros::msgs`], serialised as CDR.
 //!
 //! The frames are made by the same [`pqs_engine::Localizer`] that replays logs: each received
 //! message is handed to it stamped with the message's header time, so a log played into the
@@ -12,6 +14,9 @@
 
 pub mod node;
 pub mod play;
+
+/// How a service maps requests and replies onto DDS (the reset service's `--service-mapping`).
+pub use ros2_client::ServiceMapping;
 
 use std::net::Ipv4Addr;
 use std::time::Duration;
@@ -21,7 +26,7 @@ use ros2_client::{Context, MessageTypeName, Name, QosProfile};
 use rustdds::DomainParticipantBuilder;
 use thiserror::Error;
 
-use crate::error::LogError;
+use pqs_log::LogError;
 
 /// What can stop the node or the player.
 #[derive(Debug, Error)]

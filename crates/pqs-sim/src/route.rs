@@ -15,8 +15,8 @@ use std::collections::BinaryHeap;
 use nalgebra::Point2;
 use roc_core::{Map, QualitativeMap};
 
-use crate::sim::motion::{DriveOptions, Pose2, distance_to_footprint, landmarks_center};
-use crate::sim::rng::SimRng;
+use crate::motion::{DriveOptions, Pose2, distance_to_footprint, landmarks_center};
+use crate::rng::SimRng;
 
 /// Side of a planning cell, m.
 const CELL: f64 = 0.1;

@@ -12,8 +12,8 @@ use nalgebra::{Isometry2, Point2, Vector2};
 use roc_core::Map;
 use roc_core::camera::{Intrinsics, Occluder};
 
-use crate::sim::rng::SimRng;
-use crate::sim::sensors::SensorNoise;
+use crate::rng::SimRng;
+use crate::sensors::SensorNoise;
 
 /// The colour image topic of simulated logs.
 pub const COLOR_TOPIC: &str = "/camera/rgb/image_raw";

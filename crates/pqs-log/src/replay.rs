@@ -9,23 +9,23 @@
 //! [`pqs_vision::Segmenter`] into the same detections.
 
 use std::collections::{BTreeMap, VecDeque};
+use std::io::Read;
 use std::sync::Arc;
 
 use pqs_engine::{Localizer, LocalizerOptions};
 use pqs_filter::evaluation::Report;
 use pqs_filter::perception::PerceptionWarnings;
-use pqs_filter::{Detection, FitOptions, LearnedModels, Mode, PixelBox};
+use pqs_filter::{Detection, FitOptions, LearnedModels, Mode};
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
 
 use crate::error::LogError;
-use crate::log::topics::*;
-use crate::log::{ChannelInfo, LogRecord, MAP_ATTACHMENT};
-use crate::ros::msgs::{
-    self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg,
-};
-use crate::ros::schema::{self, DetectionLayout};
-use crate::ros::{CdrError, decode, decode_borrowed};
+use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT};
+use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
+use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg};
+use pqs_ros::schema::{self, DetectionLayout};
+use pqs_ros::topics::*;
+use pqs_ros::{CdrError, decode, decode_borrowed};
 use pqs_vision::{ColorEncoding, ColorImage, DepthEncoding, DepthImage, VisionError};
 
 pub use pqs_engine::{Frame, PP_VIEW, RUN_GAP_S};
@@ -232,11 +232,6 @@ struct ImagePath {
     depth: Pending<DepthEncoding>,
     color_topic: Option<String>,
     depth_topic: Option<String>,
-}
-
-/// Whether a channel's schema names the wanted type (`pkg/msg/T` or `pkg/T`).
-pub(crate) fn same_type(schema_name: &str, wanted: &str) -> bool {
-    schema::short_name(schema_name) == schema::short_name(wanted)
 }
 
 impl Replay {
@@ -790,50 +785,72 @@ fn take_truth_pose(bytes: &mut Vec<u8>, problems: &mut Problems) -> Option<[f64;
     }
 }
 
-/// A detection's pose, when usable: zero or non-finite means "no depth".
-fn center_of(p: &msgs::Point) -> Option<[f64; 3]> {
-    let finite = p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
-    (finite && p.z > 0.0).then_some([p.x, p.y, p.z])
+/// Streams `source` through `replay`, calling `sink` with every record and the frame it gave
+/// and `progress` with the bytes read every 1024 frames and at the end.
+/// A fault in the log ends the stream and is returned as `Ok(Some(error))`; a fault of the sink
+/// is an `Err`.
+pub fn drive<R: Read, E>(
+    source: R,
+    replay: &mut Replay,
+    mut progress: impl FnMut(u64),
+    mut sink: impl FnMut(&Replay, &LogRecord<'_>, Option<&Frame>) -> Result<(), E>,
+) -> Result<Option<LogError>, E> {
+    let mut reader = LogReader::new(source);
+    let mut last_tick = 0u64;
+    // The first fault of the log (ends the walk, reported) or of the sink (an error).
+    let mut log_fault: Option<LogError> = None;
+    let mut sink_fault: Option<E> = None;
+    let walked = reader.visit(|record, bytes_read| {
+        let frame = match replay.feed(&record) {
+            Ok(f) => f,
+            Err(e) => {
+                log_fault = Some(e);
+                return false;
+            }
+        };
+        if let Err(e) = sink(replay, &record, frame.as_ref()) {
+            sink_fault = Some(e);
+            return false;
+        }
+        if replay.frames() >= last_tick + 1024 {
+            last_tick = replay.frames();
+            progress(bytes_read);
+        }
+        true
+    });
+    progress(reader.bytes_read());
+    if let Some(e) = sink_fault {
+        return Err(e);
+    }
+    if let Some(e) = log_fault.or(walked.err()) {
+        return Ok(Some(e));
+    }
+    Ok(replay.finish().err())
 }
 
-/// The detections of a vision_msgs 4.x message (its best hypothesis each), into `out`.
-pub(crate) fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
-    out.clear();
-    for d in m.detections {
-        let Some(best) = d.results.into_iter().next() else {
-            continue;
-        };
-        out.push(Detection {
-            landmark: best.hypothesis.class_id,
-            bbox: PixelBox::from_center_size(
-                d.bbox.center.position.x,
-                d.bbox.center.position.y,
-                d.bbox.size_x,
-                d.bbox.size_y,
-            ),
-            center_optical: center_of(&best.pose.pose.position),
-            score: best.hypothesis.score,
-        });
-    }
+/// The report JSON of `pqs replay --report`: the tables, the log's name and the problems.
+pub fn report_json(replay: &Replay, report: &Report, log: &str) -> serde_json::Value {
+    let mut json = report.to_json();
+    json["log"] = serde_json::json!(log);
+    json["problems"] = problems_json(replay);
+    json["source"] = serde_json::json!(replay.source().map(Source::name));
+    json
 }
 
-/// The detections of a vision_msgs 3.x message (its best hypothesis each), into `out`.
-pub(crate) fn to_detections_v3(m: msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
-    out.clear();
-    for d in m.detections {
-        let Some(best) = d.results.into_iter().next() else {
-            continue;
-        };
-        out.push(Detection {
-            landmark: best.id,
-            bbox: PixelBox::from_center_size(
-                d.bbox.center.x,
-                d.bbox.center.y,
-                d.bbox.size_x,
-                d.bbox.size_y,
-            ),
-            center_optical: center_of(&best.pose.pose.position),
-            score: best.score,
-        });
-    }
+/// The problems as JSON for the report.
+pub fn problems_json(replay: &Replay) -> serde_json::Value {
+    let p = replay.problems();
+    serde_json::json!({
+        "wrong_encoding": p.wrong_encoding,
+        "bad_schema": p.bad_schema,
+        "undecodable": p.undecodable,
+        "bad_images": p.bad_images,
+        "perception": {
+            "unknown_landmark": p.perception.unknown_landmark,
+            "invalid_box": p.perception.invalid_box,
+            "outside_image": p.perception.outside_image,
+            "duplicate": p.perception.duplicate,
+        },
+        "examples": p.examples,
+    })
 }

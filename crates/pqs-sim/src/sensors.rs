@@ -4,12 +4,12 @@
 use roc_core::Map;
 use roc_core::camera::ModalBox;
 
-use crate::ros::msgs::{
+use crate::motion::Pose2;
+use crate::rng::SimRng;
+use pqs_ros::msgs::{
     BoundingBox2D, Detection2D, Header, ObjectHypothesis, ObjectHypothesisWithPose, Point, Point2D,
     Pose, PoseWithCovariance, VisionPose2D,
 };
-use crate::sim::motion::Pose2;
-use crate::sim::rng::SimRng;
 
 /// Noise of the simulated detector and odometry.
 #[derive(Debug, Clone, Copy, PartialEq)]

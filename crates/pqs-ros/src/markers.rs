@@ -8,8 +8,8 @@
 use nalgebra::Point2;
 use roc_core::{QualitativeMap, Region};
 
-use crate::log::topics::MAP_FRAME;
-use crate::ros::msgs::{ColorRgba, Header, Marker, MarkerArray, Point, Pose, Time, Vector3};
+use crate::msgs::{ColorRgba, Header, Marker, MarkerArray, Point, Pose, Time, Vector3};
+use crate::topics::MAP_FRAME;
 
 /// Namespaces of the markers, one per kind of shape (viewers list and toggle them by name).
 pub mod ns {

@@ -27,14 +27,14 @@ use serde::Serialize;
 use super::{
     LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, topic_name,
 };
-use crate::log::topics::{
-    CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
-};
-use crate::log::{LogReader, LogRecord};
-use crate::ros::msgs::{
+use pqs_log::{LogReader, LogRecord};
+use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, Odometry, PoseWithCovarianceStamped, StringMsg, Time,
 };
-use crate::ros::{decode, schema};
+use pqs_ros::topics::{
+    CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
+};
+use pqs_ros::{decode, schema};
 
 /// How fast to publish.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -27,18 +27,18 @@ use super::{
     LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, sensor_qos,
     topic_name,
 };
-use crate::log::topics::{
-    BELIEF_MARKERS, CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, MAP_MARKERS,
-    MARKER_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
-};
-use crate::markers::{BeliefMarkers, map_markers};
-use crate::published::{belief_label, belief_message, belief_pose, region_message};
-use crate::replay::to_detections;
-use crate::ros::msgs::{
+use pqs_engine::{Localizer, RUN_GAP_S};
+use pqs_ros::convert::to_detections;
+use pqs_ros::markers::{BeliefMarkers, map_markers};
+use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, Float64MultiArray, MarkerArray, Odometry,
     PoseWithCovarianceStamped, StringMsg,
 };
-use pqs_engine::{Localizer, RUN_GAP_S};
+use pqs_ros::published::{belief_label, belief_message, belief_pose, region_message};
+use pqs_ros::topics::{
+    BELIEF_MARKERS, CAMERA_INFO_TYPE, DETECTIONS_TYPE, FLOAT_ARRAY_TYPE, MAP_MARKERS,
+    MARKER_ARRAY_TYPE, ODOMETRY_TYPE, POSE_COV_TYPE, STRING_TYPE,
+};
 
 /// `std_msgs/msg/Empty` (and `std_srvs/srv/Empty`'s request and response): ROS 2 gives an empty
 /// message one placeholder byte.

@@ -8,13 +8,13 @@ use pqs_engine::Localizer;
 use pqs_filter::Detection;
 use roc_core::Map;
 
-use crate::error::LogError;
-use crate::log::topics::*;
-use crate::log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
-use crate::replay::to_detections;
-use crate::ros::msgs::{
+use pqs_log::LogError;
+use pqs_log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use pqs_ros::convert::to_detections;
+use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, IMAGE_TYPE, Image, MarkerArray, Odometry, PoseStamped, StringMsg,
 };
+use pqs_ros::topics::*;
 
 use super::{START_NS, SimOptions, render};
 

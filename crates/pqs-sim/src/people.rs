@@ -3,7 +3,7 @@
 use nalgebra::{Point2, Vector2};
 use roc_core::camera::Occluder;
 
-use crate::sim::rng::SimRng;
+use crate::rng::SimRng;
 
 /// Parameters of the walkers.
 #[derive(Debug, Clone, Copy, PartialEq)]

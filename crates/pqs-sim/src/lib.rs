@@ -1,7 +1,11 @@
-//! The simulator: a robot driving loops around the landmarks as in the paper's experiment
-//! (§7), recorded as a ROS 2 MCAP log with detections, odometry, camera info and ground truth,
-//! and on request RGB-D images ([`render`]).
+//! # pqs-sim: the simulator
+//!
+//! A robot touring the map (or driving loops around the landmarks as in the paper's
+//! experiment, §7) with a detector, odometry, a camera and people walking through, and on
+//! request RGB-D images ([`render`]); its messages go to a [`sink::SimSink`]: a ROS 2 MCAP log,
+//! a localiser as they are made, or both.
 
+pub mod flags;
 pub mod motion;
 pub mod people;
 pub mod render;
@@ -15,13 +19,13 @@ use std::io::{Seek, Write};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::{Location, QualitativeMap};
 
-use crate::error::LogError;
-use crate::log::LogWriter;
-use crate::log::topics::*;
-use crate::markers::PathMarkers;
-use crate::ros::msgs::*;
 use motion::{DriveOptions, LoopDriver, Pose2, Trajectory, landmarks_center};
 use people::{People, PeopleOptions};
+use pqs_log::LogError;
+use pqs_log::LogWriter;
+use pqs_ros::markers::PathMarkers;
+use pqs_ros::msgs::*;
+use pqs_ros::topics::*;
 use render::{ImageOptions, RenderedFrame, Renderer};
 use rng::SimRng;
 use route::{Route, RouteDriver, plan_route};
@@ -32,9 +36,9 @@ use sink::{LogSink, SimSink};
 pub const START_NS: u64 = 1_767_225_600 * 1_000_000_000;
 
 /// Silence between the simulated runs of one log, s: longer than the gap after which replay
-/// starts a new run ([`crate::replay::RUN_GAP_S`]), so each run is scored as one.
+/// starts a new run ([`pqs_engine::RUN_GAP_S`]), so each run is scored as one.
 pub const RUN_SPACING_S: f64 = 30.0;
-const _: () = assert!(RUN_SPACING_S > crate::replay::RUN_GAP_S);
+const _: () = assert!(RUN_SPACING_S > pqs_engine::RUN_GAP_S);
 
 /// Which route the simulated robot drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -8,8 +8,8 @@ use mcap::records::MessageHeader;
 use serde::Serialize;
 
 use crate::error::LogError;
-use crate::log::reader::ChannelInfo;
-use crate::ros::{encode, schema};
+use crate::reader::ChannelInfo;
+use pqs_ros::{encode, schema};
 
 /// Chunk size before compression, bytes (rosbag2's MCAP default is 768 KiB too).
 pub const CHUNK_SIZE: u64 = 768 * 1024;

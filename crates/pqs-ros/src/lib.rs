@@ -1,7 +1,16 @@
-//! ROS 2 messages: serde mirrors, CDR with the encapsulation header, schema texts.
+//! # pqs-ros: ROS 2 messages and conventions
+//!
+//! The messages PQS reads and writes as serde mirrors ([`msgs`]), CDR with the encapsulation
+//! header ([`encode`], [`decode`]), their `ros2msg` schema texts ([`schema`]), the topic and
+//! frame names PQS uses ([`topics`]), what a localiser publishes ([`published`]) and its
+//! Foxglove/RViz markers ([`markers`]), and messages to PQS's own types ([`convert`]).
 
+pub mod convert;
+pub mod markers;
 pub mod msgs;
+pub mod published;
 pub mod schema;
+pub mod topics;
 
 use byteorder::{BigEndian, LittleEndian};
 use serde::Deserialize;

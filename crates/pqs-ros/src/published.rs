@@ -3,11 +3,11 @@
 
 use roc_core::QualitativeMap;
 
-use crate::log::topics::MAP_FRAME;
-use crate::ros::msgs::{
+use crate::msgs::{
     Covariance, Float64MultiArray, Header, MultiArrayDimension, MultiArrayLayout, Point, Pose,
     PoseWithCovariance, PoseWithCovarianceStamped, StringMsg, Time,
 };
+use crate::topics::MAP_FRAME;
 
 /// The region message: the id (`R3`) of mapped region `best`, empty if out of range.
 pub fn region_message(qmap: &QualitativeMap, best: usize) -> StringMsg {

@@ -4,7 +4,7 @@
 use nalgebra::{Isometry2, Point2, Vector2};
 use roc_core::Map;
 
-use crate::sim::rng::SimRng;
+use crate::rng::SimRng;
 
 /// A pose on the floor: position (m) and heading (rad, counter-clockwise from +x).
 #[derive(Debug, Clone, Copy, PartialEq)]

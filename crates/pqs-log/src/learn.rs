@@ -7,13 +7,13 @@ use pqs_learn::{Frame, Pose2, Recording, Sensor, Sighting};
 use roc_core::camera::Intrinsics;
 
 use crate::LogError;
-use crate::log::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE};
-use crate::log::{LogReader, LogRecord};
-use crate::replay::{same_type, to_detections, to_detections_v3};
-use crate::ros::msgs::IMAGE_TYPE;
-use crate::ros::msgs::{self, CameraInfo, Detection2DArray, Odometry};
-use crate::ros::schema::{self, DetectionLayout};
-use crate::ros::{decode, decode_borrowed};
+use crate::{LogReader, LogRecord};
+use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
+use pqs_ros::msgs::IMAGE_TYPE;
+use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, Odometry};
+use pqs_ros::schema::{self, DetectionLayout};
+use pqs_ros::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE};
+use pqs_ros::{decode, decode_borrowed};
 
 /// Topic choices and the camera's mounting (not in a log without `/tf_static`).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,5 +1,7 @@
 //! The error type of the log library.
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
 /// What can go wrong reading, writing or replaying a log.
@@ -36,6 +38,52 @@ pub enum LogError {
     /// Writing failed.
     #[error("writing the MCAP file failed: {0}")]
     Write(String),
+    /// A file that cannot be opened, read or written.
+    #[error("cannot {action} {}", path.display())]
+    File {
+        /// What was being done: `open`, `read map`, `read models`, `write`.
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A directory where a log was expected.
+    #[error("cannot open {}: it is a directory, not a log", path.display())]
+    Directory {
+        /// The directory.
+        path: PathBuf,
+    },
+    /// An output path that names no file.
+    #[error("{} is not a file name", path.display())]
+    NotAFileName {
+        /// The path.
+        path: PathBuf,
+    },
+    /// A map file that does not load.
+    #[error("{}", path.display())]
+    MapFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: roc_core::MapError,
+    },
+    /// A map file whose regions cannot be derived.
+    #[error("{}: cannot derive regions", path.display())]
+    DeriveFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: roc_core::DeriveError,
+    },
+    /// A file that is not models saved by `pqs fit`.
+    #[error("{}: not a models file", path.display())]
+    ModelsFile {
+        /// The file.
+        path: PathBuf,
+        /// Why it does not parse.
+        source: serde_json::Error,
+    },
     /// No channel of the wanted type.
     #[error("{what}")]
     MissingTopic {
@@ -64,6 +112,19 @@ pub enum LogError {
     Learn(#[from] pqs_learn::LearnError),
 }
 
+/// An error and its causes as one line, outermost first, joined by `: ` (what `pqs` prints
+/// after `error: `, and what Python's exceptions say).
+pub fn error_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        line.push_str(": ");
+        line.push_str(&c.to_string());
+        cause = c.source();
+    }
+    line
+}
+
 impl LogError {
     /// Whether this is damage to a log of the right kind (a truncated or corrupt file, a
     /// failed read, a message that does not decode): the frames read before it are good and
@@ -76,7 +137,13 @@ impl LogError {
             | LogError::NoMap(_)
             | LogError::Map(_)
             | LogError::Derive(_)
-            | LogError::Engine(_) => false,
+            | LogError::Engine(_)
+            | LogError::File { .. }
+            | LogError::Directory { .. }
+            | LogError::NotAFileName { .. }
+            | LogError::MapFile { .. }
+            | LogError::DeriveFile { .. }
+            | LogError::ModelsFile { .. } => false,
             #[cfg(feature = "learn")]
             LogError::Learn(_) => false,
             LogError::Read { .. }
