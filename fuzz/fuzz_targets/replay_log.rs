@@ -25,8 +25,8 @@ fuzz_target!(|data: &[u8]| {
     let options = ReplayOptions {
         qmap: Some(qmap()),
         // The region filters: the particle trackers cost ~100 ms an input under ASan, which
-        // starves the search (9 inputs/s); the 10^7-step filter test and the replay tests
-        // cover them.
+        // starves the search (9 inputs/s); the adversarial-steps filter test (10^7 steps with
+        // PQS_DEEP_TESTS) and the replay tests cover them.
         localizer: LocalizerOptions {
             modes: vec![Mode::Paper, Mode::Soft, Mode::Odometry, Mode::Recovery],
             ..LocalizerOptions::default()

@@ -51,8 +51,18 @@ fn check(belief: &[f64]) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Cases of a property test: `fast` by default (what CI runs), ten times as many with
+/// `PQS_DEEP_TESTS` set (the deep run).
+fn cases(fast: u32) -> u32 {
+    if std::env::var_os("PQS_DEEP_TESTS").is_some() {
+        fast * 10
+    } else {
+        fast
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(64), ..ProptestConfig::default() })]
     #[test]
     fn belief_is_finite_and_sums_to_one(mode_index in 0usize..5, inputs in prop::collection::vec(input(25, 3), 1..200)) {
         thread_local! {
@@ -90,7 +100,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(64), ..ProptestConfig::default() })]
     /// The fused step (one pass) gives what predict then update give (two passes), up to
     /// rounding, in every mode and for any evidence, including ties and none.
     #[test]
@@ -169,9 +179,10 @@ impl Xorshift {
     }
 }
 
+/// Ten million steps in the deep run (`PQS_DEEP_TESTS`), one million by default.
 #[test]
-fn ten_million_adversarial_steps_keep_the_belief_finite_and_normalised() {
-    const STEPS: u64 = 10_000_000;
+fn adversarial_steps_keep_the_belief_finite_and_normalised() {
+    let steps: u64 = cases(1_000_000).into();
     let q = QualitativeMap::derive(random_boxes_map(3, 1)).expect("derive");
     // The region filters (the metric modes are particle trackers, fuzzed through replay).
     let modes: Vec<Mode> = Mode::ALL.into_iter().filter(|m| !m.is_metric()).collect();
@@ -183,7 +194,7 @@ fn ten_million_adversarial_steps_keep_the_belief_finite_and_normalised() {
         [Side::Left, Side::Right, Side::NonLeftRight],
         [Depth::Closer, Depth::Further, Depth::NonCloserFurther],
     );
-    for step in 0..STEPS {
+    for step in 0..steps {
         let f = &mut filters[(step % modes.len() as u64) as usize];
         let r = rng.next();
         match r % 16 {

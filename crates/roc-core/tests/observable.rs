@@ -57,8 +57,18 @@ fn oracle_co_observable(map: &Map, a: usize, b: usize, p: Point2<f64>) -> Option
     (margin > 1e-9).then_some(in_range && span <= map.camera.hfov)
 }
 
+/// Cases of a property test: `fast` by default (what CI runs), ten times as many with
+/// `PQS_DEEP_TESTS` set (the deep run).
+fn cases(fast: u32) -> u32 {
+    if std::env::var_os("PQS_DEEP_TESTS").is_some() {
+        fast * 10
+    } else {
+        fast
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(400), ..ProptestConfig::default() })]
     #[test]
     fn co_observability_agrees_with_the_oracle(u in 0.0f64..1.0, v in 0.0f64..1.0, range in 2.0f64..12.0) {
         let mut map = observable(random_map_at_density(6, 6.5, 11));

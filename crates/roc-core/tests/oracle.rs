@@ -121,8 +121,18 @@ fn viewpoint_strategy() -> impl Strategy<Value = (usize, u64, f64, f64)> {
     (2usize..=4, 0u64..50, 0.0f64..1.0, 0.0f64..1.0)
 }
 
+/// Cases of a property test: `fast` by default (what CI runs), ten times as many with
+/// `PQS_DEEP_TESTS` set (the deep run).
+fn cases(fast: u32) -> u32 {
+    if std::env::var_os("PQS_DEEP_TESTS").is_some() {
+        fast * 10
+    } else {
+        fast
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(400), ..ProptestConfig::default() })]
 
     #[test]
     fn relations_match_the_ray_cast_oracle((n, seed, u, v) in viewpoint_strategy()) {

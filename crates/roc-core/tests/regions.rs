@@ -112,8 +112,18 @@ fn three_box_map_has_the_papers_kind_of_regions() {
     );
 }
 
+/// Cases of a property test: `fast` by default (what CI runs), ten times as many with
+/// `PQS_DEEP_TESTS` set (the deep run).
+fn cases(fast: u32) -> u32 {
+    if std::env::var_os("PQS_DEEP_TESTS").is_some() {
+        fast * 10
+    } else {
+        fast
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(2000), ..ProptestConfig::default() })]
     #[test]
     fn locate_and_observe_agree(u in 0.0f64..1.0, v in 0.0f64..1.0) {
         thread_local! {

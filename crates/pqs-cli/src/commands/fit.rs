@@ -5,8 +5,8 @@ use std::io::Cursor;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use super::simulate::simulate_into_sink;
 use anyhow::{Context, Result};
-use pqs_cli::driver::simulate_into_sink;
 use pqs_engine::modes_of;
 use pqs_engine::{Localizer, LocalizerOptions};
 use pqs_filter::{FitOptions, Mode};

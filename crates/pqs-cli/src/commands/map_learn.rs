@@ -3,8 +3,8 @@
 use std::fmt::Write as _;
 use std::time::Instant;
 
+use super::learn_svg::learned_map_svg;
 use anyhow::{Context, Result};
-use pqs_cli::learn_svg::learned_map_svg;
 use pqs_learn::{LearnOptions, LeftOut, MapFileOptions, compare};
 use pqs_log::files::open_log;
 use pqs_log::learn::{LearnLogOptions, learn_from_log};

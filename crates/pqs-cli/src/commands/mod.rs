@@ -4,6 +4,8 @@ pub mod demo;
 pub mod experiment;
 pub mod experiment_seeds;
 pub mod fit;
+#[cfg(feature = "learn")]
+pub mod learn_svg;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod map;
