@@ -151,6 +151,20 @@ pub fn now_ns() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
+/// A subscription to `topic` (ROS name) of ROS type `type_name`.
+pub(crate) fn subscribe<M: serde::de::DeserializeOwned + 'static>(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    type_name: &str,
+    qos: QosProfile,
+) -> Result<ros2_client::Subscription<M>, LiveError> {
+    let t = node
+        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
+        .map_err(LiveError::dds)?;
+    node.create_subscription::<M>(&t, Some(qos))
+        .map_err(LiveError::dds)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -18,14 +18,17 @@ use std::time::{Duration, Instant};
 use futures::stream::{FusedStream, StreamExt};
 use futures::{FutureExt, select_biased};
 use log::{debug, info, warn};
+use pqs_filter::Detection;
+use roc_core::QualitativeMap;
 use ros2_client::{
-    Message, MessageInfo, NodeName, NodeOptions, Publisher, ServiceMapping, ServiceTypeName,
+    Message, MessageInfo, Node, NodeName, NodeOptions, Publisher, QosProfile, ServiceMapping,
+    ServiceTypeName, Subscription,
 };
 use serde::{Deserialize, Serialize};
 
 use super::{
     LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, sensor_qos,
-    topic_name,
+    subscribe, topic_name,
 };
 use pqs_engine::{Localizer, RUN_GAP_S};
 use pqs_ros::convert::to_detections;
@@ -209,6 +212,9 @@ impl Inputs {
 /// The outputs: region, belief, pose and the belief's markers per frame (the map's markers
 /// are published once, at start).
 struct Outputs {
+    /// The map's markers, published once at start (kept: a latched publisher that is dropped
+    /// stops answering late joiners).
+    _map: Publisher<MarkerArray>,
     region: Publisher<StringMsg>,
     belief: Publisher<Float64MultiArray>,
     pose: Publisher<PoseWithCovarianceStamped>,
@@ -265,11 +271,202 @@ fn node_name(options: &LiveOptions) -> Result<NodeName, LiveError> {
     })
 }
 
+/// A publisher on `topic` of ROS type `type_name`.
+fn advertise<M: Serialize>(
+    node: &mut Node,
+    topic: &str,
+    type_name: &str,
+    qos: QosProfile,
+) -> Result<Publisher<M>, LiveError> {
+    let t = node
+        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
+        .map_err(LiveError::dds)?;
+    node.create_publisher::<M>(&t, Some(qos))
+        .map_err(LiveError::dds)
+}
+
+/// The node's inputs: detections always, the others when switched on.
+struct Subscriptions {
+    detections: Subscription<Detection2DArray>,
+    odometry: Option<Subscription<Odometry>>,
+    camera_info: Option<Subscription<CameraInfo>>,
+    reset: Option<Subscription<Empty>>,
+}
+
+impl Subscriptions {
+    fn new(node: &mut Node, options: &LiveOptions) -> Result<Subscriptions, LiveError> {
+        let qos = if options.reliable_inputs {
+            reliable_qos(options.input_depth)
+        } else {
+            sensor_qos(options.input_depth)
+        };
+        Ok(Subscriptions {
+            detections: subscribe(
+                node,
+                &options.detections_topic,
+                DETECTIONS_TYPE,
+                qos.clone(),
+            )?,
+            odometry: match &options.odometry_topic {
+                Some(t) => Some(subscribe(node, t, ODOMETRY_TYPE, qos.clone())?),
+                None => None,
+            },
+            camera_info: match &options.camera_info_topic {
+                Some(t) => Some(subscribe(node, t, CAMERA_INFO_TYPE, qos)?),
+                None => None,
+            },
+            reset: match &options.reset_topic {
+                Some(t) => Some(subscribe(node, t, EMPTY_TYPE, reliable_qos(10))?),
+                None => None,
+            },
+        })
+    }
+}
+
+impl Outputs {
+    /// The publishers of every frame's outputs; the map's markers are published now, latched,
+    /// so a viewer that joins later still gets them.
+    fn new(
+        node: &mut Node,
+        options: &LiveOptions,
+        qmap: &QualitativeMap,
+    ) -> Result<Outputs, LiveError> {
+        let map =
+            advertise::<MarkerArray>(node, &options.map_topic, MARKER_ARRAY_TYPE, latched_qos())?;
+        map.publish(map_markers(qmap, now_ns()).array)
+            .map_err(LiveError::dds)?;
+        Ok(Outputs {
+            region: advertise(node, &options.region_topic, STRING_TYPE, latched_qos())?,
+            belief: advertise(
+                node,
+                &options.belief_topic,
+                FLOAT_ARRAY_TYPE,
+                reliable_qos(10),
+            )?,
+            pose: advertise(node, &options.pose_topic, POSE_COV_TYPE, reliable_qos(10))?,
+            belief_markers: advertise(
+                node,
+                &options.belief_markers_topic,
+                MARKER_ARRAY_TYPE,
+                reliable_qos(10),
+            )?,
+            _map: map,
+            markers: BeliefMarkers::new(qmap),
+            label: belief_label(qmap),
+        })
+    }
+}
+
+/// What the node does with each event: the localiser, the inputs' timeline, the outputs and
+/// the tallies.
+struct Handler {
+    localizer: Localizer,
+    inputs: Inputs,
+    outputs: Outputs,
+    /// The last frame's detections (kept to reuse the allocation).
+    detections: Vec<Detection>,
+    summary: LiveSummary,
+    /// Time spent handling events since the last progress line.
+    busy: Duration,
+}
+
+impl Handler {
+    fn handle(&mut self, event: Event) {
+        let started = Instant::now();
+        let (localizer, summary) = (&mut self.localizer, &mut self.summary);
+        match event {
+            Event::Info(Ok((m, _))) => {
+                debug!("camera info stamped {}", m.header.stamp.to_nanos());
+                if self
+                    .inputs
+                    .admit(INFO, m.header.stamp.to_nanos(), summary, localizer)
+                    .is_some()
+                {
+                    match m.intrinsics() {
+                        Some(k) => {
+                            localizer.on_camera_info(k);
+                            summary.other_messages += 1;
+                        }
+                        None => {
+                            summary.malformed += 1;
+                            warn!("skipped a camera info with unusable intrinsics");
+                        }
+                    }
+                }
+            }
+            Event::Odom(Ok((m, _))) => {
+                debug!("odometry stamped {}", m.header.stamp.to_nanos());
+                if let Some(t) =
+                    self.inputs
+                        .admit(ODOM, m.header.stamp.to_nanos(), summary, localizer)
+                {
+                    let p = m.pose.pose.position;
+                    if localizer.on_odometry(t, p.x, p.y, m.pose.pose.orientation.yaw()) {
+                        summary.other_messages += 1;
+                    } else {
+                        summary.malformed += 1;
+                        warn!("skipped an odometry message whose position is not finite");
+                    }
+                }
+            }
+            Event::Detections(Ok((m, _))) => {
+                debug!("detections stamped {}", m.header.stamp.to_nanos());
+                if let Some(t) =
+                    self.inputs
+                        .admit(DET, m.header.stamp.to_nanos(), summary, localizer)
+                {
+                    to_detections(m, &mut self.detections);
+                    let frame = localizer.on_detections(t, &self.detections);
+                    summary.frames += 1;
+                    let best = frame.outputs.last().copied().unwrap_or(0);
+                    self.outputs
+                        .publish(localizer, best, frame.time_ns, summary);
+                    debug!(
+                        "frame {} at {:.6} s: {} landmarks → {}",
+                        frame.index,
+                        frame.time_ns as f64 * 1e-9,
+                        frame.objects,
+                        localizer
+                            .qmap()
+                            .regions()
+                            .get(best)
+                            .map_or("?", |r| r.id.as_str())
+                    );
+                }
+            }
+            Event::Info(Err(e)) | Event::Odom(Err(e)) | Event::Detections(Err(e)) => {
+                summary.malformed += 1;
+                warn!("skipped a message that does not decode: {e:?}");
+            }
+            Event::Reset(why) => {
+                localizer.reset();
+                summary.resets += 1;
+                info!("reset to the uniform belief ({why})");
+            }
+        }
+        self.busy += started.elapsed();
+    }
+
+    /// The progress line of the last `elapsed`.
+    fn log_progress(&mut self, elapsed: Duration) {
+        let s = &self.summary;
+        info!(
+            "{} frames, {} malformed, {} out of order; busy {:.1} % of the last {:.0} s",
+            s.frames,
+            s.malformed,
+            s.out_of_order,
+            100.0 * self.busy.as_secs_f64() / elapsed.as_secs_f64().max(1e-9),
+            elapsed.as_secs_f64()
+        );
+        self.busy = Duration::ZERO;
+    }
+}
+
 /// Runs the node until `stop` completes; `localizer` holds the map and the filter modes (the
 /// last mode's region is published). Returns what it did.
 pub fn run(
     options: &LiveOptions,
-    mut localizer: Localizer,
+    localizer: Localizer,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<LiveSummary, LiveError> {
     let qmap = Arc::clone(localizer.qmap());
@@ -277,86 +474,8 @@ pub fn run(
     let mut node = ctx
         .new_node(node_name(options)?, NodeOptions::new().enable_rosout(true))
         .map_err(LiveError::dds)?;
-
-    let input_qos = if options.reliable_inputs {
-        reliable_qos(options.input_depth)
-    } else {
-        sensor_qos(options.input_depth)
-    };
-    macro_rules! subscription {
-        ($topic:expr, $ty:expr, $msg:ty, $qos:expr) => {{
-            let topic = node
-                .create_topic(&topic_name($topic)?, message_type($ty), &$qos)
-                .map_err(LiveError::dds)?;
-            node.create_subscription::<$msg>(&topic, Some($qos))
-                .map_err(LiveError::dds)?
-        }};
-    }
-    macro_rules! publisher {
-        ($topic:expr, $ty:expr, $msg:ty, $qos:expr) => {{
-            let topic = node
-                .create_topic(&topic_name($topic)?, message_type($ty), &$qos)
-                .map_err(LiveError::dds)?;
-            node.create_publisher::<$msg>(&topic, Some($qos))
-                .map_err(LiveError::dds)?
-        }};
-    }
-    let det_sub = subscription!(
-        &options.detections_topic,
-        DETECTIONS_TYPE,
-        Detection2DArray,
-        input_qos.clone()
-    );
-    let odom_sub = match &options.odometry_topic {
-        Some(t) => Some(subscription!(t, ODOMETRY_TYPE, Odometry, input_qos.clone())),
-        None => None,
-    };
-    let info_sub = match &options.camera_info_topic {
-        Some(t) => Some(subscription!(
-            t,
-            CAMERA_INFO_TYPE,
-            CameraInfo,
-            input_qos.clone()
-        )),
-        None => None,
-    };
-    let reset_sub = match &options.reset_topic {
-        Some(t) => Some(subscription!(t, EMPTY_TYPE, Empty, reliable_qos(10))),
-        None => None,
-    };
-    let map_pub = publisher!(
-        &options.map_topic,
-        MARKER_ARRAY_TYPE,
-        MarkerArray,
-        latched_qos()
-    );
-    let mut outputs = Outputs {
-        region: publisher!(&options.region_topic, STRING_TYPE, StringMsg, latched_qos()),
-        belief: publisher!(
-            &options.belief_topic,
-            FLOAT_ARRAY_TYPE,
-            Float64MultiArray,
-            reliable_qos(10)
-        ),
-        pose: publisher!(
-            &options.pose_topic,
-            POSE_COV_TYPE,
-            PoseWithCovarianceStamped,
-            reliable_qos(10)
-        ),
-        belief_markers: publisher!(
-            &options.belief_markers_topic,
-            MARKER_ARRAY_TYPE,
-            MarkerArray,
-            reliable_qos(10)
-        ),
-        markers: BeliefMarkers::new(&qmap),
-        label: belief_label(&qmap),
-    };
-    // Latched: a viewer that joins later still gets the map.
-    map_pub
-        .publish(map_markers(&qmap, now_ns()).array)
-        .map_err(LiveError::dds)?;
+    let subscriptions = Subscriptions::new(&mut node, options)?;
+    let outputs = Outputs::new(&mut node, options, &qmap)?;
     let server = match &options.reset_service {
         Some(name) => Some(
             node.create_server::<Empty, Empty>(
@@ -371,18 +490,6 @@ pub fn run(
         None => None,
     };
     let spinner = node.spinner().map_err(LiveError::dds)?;
-
-    let mut inputs = Inputs([
-        Input::new(&options.detections_topic),
-        Input::new(options.odometry_topic.as_deref().unwrap_or("/odom")),
-        Input::new(
-            options
-                .camera_info_topic
-                .as_deref()
-                .unwrap_or("/camera_info"),
-        ),
-    ]);
-
     info!(
         "node {} on domain {}{}: {} → {}, {}, {} ({} mode, {} regions)",
         node.fully_qualified_name(),
@@ -401,14 +508,37 @@ pub fn run(
     );
     info!("ready");
 
-    let mut summary = LiveSummary::default();
-    let mut det_stream = optional_stream(Some(det_sub.async_stream().boxed_local()));
-    let mut odom_stream =
-        optional_stream(odom_sub.as_ref().map(|s| s.async_stream().boxed_local()));
-    let mut info_stream =
-        optional_stream(info_sub.as_ref().map(|s| s.async_stream().boxed_local()));
+    let mut handler = Handler {
+        localizer,
+        inputs: Inputs([
+            Input::new(&options.detections_topic),
+            Input::new(options.odometry_topic.as_deref().unwrap_or("/odom")),
+            Input::new(
+                options
+                    .camera_info_topic
+                    .as_deref()
+                    .unwrap_or("/camera_info"),
+            ),
+        ]),
+        outputs,
+        detections: Vec::new(),
+        summary: LiveSummary::default(),
+        busy: Duration::ZERO,
+    };
+    let subs = &subscriptions;
+    let mut det_stream = optional_stream(Some(subs.detections.async_stream().boxed_local()));
+    let mut odom_stream = optional_stream(
+        subs.odometry
+            .as_ref()
+            .map(|s| s.async_stream().boxed_local()),
+    );
+    let mut info_stream = optional_stream(
+        subs.camera_info
+            .as_ref()
+            .map(|s| s.async_stream().boxed_local()),
+    );
     let mut reset_stream =
-        optional_stream(reset_sub.as_ref().map(|s| s.async_stream().boxed_local()));
+        optional_stream(subs.reset.as_ref().map(|s| s.async_stream().boxed_local()));
     let mut service_stream = optional_stream(
         server
             .as_ref()
@@ -418,74 +548,6 @@ pub fn run(
     let mut spin = pin!(spinner.spin().fuse());
     let mut last_stats = Instant::now();
     let stats_every = Duration::from_secs_f64(options.stats_every_s.max(0.0));
-    let mut busy = Duration::ZERO;
-
-    let mut detections = Vec::new();
-    let mut step = |localizer: &mut Localizer,
-                    summary: &mut LiveSummary,
-                    event: Event,
-                    busy: &mut Duration| {
-        let started = Instant::now();
-        match event {
-            Event::Info(Ok((m, _))) => {
-                debug!("camera info stamped {}", m.header.stamp.to_nanos());
-                if inputs
-                    .admit(INFO, m.header.stamp.to_nanos(), summary, localizer)
-                    .is_some()
-                {
-                    match m.intrinsics() {
-                        Some(k) => {
-                            localizer.on_camera_info(k);
-                            summary.other_messages += 1;
-                        }
-                        None => {
-                            summary.malformed += 1;
-                            warn!("skipped a camera info with unusable intrinsics");
-                        }
-                    }
-                }
-            }
-            Event::Odom(Ok((m, _))) => {
-                debug!("odometry stamped {}", m.header.stamp.to_nanos());
-                if let Some(t) = inputs.admit(ODOM, m.header.stamp.to_nanos(), summary, localizer) {
-                    let p = m.pose.pose.position;
-                    if localizer.on_odometry(t, p.x, p.y, m.pose.pose.orientation.yaw()) {
-                        summary.other_messages += 1;
-                    } else {
-                        summary.malformed += 1;
-                        warn!("skipped an odometry message whose position is not finite");
-                    }
-                }
-            }
-            Event::Detections(Ok((m, _))) => {
-                debug!("detections stamped {}", m.header.stamp.to_nanos());
-                if let Some(t) = inputs.admit(DET, m.header.stamp.to_nanos(), summary, localizer) {
-                    to_detections(m, &mut detections);
-                    let frame = localizer.on_detections(t, &detections);
-                    summary.frames += 1;
-                    let best = frame.outputs.last().copied().unwrap_or(0);
-                    outputs.publish(localizer, best, frame.time_ns, summary);
-                    debug!(
-                        "frame {} at {:.6} s: {} landmarks → {}",
-                        frame.index,
-                        frame.time_ns as f64 * 1e-9,
-                        frame.objects,
-                        qmap.regions().get(best).map_or("?", |r| r.id.as_str())
-                    );
-                }
-            }
-            Event::Info(Err(e)) | Event::Odom(Err(e)) | Event::Detections(Err(e)) => {
-                summary.malformed += 1;
-                warn!("skipped a message that does not decode: {e:?}");
-            }
-            Event::Reset(why) => {
-                localizer.reset();
-                summary.resets += 1;
-                info!("reset to the uniform belief ({why})");
-            }
-        }
-        *busy += started.elapsed();
-    };
 
     futures::executor::block_on(async {
         loop {
@@ -518,33 +580,21 @@ pub fn run(
                     continue;
                 }
             };
-            step(&mut localizer, &mut summary, event, &mut busy);
+            handler.handle(event);
             if !stats_every.is_zero() && last_stats.elapsed() >= stats_every {
-                let elapsed = last_stats.elapsed();
+                handler.log_progress(last_stats.elapsed());
                 last_stats = Instant::now();
-                info!(
-                    "{} frames, {} malformed, {} out of order; busy {:.1} % of the last {:.0} s",
-                    summary.frames,
-                    summary.malformed,
-                    summary.out_of_order,
-                    100.0 * busy.as_secs_f64() / elapsed.as_secs_f64().max(1e-9),
-                    elapsed.as_secs_f64()
-                );
-                busy = Duration::ZERO;
             }
         }
     });
     // The spinner stopped with the loop (its future is gone); the node goes with `node`.
     drop(node);
+    let s = handler.summary;
     info!(
         "stopped: {} frames, {} other messages, {} malformed, {} out of order, {} resets",
-        summary.frames,
-        summary.other_messages,
-        summary.malformed,
-        summary.out_of_order,
-        summary.resets
+        s.frames, s.other_messages, s.malformed, s.out_of_order, s.resets
     );
-    Ok(summary)
+    Ok(s)
 }
 
 /// The result of reading one input.

@@ -25,7 +25,8 @@ use rustdds::{DataWriterStatus, QosPolicies, StatusEvented, Topic};
 use serde::Serialize;
 
 use super::{
-    LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, topic_name,
+    LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, subscribe,
+    topic_name,
 };
 use pqs_log::{LogReader, LogRecord};
 use pqs_ros::msgs::{
@@ -209,20 +210,6 @@ impl<M: Serialize + std::fmt::Debug> Writer<M> {
 /// precede the sample's delivery to the node's reader under load (a detection overtook its
 /// odometry in about one run of 20 with 6 sessions in parallel on 2 cores).
 const LOCKSTEP_GRACE: Duration = Duration::from_millis(3);
-
-/// A subscription to `topic` (ROS name) of ROS type `type_name`.
-fn subscribe<M: serde::de::DeserializeOwned + 'static>(
-    node: &mut Node,
-    topic: &str,
-    type_name: &str,
-    qos: QosProfile,
-) -> Result<Subscription<M>, LiveError> {
-    let t = node
-        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
-        .map_err(LiveError::dds)?;
-    node.create_subscription::<M>(&t, Some(qos))
-        .map_err(LiveError::dds)
-}
 
 /// Waits until `ready()` or `timeout`; false on timeout.
 fn wait_until(timeout: Duration, mut ready: impl FnMut() -> bool) -> bool {

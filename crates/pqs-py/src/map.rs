@@ -7,12 +7,12 @@ use anyhow::Context;
 use nalgebra::{Isometry2, Point2, Vector2};
 use numpy::ndarray::Array2;
 use numpy::{PyArray2, PyReadonlyArray2, ToPyArray};
+use pqs_report::map_svg::{RenderOptions, map_svg};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::info::{MapInfo, PointLocation, PointView};
-use roc_core::render::{RenderOptions, map_svg};
 use roc_core::{DeriveOptions, Location, Map, QualitativeMap, RelationModel};
 
 use crate::convert::json_to_py;

@@ -74,7 +74,6 @@ pub mod observable;
 pub mod qmap;
 pub mod raster;
 pub mod relation;
-pub mod render;
 pub mod rule;
 pub mod spec;
 pub mod synthetic;

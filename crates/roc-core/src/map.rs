@@ -131,7 +131,14 @@ impl Map {
     /// Parses and validates a map text (the TOML schema of [`crate::spec`]).
     pub fn from_toml(text: &str) -> Result<Map, MapError> {
         let spec: MapSpec = toml::from_str(text).map_err(|e| parse_error(text, &e))?;
-        Map::from_spec(&spec, text)
+        Map::validate(&spec, text)
+    }
+
+    /// Validates a map given as values (the types of the TOML schema, [`crate::spec`]), as
+    /// [`Map::from_toml`] validates text; its [`Map::source`] is `spec` written as TOML.
+    pub fn from_spec(spec: &MapSpec) -> Result<Map, MapError> {
+        let text = toml::to_string(spec).map_err(|e| MapError::invalid("map", e.to_string()))?;
+        Map::validate(spec, &text)
     }
 
     /// The text the map was parsed from (to store it beside logs and outputs).
@@ -180,7 +187,7 @@ impl Map {
         self.landmarks.iter().position(|l| l.footprint.contains(p))
     }
 
-    fn from_spec(spec: &MapSpec, text: &str) -> Result<Map, MapError> {
+    fn validate(spec: &MapSpec, text: &str) -> Result<Map, MapError> {
         let positive = |key: &str, v: f64| -> Result<f64, MapError> {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
@@ -527,6 +534,33 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 #[cfg(test)]
 mod tests {
+    /// A map built from values is the map its TOML gives, and its source parses back to it.
+    #[test]
+    fn a_map_from_values_is_the_map_of_its_text() {
+        let spec: MapSpec = toml::from_str(crate::THREE_BOXES_TOML).expect("spec");
+        let from_values = Map::from_spec(&spec).expect("valid");
+        let from_text = Map::from_toml(crate::THREE_BOXES_TOML).expect("valid");
+        let again = Map::from_toml(from_values.source()).expect("its source parses");
+        for m in [&from_values, &again] {
+            assert_eq!(m.pairs(), from_text.pairs());
+            assert_eq!(m.name, from_text.name);
+            assert_eq!(m.bounds, from_text.bounds);
+            let ids = |m: &Map| {
+                m.landmarks()
+                    .iter()
+                    .map(|l| l.id.clone())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(ids(m), ids(&from_text));
+            for (a, b) in m.landmarks().iter().zip(from_text.landmarks()) {
+                assert_eq!(a.footprint.vertices(), b.footprint.vertices());
+            }
+        }
+        let mut bad = spec;
+        bad.robot.radius = -1.0;
+        assert!(Map::from_spec(&bad).is_err());
+    }
+
     use super::*;
 
     const TWO: &str = r#"

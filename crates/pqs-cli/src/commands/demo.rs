@@ -12,6 +12,7 @@ use super::fit::trained_simulation;
 use super::replay::print_tables;
 use super::simulate::summary_text;
 use crate::cli::DemoArgs;
+use pqs_report::ReportText;
 
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {

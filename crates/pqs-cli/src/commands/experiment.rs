@@ -15,6 +15,7 @@ use super::simulate::summary_text;
 use crate::cli::ExperimentArgs;
 use pqs_log::files::load_map;
 use pqs_log::files::write_atomically;
+use pqs_report::ReportText;
 
 /// The paper's figures (JETAI 2016, Tables 2–3): overall accuracy and accuracy-n of PP and
 /// PQS, and per number of objects (0/1/2/3) their accuracy, in percent.

@@ -18,6 +18,7 @@ use super::experiment::{
 };
 use crate::cli::ExperimentArgs;
 use pqs_log::files::write_atomically;
+use pqs_report::SeedsText;
 
 /// The experiment over `seeds`.
 pub fn run(

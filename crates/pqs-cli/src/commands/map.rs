@@ -3,9 +3,9 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
+use pqs_report::map_svg::{RenderOptions, map_svg};
 use roc_core::info::{MapInfo, PointLocation, PointView};
 use roc_core::qmap::signature_text;
-use roc_core::render::{RenderOptions, map_svg};
 use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
 
 use crate::cli::{InfoArgs, MapCommand, PointsArgs, RandomArgs, RenderArgs};

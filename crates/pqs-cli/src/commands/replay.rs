@@ -23,6 +23,7 @@ use roc_core::{DeriveOptions, QualitativeMap};
 use crate::cli::{ReplayArgs, TopicArgs};
 use pqs_log::files::load_map;
 use pqs_log::files::{AtomicFile, write_atomically};
+use pqs_report::{ReportSvg, ReportText};
 
 /// A log that broke part-way: the frames before the fault were reported. `main` maps this to
 /// exit code 3.

@@ -1,11 +1,9 @@
 //! Evaluation of localisation runs: the paper's tables (Santos et al. 2016, §7, Tables 1–3).
 //!
 //! Feed an [`Evaluation`] one frame at a time (the true region, each method's answer and the
-//! number of landmarks detected), then compute a [`Report`]. The report renders as JSON
-//! ([`Report::to_json`]), aligned text ([`Report::table1_text`], [`Report::table2_text`],
-//! [`Report::table3_text`], [`Report::overall_text`]), CSV ([`Report::table2_csv`],
-//! [`Report::table3_csv`], [`Report::confusion_csv`]) and an SVG heat map of a confusion matrix
-//! ([`Report::confusion_svg`]).
+//! number of landmarks detected), then compute a [`Report`]. The report gives its data as JSON
+//! ([`Report::to_json`]); the crate `pqs-report` lays it out as the paper's text tables, CSV
+//! and an SVG heat map of a confusion matrix.
 //!
 //! ## Definitions
 //!
@@ -26,18 +24,16 @@
 //!   are correlated, so intervals over single frames would be too narrow. A block never spans
 //!   two runs ([`Evaluation::start_run`]).
 
-mod csv;
-mod heatmap;
 pub mod interval;
 mod json;
 mod seeds;
-mod text;
 
 pub use interval::{Interval, SeedStats};
 pub use seeds::{SeedSummary, SeedsReport};
 
-#[cfg(test)]
-mod test_support;
+// A tiny hand-made report for the tests here and in `pqs-report`.
+#[doc(hidden)]
+pub mod test_support;
 
 /// Number of landmark-count buckets: 0, 1, 2 and "3 or more".
 pub const OBJECT_BUCKETS: usize = 4;

@@ -7,10 +7,10 @@
 use super::{Evaluation, RegionSet, Report};
 
 /// One frame: true region, (pp, pqs) outputs, landmarks detected.
-pub(super) type Frame = (Option<usize>, [Option<usize>; 2], u8);
+pub type Frame = (Option<usize>, [Option<usize>; 2], u8);
 
 /// The chain R1 ~ R2 ~ R3.
-pub(super) fn sample_regions() -> RegionSet {
+pub fn sample_regions() -> RegionSet {
     RegionSet {
         ids: vec!["R1".into(), "R2".into(), "R3".into()],
         neighbours: vec![vec![1], vec![0, 2], vec![1]],
@@ -18,7 +18,7 @@ pub(super) fn sample_regions() -> RegionSet {
 }
 
 /// The ten frames.
-pub(super) fn sample() -> Vec<Frame> {
+pub fn sample() -> Vec<Frame> {
     vec![
         (Some(0), [Some(0), Some(0)], 2),
         (Some(0), [None, Some(0)], 1),
@@ -34,7 +34,7 @@ pub(super) fn sample() -> Vec<Frame> {
 }
 
 /// The report of [`sample`].
-pub(super) fn sample_report() -> Report {
+pub fn sample_report() -> Report {
     let mut e = Evaluation::new(sample_regions(), &["pp", "pqs"]);
     for (truth, outputs, objects) in sample() {
         e.record(truth, &outputs, objects);

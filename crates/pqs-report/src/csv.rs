@@ -3,13 +3,26 @@
 //! Region ids and method names are written as they are (no quoting): they are expected to be
 //! made of `[A-Za-z0-9_-]`.
 
-use super::{MethodReport, Report, Score};
+use pqs_filter::evaluation::{MethodReport, Report, Score};
 
-impl Report {
+/// A report's tables as CSV.
+pub trait ReportCsv {
     /// Table 2 as CSV: `region,frames,objects_0,objects_1,objects_2,objects_3`, then
     /// `<m>_accuracy` for every method, then `<m>_accuracy_n` for every method; one row per
     /// region (`objects_3` counts 3 or more landmarks).
-    pub fn table2_csv(&self) -> String {
+    fn table2_csv(&self) -> String;
+
+    /// Table 3 as CSV: `objects,frames,share`, then `<m>_accuracy` for every method, then
+    /// `<m>_accuracy_n` for every method; one row per bucket 0, 1, 2, 3 (3 = 3 or more).
+    fn table3_csv(&self) -> String;
+
+    /// The row-normalised confusion matrix of `method` as CSV: header `true,<ids…>,none`, one
+    /// row per true region; `None` if there is no such method.
+    fn confusion_csv(&self, method: &str) -> Option<String>;
+}
+
+impl ReportCsv for Report {
+    fn table2_csv(&self) -> String {
         let mut out = String::from("region,frames,objects_0,objects_1,objects_2,objects_3");
         out.push_str(&self.csv_score_headers());
         out.push('\n');
@@ -25,9 +38,7 @@ impl Report {
         out
     }
 
-    /// Table 3 as CSV: `objects,frames,share`, then `<m>_accuracy` for every method, then
-    /// `<m>_accuracy_n` for every method; one row per bucket 0, 1, 2, 3 (3 = 3 or more).
-    pub fn table3_csv(&self) -> String {
+    fn table3_csv(&self) -> String {
         let mut out = String::from("objects,frames,share");
         out.push_str(&self.csv_score_headers());
         out.push('\n');
@@ -43,9 +54,7 @@ impl Report {
         out
     }
 
-    /// The row-normalised confusion matrix of `method` as CSV: header `true,<ids…>,none`, one
-    /// row per true region; `None` if there is no such method.
-    pub fn confusion_csv(&self, method: &str) -> Option<String> {
+    fn confusion_csv(&self, method: &str) -> Option<String> {
         let c = &self.method(method)?.confusion;
         let mut out = format!("true,{}\n", c.labels.join(","));
         for (id, row) in c.row_labels.iter().zip(&c.rows) {
@@ -54,8 +63,18 @@ impl Report {
         }
         Some(out)
     }
+}
 
+/// The method columns of the CSV tables.
+trait CsvColumns {
     /// `,<m>_accuracy` for every method, then `,<m>_accuracy_n` for every method.
+    fn csv_score_headers(&self) -> String;
+
+    /// Cells matching [`CsvColumns::csv_score_headers`], each with its leading comma.
+    fn csv_score_cells(&self, pick: impl Fn(&MethodReport) -> Option<Score>) -> String;
+}
+
+impl CsvColumns for Report {
     fn csv_score_headers(&self) -> String {
         let plain = self.methods.iter().map(|m| format!(",{}_accuracy", m.name));
         let n = self
@@ -65,7 +84,6 @@ impl Report {
         plain.chain(n).collect()
     }
 
-    /// Cells matching [`Report::csv_score_headers`], each with its leading comma.
     fn csv_score_cells(&self, pick: impl Fn(&MethodReport) -> Option<Score>) -> String {
         let scores: Vec<Option<Score>> = self.methods.iter().map(pick).collect();
         let plain = scores.iter().map(|s| s.and_then(|s| s.accuracy()));
@@ -81,8 +99,9 @@ fn frac(value: Option<f64>) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::sample_report;
-    use super::super::{Evaluation, RegionSet};
+    use super::*;
+    use pqs_filter::evaluation::test_support::sample_report;
+    use pqs_filter::evaluation::{Evaluation, RegionSet};
 
     #[test]
     fn table2_csv_rows() {

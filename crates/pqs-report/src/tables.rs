@@ -2,13 +2,43 @@
 //!
 //! Accuracies are percentages with one decimal ("53.7"); an empty bucket prints as "-".
 
-use super::interval::FEW_FRAMES;
-use super::{MethodReport, OBJECT_BUCKETS, Report, Score, ScoreInterval};
+use pqs_filter::evaluation::interval::FEW_FRAMES;
+use pqs_filter::evaluation::{
+    Interval, MethodReport, OBJECT_BUCKETS, Report, Score, ScoreInterval,
+};
 
-impl Report {
+/// The paper's tables of a report as aligned text.
+pub trait ReportText {
     /// Table 1: the row-normalised confusion matrix of `method` in percent (zero cells "-"),
     /// with each row's frame count; `None` if there is no such method.
-    pub fn table1_text(&self, method: &str) -> Option<String> {
+    fn table1_text(&self, method: &str) -> Option<String>;
+
+    /// Table 2: per region, #images, landmarks per image (counts of 0, 1, 2, ≥3), then each
+    /// method's accuracy and each method's accuracy-n; a last row "All". A region with fewer
+    /// than [`FEW_FRAMES`] frames has a `*` after its count, explained below the table.
+    fn table2_text(&self) -> String;
+
+    /// Table 3: per number of landmarks (0, 1, 2, 3+), #images, their share, then each
+    /// method's accuracy and accuracy-n; a last row "All".
+    fn table3_text(&self) -> String;
+
+    /// The 95 % intervals of Table 3's accuracies: per landmark bucket and over all frames,
+    /// each method's accuracy then accuracy-n interval in percent ("lo–hi"), from the block
+    /// bootstrap (see [`pqs_filter::evaluation::interval`]).
+    fn intervals_text(&self) -> String;
+
+    /// Frame counts, landmarks per frame and each method's overall accuracy and accuracy-n.
+    fn overall_text(&self) -> String;
+
+    /// One row per method: its accuracy per landmark bucket and over all frames, the 95 %
+    /// interval of the overall accuracy, accuracy-n and the median distance: Tables 2 and 3
+    /// condensed to fit 100 columns whatever the map (the full tables grow with the modes
+    /// and regions).
+    fn summary_text(&self) -> String;
+}
+
+impl ReportText for Report {
+    fn table1_text(&self, method: &str) -> Option<String> {
         let m = self.method(method)?;
         let c = &m.confusion;
         let mut header = vec!["true\\output".to_owned()];
@@ -34,10 +64,7 @@ impl Report {
         ))
     }
 
-    /// Table 2: per region, #images, landmarks per image (counts of 0, 1, 2, ≥3), then each
-    /// method's accuracy and each method's accuracy-n; a last row "All". A region with fewer
-    /// than [`FEW_FRAMES`] frames has a `*` after its count, explained below the table.
-    pub fn table2_text(&self) -> String {
+    fn table2_text(&self) -> String {
         let mut header: Vec<String> = ["Region", "#im", "0", "1", "2", "3+"]
             .map(str::to_owned)
             .to_vec();
@@ -75,9 +102,7 @@ impl Report {
         )
     }
 
-    /// Table 3: per number of landmarks (0, 1, 2, 3+), #images, their share, then each
-    /// method's accuracy and accuracy-n; a last row "All".
-    pub fn table3_text(&self) -> String {
+    fn table3_text(&self) -> String {
         let mut header: Vec<String> = ["#Objects", "#Images", "Share(%)"]
             .map(str::to_owned)
             .to_vec();
@@ -109,10 +134,7 @@ impl Report {
         )
     }
 
-    /// The 95 % intervals of Table 3's accuracies: per landmark bucket and over all frames,
-    /// each method's accuracy then accuracy-n interval in percent ("lo–hi"), from the block
-    /// bootstrap (see [`super::interval`]).
-    pub fn intervals_text(&self) -> String {
+    fn intervals_text(&self) -> String {
         let mut header = vec!["#Objects".to_owned()];
         header.extend(self.score_headers());
         let mut rows = vec![header];
@@ -137,13 +159,12 @@ impl Report {
         rows.push(all);
         format!(
             "95 % intervals of Table 3 (%): bootstrap over {}-frame blocks (10 s at 30 Hz).\n{}",
-            super::interval::BLOCK_FRAMES,
+            pqs_filter::evaluation::interval::BLOCK_FRAMES,
             align(&rows)
         )
     }
 
-    /// Frame counts, landmarks per frame and each method's overall accuracy and accuracy-n.
-    pub fn overall_text(&self) -> String {
+    fn overall_text(&self) -> String {
         let shares: Vec<String> = (0..OBJECT_BUCKETS)
             .map(|b| {
                 let plus = if b + 1 == OBJECT_BUCKETS { "+" } else { "" };
@@ -179,11 +200,7 @@ impl Report {
         )
     }
 
-    /// One row per method: its accuracy per landmark bucket and over all frames, the 95 %
-    /// interval of the overall accuracy, accuracy-n and the median distance: Tables 2 and 3
-    /// condensed to fit 100 columns whatever the map (the full tables grow with the modes
-    /// and regions).
-    pub fn summary_text(&self) -> String {
+    fn summary_text(&self) -> String {
         let distances = self.methods.iter().any(|m| m.median_distance.is_some());
         let mut header = vec!["Method".to_owned()];
         header.extend((0..OBJECT_BUCKETS).map(|b| {
@@ -216,15 +233,24 @@ impl Report {
             align(&rows)
         )
     }
+}
 
+/// The method columns of Tables 2 and 3.
+trait ScoreColumns {
     /// Column headers "<m>(%)" for every method, then "<m>-n(%)" for every method.
+    fn score_headers(&self) -> Vec<String>;
+
+    /// Cells matching [`ScoreColumns::score_headers`] for the score `pick` selects from each method.
+    fn score_cells(&self, pick: impl Fn(&MethodReport) -> Option<Score>) -> Vec<String>;
+}
+
+impl ScoreColumns for Report {
     fn score_headers(&self) -> Vec<String> {
         let plain = self.methods.iter().map(|m| format!("{}(%)", m.name));
         let n = self.methods.iter().map(|m| format!("{}-n(%)", m.name));
         plain.chain(n).collect()
     }
 
-    /// Cells matching [`Report::score_headers`] for the score `pick` selects from each method.
     fn score_cells(&self, pick: impl Fn(&MethodReport) -> Option<Score>) -> Vec<String> {
         let scores: Vec<Option<Score>> = self.methods.iter().map(pick).collect();
         let plain = scores.iter().map(|s| pct(s.and_then(|s| s.accuracy())));
@@ -234,7 +260,7 @@ impl Report {
 }
 
 /// An interval of fractions as percentages ("12.2–60.3"), or "-".
-fn range_cell(interval: Option<super::Interval>) -> String {
+fn range_cell(interval: Option<Interval>) -> String {
     interval.map_or_else(
         || "-".to_owned(),
         |i| format!("{:.1}–{:.1}", 100.0 * i.lo, 100.0 * i.hi),
@@ -254,7 +280,7 @@ fn pct(value: Option<f64>) -> String {
 
 /// Lays out `rows` (the first is the header) in columns two spaces apart: the first column
 /// left-aligned, the others right-aligned; one line per row, each ending in a newline.
-pub(super) fn align(rows: &[Vec<String>]) -> String {
+pub(crate) fn align(rows: &[Vec<String>]) -> String {
     let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
     let mut widths = vec![0; columns];
     for row in rows {
@@ -280,9 +306,10 @@ pub(super) fn align(rows: &[Vec<String>]) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::sample_report;
-    use super::super::{Evaluation, RegionSet};
+    use super::*;
     use super::{OBJECT_BUCKETS, pct};
+    use pqs_filter::evaluation::test_support::sample_report;
+    use pqs_filter::evaluation::{Evaluation, RegionSet};
 
     #[test]
     fn table1_aligned() {

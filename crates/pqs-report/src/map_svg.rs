@@ -9,13 +9,13 @@
 //! many landmarks:
 //!
 //! - a line of sight is drawn only where its pair is co-observable
-//!   ([`crate::observable::co_observable`]): the drawn segment is sampled every
+//!   ([`roc_core::observable::co_observable`]): the drawn segment is sampled every
 //!   [`LOS_SAMPLE_STEP`] m (within the two landmarks' range), each maximal run of samples
 //!   where the pair is co-observable is drawn as its own `<line>`, its ends placed by
 //!   bisection to within a micrometre, and runs shorter than half a pixel are left out. Each
 //!   such line carries `data-pair="i j"`, the map-order indices of its pair;
 //! - mapped regions are filled from a palette of 12 light colours such that neighbouring
-//!   regions ([`crate::qmap::Region::neighbours`], direct or through negligible regions)
+//!   regions ([`roc_core::qmap::Region::neighbours`], direct or through negligible regions)
 //!   differ: a DSatur greedy colouring that spreads the palette (should it ever run out of
 //!   colours, the colour least used among the neighbours, and an SVG comment counts the
 //!   clashes);
@@ -28,11 +28,11 @@ use std::fmt::Write;
 
 use nalgebra::{Point2, Vector2};
 
-use crate::lines_of_sight::{LineKind, lines_of_sight};
-use crate::map::Map;
-use crate::observable::co_observable;
-use crate::qmap::QualitativeMap;
-use crate::spec::RelationModel;
+use roc_core::lines_of_sight::{LineKind, lines_of_sight};
+use roc_core::map::Map;
+use roc_core::observable::co_observable;
+use roc_core::qmap::QualitativeMap;
+use roc_core::spec::RelationModel;
 
 /// Options of [`map_svg`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -436,7 +436,7 @@ fn label_size(radius_px: f64, chars: usize) -> Option<f64> {
 }
 
 /// Where the ray from `from` along `dir` leaves the bounds.
-fn ray_to_bounds(from: Point2<f64>, dir: Vector2<f64>, b: &crate::map::Bounds) -> Point2<f64> {
+fn ray_to_bounds(from: Point2<f64>, dir: Vector2<f64>, b: &roc_core::map::Bounds) -> Point2<f64> {
     let mut t = f64::INFINITY;
     for (d, lo, hi, o) in [
         (dir.x, b.min.x, b.max.x, from.x),
@@ -471,7 +471,7 @@ fn escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::map::Map;
+    use roc_core::map::Map;
     use std::sync::LazyLock;
 
     fn shipped(name: &str, relations: RelationModel) -> QualitativeMap {

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::Report;
+use pqs_filter::evaluation::Report;
 
 /// Side of a matrix cell, px.
 const CELL: f64 = 22.0;
@@ -21,12 +21,17 @@ const LEGEND_W: f64 = 16.0;
 /// The colour of value 1 (value 0 is white).
 const DARK_BLUE: [f64; 3] = [8.0, 48.0, 107.0];
 
-impl Report {
+/// A report's confusion matrix as an SVG heat map.
+pub trait ReportSvg {
     /// The confusion matrix of `method` as a standalone SVG heat map: rows are the true
     /// regions, columns the outputs (plus "none"), cells shaded white → dark blue by their
     /// row-normalised value, values ≥ 5 % printed as integer percent, a colour scale 0–100 %
     /// and a title with the method's overall accuracy. `None` if there is no such method.
-    pub fn confusion_svg(&self, method: &str) -> Option<String> {
+    fn confusion_svg(&self, method: &str) -> Option<String>;
+}
+
+impl ReportSvg for Report {
+    fn confusion_svg(&self, method: &str) -> Option<String> {
         let m = self.method(method)?;
         let c = &m.confusion;
         let (n_rows, n_cols) = (c.row_labels.len(), c.labels.len());
@@ -174,9 +179,10 @@ fn escape(text: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_support::sample_report;
-    use super::super::{Evaluation, RegionSet};
+    use super::*;
     use super::{colour, escape};
+    use pqs_filter::evaluation::test_support::sample_report;
+    use pqs_filter::evaluation::{Evaluation, RegionSet};
 
     #[test]
     fn svg_structure() {
