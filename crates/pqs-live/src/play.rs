@@ -232,6 +232,255 @@ fn role_of(topic: &str, schema_name: &str) -> Option<&'static str> {
         .filter(|t| !(*t == DETECTIONS_TYPE && topic.starts_with("/pqs/ground_truth/")))
 }
 
+/// The writers of what a log plays: detections always, odometry and camera info when they
+/// are switched on (never in a benchmark).
+struct Writers {
+    det: Writer<Detection2DArray>,
+    odom: Option<Writer<Odometry>>,
+    info: Option<Writer<CameraInfo>>,
+}
+
+impl Writers {
+    fn new(
+        node: &mut Node,
+        publisher: &rustdds::Publisher,
+        options: &PlayOptions,
+        qos: &QosProfile,
+    ) -> Result<Writers, LiveError> {
+        let bench = matches!(options.pace, Pace::Bench { .. });
+        Ok(Writers {
+            det: Writer::new(
+                node,
+                publisher,
+                &options.detections_topic,
+                DETECTIONS_TYPE,
+                qos,
+            )?,
+            odom: match (&options.odometry_topic, bench) {
+                (Some(t), false) => Some(Writer::new(node, publisher, t, ODOMETRY_TYPE, qos)?),
+                _ => None,
+            },
+            info: match (&options.camera_info_topic, bench) {
+                (Some(t), false) => Some(Writer::new(node, publisher, t, CAMERA_INFO_TYPE, qos)?),
+                _ => None,
+            },
+        })
+    }
+
+    /// Waits for the node: a reader of the detections within `timeout` (an error without
+    /// one), then briefly for the readers of the others (a warning without them).
+    fn wait_for_readers(
+        &self,
+        options: &PlayOptions,
+        timeout: Duration,
+        stop: &AtomicBool,
+    ) -> Result<(), LiveError> {
+        info!(
+            "waiting for a subscriber of {} (up to {:.0} s)",
+            options.detections_topic,
+            timeout.as_secs_f64()
+        );
+        if !wait_until(timeout, || {
+            self.det.matched() > 0 || stop.load(Ordering::Relaxed)
+        }) {
+            return Err(LiveError::Timeout(format!(
+                "no subscriber of {} appeared",
+                options.detections_topic
+            )));
+        }
+        // The node's other readers are found by the same discovery round, or soon after.
+        let others_ready = || {
+            self.odom.as_ref().is_none_or(|w| w.matched() > 0)
+                && self.info.as_ref().is_none_or(|w| w.matched() > 0)
+        };
+        if !wait_until(Duration::from_secs(2), others_ready) {
+            warn!("odometry or camera info has no subscriber: publishing it anyway");
+        }
+        Ok(())
+    }
+}
+
+/// Publishes `options.malformed` messages on the detection topic that do not decode as
+/// detections (one byte each), acknowledged.
+fn publish_malformed(
+    node: &mut Node,
+    publisher: &rustdds::Publisher,
+    options: &PlayOptions,
+    qos: &QosProfile,
+    timeout: Duration,
+) -> Result<(), LiveError> {
+    let junk = Writer::<u8>::new(
+        node,
+        publisher,
+        &options.detections_topic,
+        DETECTIONS_TYPE,
+        qos,
+    )?;
+    if !wait_until(timeout, || junk.matched() > 0) {
+        warn!("the malformed messages have no subscriber");
+    }
+    // This writer matches at once (its participant already knows the node's reader), but
+    // the node learns of the writer only from the next discovery message, and a DDS
+    // reader drops data from writers it has not discovered: give discovery a moment.
+    // (In CI the node once logged 0 malformed messages of 3 written and acknowledged.)
+    std::thread::sleep(Duration::from_millis(500));
+    for i in 0..options.malformed {
+        junk.write(i as u8)?;
+    }
+    junk.wait_acked(timeout)?;
+    info!("published {} malformed messages", options.malformed);
+    Ok(())
+}
+
+/// The CSV of the regions received in lockstep, with its header written.
+fn regions_csv(
+    options: &PlayOptions,
+) -> Result<Option<std::io::BufWriter<std::fs::File>>, LiveError> {
+    let Some(path) = &options.regions_csv else {
+        return Ok(None);
+    };
+    let file = std::fs::File::create(path).map_err(|source| LiveError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "frame,region").map_err(|source| io_err(options, source))?;
+    Ok(Some(w))
+}
+
+/// Plays a log's messages through the writers, paced as the options say.
+struct Player<'a> {
+    options: &'a PlayOptions,
+    writers: &'a Writers,
+    region_sub: Option<&'a Subscription<StringMsg>>,
+    stop: &'a AtomicBool,
+    timeout: Duration,
+    csv: Option<std::io::BufWriter<std::fs::File>>,
+    /// Swap each pair of detection messages (their order over DDS is not the log's).
+    swap: bool,
+    /// The first of a pair, held back when swapping.
+    held: Option<Detection2DArray>,
+    start: Instant,
+    first_log_ns: Option<u64>,
+}
+
+impl Player<'_> {
+    /// Sleeps until the log time `log_time` is due, at `Pace::Speed`.
+    fn pace(&mut self, log_time: u64) {
+        if let Pace::Speed(speed) = self.options.pace
+            && speed > 0.0
+        {
+            let t0 = *self.first_log_ns.get_or_insert(log_time);
+            let due = Duration::from_secs_f64(log_time.saturating_sub(t0) as f64 * 1e-9 / speed);
+            if let Some(wait) = due.checked_sub(self.start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+    }
+
+    /// Publishes one message of `role` (a message type) from `topic`.
+    fn send(
+        &mut self,
+        role: &str,
+        topic: &str,
+        data: &[u8],
+        summary: &mut PlaySummary,
+    ) -> Result<(), LiveError> {
+        let lockstep = self.options.pace == Pace::Lockstep;
+        let w = self.writers;
+        if role == DETECTIONS_TYPE {
+            let Ok(m) = decode::<Detection2DArray>(data) else {
+                warn!("{topic}: a detection message does not decode; skipped");
+                return Ok(());
+            };
+            if self.swap && self.held.is_none() {
+                self.held = Some(m);
+                return Ok(());
+            }
+            w.det.write(m)?;
+            summary.detections_sent += 1;
+            if let Some(h) = self.held.take() {
+                w.det.write(h)?;
+                summary.detections_sent += 1;
+            }
+            if lockstep && let Some(sub) = self.region_sub {
+                let region = take_one(sub, self.timeout, self.stop).ok_or_else(|| {
+                    LiveError::Timeout(format!(
+                        "no region for detection message {} within {:.1} s",
+                        summary.detections_sent,
+                        self.timeout.as_secs_f64()
+                    ))
+                })?;
+                summary.regions_received += 1;
+                if let Some(csv) = self.csv.as_mut() {
+                    writeln!(csv, "{},{}", summary.detections_sent - 1, region.data)
+                        .map_err(|source| io_err(self.options, source))?;
+                }
+            }
+        } else if role == ODOMETRY_TYPE {
+            if let (Some(o), Ok(m)) = (&w.odom, decode::<Odometry>(data)) {
+                o.write_state(m, lockstep, self.timeout)?;
+                summary.other_sent += 1;
+            }
+        } else if let (Some(i), Ok(m)) = (&w.info, decode::<CameraInfo>(data)) {
+            i.write_state(m, lockstep, self.timeout)?;
+            summary.other_sent += 1;
+        }
+        Ok(())
+    }
+
+    /// Plays the log to its end (or until `stop`); the first channel of each type is played.
+    fn play_log<R: std::io::Read>(
+        &mut self,
+        log: R,
+        summary: &mut PlaySummary,
+    ) -> Result<(), LiveError> {
+        let mut reader = LogReader::new(log);
+        let mut roles: std::collections::BTreeMap<u16, &'static str> = Default::default();
+        let mut chosen: std::collections::BTreeMap<&'static str, u16> = Default::default();
+        let mut fault: Option<LiveError> = None;
+        let walked = reader.visit(|record, _| {
+            if self.stop.load(Ordering::Relaxed) {
+                return false;
+            }
+            let LogRecord::Message {
+                channel,
+                log_time,
+                data,
+                ..
+            } = record
+            else {
+                return true;
+            };
+            let role = *roles.entry(channel.id).or_insert_with(|| {
+                match role_of(&channel.topic, &channel.schema_name) {
+                    Some(r) if *chosen.entry(r).or_insert(channel.id) == channel.id => r,
+                    _ => "",
+                }
+            });
+            if role.is_empty() {
+                return true;
+            }
+            self.pace(log_time);
+            match self.send(role, &channel.topic, data, summary) {
+                Ok(()) => true,
+                Err(e) => {
+                    fault = Some(e);
+                    false
+                }
+            }
+        });
+        if let Some(e) = fault {
+            return Err(e);
+        }
+        walked.map_err(LiveError::Log)?;
+        if let Some(csv) = self.csv.as_mut() {
+            csv.flush().map_err(|source| io_err(self.options, source))?;
+        }
+        Ok(())
+    }
+}
+
 /// Plays `log` (an MCAP file's bytes, streamed) as `options` say. `stop` ends it early.
 pub fn play<R: std::io::Read>(
     log: R,
@@ -253,34 +502,8 @@ pub fn play<R: std::io::Read>(
         .domain_participant()
         .create_publisher(&QosPolicies::from(&qos))
         .map_err(LiveError::dds)?;
-    let det = Writer::<Detection2DArray>::new(
-        &mut node,
-        &publisher,
-        &options.detections_topic,
-        DETECTIONS_TYPE,
-        &qos,
-    )?;
+    let writers = Writers::new(&mut node, &publisher, options, &qos)?;
     let bench = matches!(options.pace, Pace::Bench { .. });
-    let odom = match (&options.odometry_topic, bench) {
-        (Some(t), false) => Some(Writer::<Odometry>::new(
-            &mut node,
-            &publisher,
-            t,
-            ODOMETRY_TYPE,
-            &qos,
-        )?),
-        _ => None,
-    };
-    let info = match (&options.camera_info_topic, bench) {
-        (Some(t), false) => Some(Writer::<CameraInfo>::new(
-            &mut node,
-            &publisher,
-            t,
-            CAMERA_INFO_TYPE,
-            &qos,
-        )?),
-        _ => None,
-    };
     let listen = !matches!(options.pace, Pace::Speed(_));
     let region_sub: Option<Subscription<StringMsg>> = if listen {
         let q = QosProfile {
@@ -303,49 +526,9 @@ pub fn play<R: std::io::Read>(
     };
 
     let timeout = Duration::from_secs_f64(options.timeout_s.max(0.1));
-    info!(
-        "waiting for a subscriber of {} (up to {:.0} s)",
-        options.detections_topic,
-        timeout.as_secs_f64()
-    );
-    if !wait_until(timeout, || {
-        det.matched() > 0 || stop.load(Ordering::Relaxed)
-    }) {
-        return Err(LiveError::Timeout(format!(
-            "no subscriber of {} appeared",
-            options.detections_topic
-        )));
-    }
-    // The node's other readers are found by the same discovery round, or soon after.
-    let others_ready = || {
-        odom.as_ref().is_none_or(|w| w.matched() > 0)
-            && info.as_ref().is_none_or(|w| w.matched() > 0)
-    };
-    if !wait_until(Duration::from_secs(2), others_ready) {
-        warn!("odometry or camera info has no subscriber: publishing it anyway");
-    }
-
+    writers.wait_for_readers(options, timeout, stop)?;
     if options.malformed > 0 {
-        let junk = Writer::<u8>::new(
-            &mut node,
-            &publisher,
-            &options.detections_topic,
-            DETECTIONS_TYPE,
-            &qos,
-        )?;
-        if !wait_until(timeout, || junk.matched() > 0) {
-            warn!("the malformed messages have no subscriber");
-        }
-        // This writer matches at once (its participant already knows the node's reader), but
-        // the node learns of the writer only from the next discovery message, and a DDS
-        // reader drops data from writers it has not discovered: give discovery a moment.
-        // (In CI the node once logged 0 malformed messages of 3 written and acknowledged.)
-        std::thread::sleep(Duration::from_millis(500));
-        for i in 0..options.malformed {
-            junk.write(i as u8)?;
-        }
-        junk.wait_acked(timeout)?;
-        info!("published {} malformed messages", options.malformed);
+        publish_malformed(&mut node, &publisher, options, &qos, timeout)?;
     }
 
     let mut summary = PlaySummary::default();
@@ -356,7 +539,7 @@ pub fn play<R: std::io::Read>(
     {
         let dets = detections_of(log)?;
         bench_run(
-            &det,
+            &writers.det,
             region_sub,
             pose_sub,
             &dets,
@@ -368,126 +551,21 @@ pub fn play<R: std::io::Read>(
         return Ok(summary);
     }
 
-    let mut csv = match &options.regions_csv {
-        Some(path) => Some(std::io::BufWriter::new(
-            std::fs::File::create(path).map_err(|source| LiveError::Io {
-                path: path.display().to_string(),
-                source,
-            })?,
-        )),
-        None => None,
+    let mut player = Player {
+        options,
+        writers: &writers,
+        region_sub: region_sub.as_ref(),
+        stop,
+        timeout,
+        csv: regions_csv(options)?,
+        swap: options.swap_pairs && options.pace != Pace::Lockstep,
+        held: None,
+        start: Instant::now(),
+        first_log_ns: None,
     };
-    if let Some(w) = csv.as_mut() {
-        writeln!(w, "frame,region").map_err(|source| io_err(options, source))?;
-    }
-
-    let mut reader = LogReader::new(log);
-    let mut roles: std::collections::BTreeMap<u16, &'static str> = Default::default();
-    let mut chosen: std::collections::BTreeMap<&'static str, u16> = Default::default();
-    let mut fault: Option<LiveError> = None;
-    let start = Instant::now();
-    let mut first_log_ns: Option<u64> = None;
-    let mut held: Option<Detection2DArray> = None;
-    let swap = options.swap_pairs && options.pace != Pace::Lockstep;
-    let walked = reader.visit(|record, _| {
-        if stop.load(Ordering::Relaxed) {
-            return false;
-        }
-        let LogRecord::Message {
-            channel,
-            log_time,
-            data,
-            ..
-        } = record
-        else {
-            return true;
-        };
-        let role = *roles.entry(channel.id).or_insert_with(|| {
-            match role_of(&channel.topic, &channel.schema_name) {
-                Some(r) if *chosen.entry(r).or_insert(channel.id) == channel.id => r,
-                _ => "",
-            }
-        });
-        if role.is_empty() {
-            return true;
-        }
-        if let Pace::Speed(speed) = options.pace
-            && speed > 0.0
-        {
-            let t0 = *first_log_ns.get_or_insert(log_time);
-            let due = Duration::from_secs_f64(log_time.saturating_sub(t0) as f64 * 1e-9 / speed);
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
-            }
-        }
-        let lockstep = options.pace == Pace::Lockstep;
-        let result = (|| -> Result<(), LiveError> {
-            match role {
-                r if r == DETECTIONS_TYPE => {
-                    let Ok(m) = decode::<Detection2DArray>(data) else {
-                        warn!(
-                            "{}: a detection message does not decode; skipped",
-                            channel.topic
-                        );
-                        return Ok(());
-                    };
-                    if swap && held.is_none() {
-                        held = Some(m);
-                        return Ok(());
-                    }
-                    det.write(m)?;
-                    summary.detections_sent += 1;
-                    if let Some(h) = held.take() {
-                        det.write(h)?;
-                        summary.detections_sent += 1;
-                    }
-                    if lockstep && let Some(sub) = &region_sub {
-                        let region = take_one(sub, timeout, stop).ok_or_else(|| {
-                            LiveError::Timeout(format!(
-                                "no region for detection message {} within {:.1} s",
-                                summary.detections_sent,
-                                timeout.as_secs_f64()
-                            ))
-                        })?;
-                        summary.regions_received += 1;
-                        if let Some(w) = csv.as_mut() {
-                            writeln!(w, "{},{}", summary.detections_sent - 1, region.data)
-                                .map_err(|source| io_err(options, source))?;
-                        }
-                    }
-                }
-                r if r == ODOMETRY_TYPE => {
-                    if let (Some(w), Ok(m)) = (&odom, decode::<Odometry>(data)) {
-                        w.write_state(m, lockstep, timeout)?;
-                        summary.other_sent += 1;
-                    }
-                }
-                _ => {
-                    if let (Some(w), Ok(m)) = (&info, decode::<CameraInfo>(data)) {
-                        w.write_state(m, lockstep, timeout)?;
-                        summary.other_sent += 1;
-                    }
-                }
-            }
-            Ok(())
-        })();
-        match result {
-            Ok(()) => true,
-            Err(e) => {
-                fault = Some(e);
-                false
-            }
-        }
-    });
-    if let Some(e) = fault {
-        return Err(e);
-    }
-    walked.map_err(LiveError::Log)?;
-    if let Some(w) = csv.as_mut() {
-        w.flush().map_err(|source| io_err(options, source))?;
-    }
+    player.play_log(log, &mut summary)?;
     // Let the readers have everything before the writers go.
-    det.wait_acked(timeout)?;
+    writers.det.wait_acked(timeout)?;
     info!(
         "played {} detection and {} other messages",
         summary.detections_sent, summary.other_sent

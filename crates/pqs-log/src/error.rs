@@ -8,7 +8,7 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum LogError {
     /// The source could not be read.
-    #[error("read failed at byte {offset}: {source}")]
+    #[error("read failed at byte {offset}")]
     Read {
         /// Bytes read before the failure.
         offset: u64,
@@ -35,9 +35,12 @@ pub enum LogError {
         /// What was wrong.
         message: String,
     },
-    /// Writing failed.
-    #[error("writing the MCAP file failed: {0}")]
-    Write(String),
+    /// The MCAP writer failed.
+    #[error("writing the MCAP file failed")]
+    Write(#[source] mcap::McapError),
+    /// A simulated image for a log started without image channels (a simulator bug).
+    #[error("simulated images, but the log was started without image channels")]
+    NoImageChannels,
     /// A file that cannot be opened, read or written.
     #[error("cannot {action} {}", path.display())]
     File {
@@ -90,11 +93,13 @@ pub enum LogError {
         /// The whole message, listing the topics present.
         what: String,
     },
-    /// The log names no map and none was given.
-    #[error("{0}")]
-    NoMap(String),
-    /// A map stored in the log or given does not load.
-    #[error("the map does not load: {0}")]
+    /// The log stores no map before its first detection and none was given.
+    #[error(
+        "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP"
+    )]
+    NoMap,
+    /// The map stored in the log does not load.
+    #[error("the map stored in the log does not load")]
     Map(#[from] roc_core::MapError),
     /// The map's regions could not be derived (a resolution too fine, nothing co-observable).
     #[error("deriving the map's regions failed")]
@@ -103,9 +108,6 @@ pub enum LogError {
     /// that needs them).
     #[error(transparent)]
     Engine(#[from] pqs_engine::EngineError),
-    /// A channel's schema layout is not one PQS can decode.
-    #[error("{0}")]
-    Schema(String),
     /// The log does not hold what learning a map needs.
     #[cfg(feature = "learn")]
     #[error(transparent)]
@@ -134,7 +136,7 @@ impl LogError {
         match self {
             LogError::NotMcap { .. }
             | LogError::MissingTopic { .. }
-            | LogError::NoMap(_)
+            | LogError::NoMap
             | LogError::Map(_)
             | LogError::Derive(_)
             | LogError::Engine(_)
@@ -150,7 +152,7 @@ impl LogError {
             | LogError::Truncated { .. }
             | LogError::Corrupt { .. }
             | LogError::Write(_)
-            | LogError::Schema(_) => true,
+            | LogError::NoImageChannels => true,
         }
     }
 }
@@ -167,8 +169,7 @@ mod tests {
             reason: "empty".into(),
         };
         assert!(!not_mcap.is_damage());
-        assert!(!LogError::NoMap("no map".into()).is_damage());
+        assert!(!LogError::NoMap.is_damage());
         assert!(LogError::Truncated { offset: 10 }.is_damage());
-        assert!(LogError::Schema("bad".into()).is_damage());
     }
 }

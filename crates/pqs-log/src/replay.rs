@@ -637,7 +637,7 @@ impl Replay {
             self.images.depth.stamp_ns = None;
         }
         if self.localizer.is_none() {
-            return Err(no_map());
+            return Err(LogError::NoMap);
         }
         let (c, d) = (&self.images.color, &self.images.depth);
         let images = c
@@ -660,7 +660,7 @@ impl Replay {
             });
         let result = match images {
             Ok((color, depth)) => {
-                let localizer = self.localizer.as_mut().ok_or_else(no_map)?;
+                let localizer = self.localizer.as_mut().ok_or(LogError::NoMap)?;
                 if let Some(xy) = take_truth_pose(&mut self.truth_pose_bytes, &mut self.problems) {
                     localizer.on_ground_truth_pose(xy);
                 }
@@ -711,7 +711,7 @@ impl Replay {
     /// The frame of the detections just decoded.
     fn frame(&mut self, time_ns: u64) -> Result<Option<Frame>, LogError> {
         let Some(localizer) = self.localizer.as_mut() else {
-            return Err(no_map());
+            return Err(LogError::NoMap);
         };
         if let Some(xy) = take_truth_pose(&mut self.truth_pose_bytes, &mut self.problems) {
             localizer.on_ground_truth_pose(xy);
@@ -758,13 +758,6 @@ impl Replay {
             ),
         })
     }
-}
-
-/// A detection before the map is known.
-fn no_map() -> LogError {
-    LogError::NoMap(
-        "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP".into(),
-    )
 }
 
 /// The true position of the ground-truth pose message kept for the next frame, if any; a

@@ -26,7 +26,7 @@ pub struct LogWriter<W: Write + Seek> {
 }
 
 fn write_error(e: mcap::McapError) -> LogError {
-    LogError::Write(e.to_string())
+    LogError::Write(e)
 }
 
 impl<W: Write + Seek> LogWriter<W> {

@@ -150,9 +150,7 @@ impl<W: Write + Seek> SimSink for LogSink<W> {
         true_boxes: &Detection2DArray,
     ) -> Result<(), LogError> {
         let Some((color_channel, depth_channel, boxes_channel)) = self.channels.images else {
-            return Err(LogError::Write(
-                "simulated images, but the log was started without image channels".into(),
-            ));
+            return Err(LogError::NoImageChannels);
         };
         self.writer.write(color_channel, time_ns, color)?;
         self.writer.write(depth_channel, time_ns, depth)?;

@@ -36,7 +36,12 @@ impl std::fmt::Display for DamagedLog {
     }
 }
 
-impl std::error::Error for DamagedLog {}
+// The fault's causes are the log error's own, so the message is the same as without the wrapper.
+impl std::error::Error for DamagedLog {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        std::error::Error::source(&self.0)
+    }
+}
 
 /// Topic flags as the library's choice.
 pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
