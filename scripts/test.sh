@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints (benchmarks included, type-checked), docs, unit,
-# property, end-to-end, Python and live tests, and the fuzz targets checked. Run from anywhere;
-# exits non-zero on the first failure.
+# The whole test suite: formatting, lints (benchmarks and fuzz targets included, type-checked),
+# docs, unit, property, end-to-end, Python and live tests. Run from anywhere; exits non-zero on
+# the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -10,7 +10,10 @@ step() { printf '\n==> %s  [%dm%02ds]\n' "$*" $((SECONDS / 60)) $((SECONDS % 60)
 step "cargo fmt --check"
 cargo fmt --all --check
 
-step "cargo clippy (all targets, warnings are errors)"
+step "cargo clippy (all targets and the fuzz targets, warnings are errors)"
+# Clippy type-checks the fuzz targets (a workspace member) but never links them, so libFuzzer's
+# C++ need not be compiled: point libfuzzer-sys's build script at a library it will not open.
+export CUSTOM_LIBFUZZER_PATH="$PWD/target/no-libfuzzer/libfuzzer.a"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 step "cargo doc (warnings are errors)"
@@ -51,12 +54,6 @@ fi
 
 step "python: the pqs wheel (maturin build, a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
-
-step "fuzz targets compile (stable cargo check; scripts/fuzz.sh runs them with nightly)"
-# A check never links, so libFuzzer's C++ need not be compiled: point its build script at a
-# library it will not open.
-CUSTOM_LIBFUZZER_PATH="$PWD/target/no-libfuzzer/libfuzzer.a" \
-  cargo check -q --manifest-path fuzz/Cargo.toml --bins --target-dir target
 
 # The benchmarks are type-checked by clippy --all-targets above; building them in release
 # again would add minutes to a run that must stay under 30 on two cores.
