@@ -21,7 +21,11 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 step "cargo test"
 # The end-to-end tests use the pqs binary this same build makes for pqs-cli's tests.
-PQS_TEST_BIN="$PWD/target/debug/pqs" cargo test --workspace
+# cargo runs test binaries one after another, and the fault and end-to-end ones mostly wait on
+# child processes: run_tests.py runs the binaries of the same build two at a time.
+export PQS_TEST_BIN="$PWD/target/debug/pqs"
+python3 scripts/run_tests.py --workspace
+cargo test --workspace --doc
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then
@@ -42,7 +46,7 @@ target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/nu
 step "live: pqs live end to end and Cyclone DDS (Python) as its peer, in network namespaces of lo only"
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then
   # Ignored by default (they need root): the build of the cargo test step, run here.
-  PQS_TEST_BIN="$PWD/target/debug/pqs" cargo test --workspace -q --test live -- --ignored
+  cargo test --workspace -q --test live -- --ignored
   if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q cyclonedds; then
     tests/live/cyclone.sh target/debug/pqs
   else

@@ -85,7 +85,9 @@ fn moments(span: Duration, count: usize) -> Vec<Duration> {
 #[test]
 fn replay_killed_with_sigkill_leaves_no_output_or_a_complete_one() {
     let dir = temp_dir("sigkill");
-    let log = simulate(&dir, "100", "42");
+    // 40 s of log: a replay long enough that most kills land while it writes (1.2 s in a
+    // debug build; 100 s made this the slowest test of the suite).
+    let log = simulate(&dir, "40", "42");
     let earlier_log = simulate(&dir, "10", "43");
     let out = dir.join("out.mcap");
     let args = |target: &Path| {

@@ -242,15 +242,7 @@ mod learn {
         LogReader::new(bytes)
             .visit(|record, _| {
                 match record {
-                    LogRecord::Message {
-                        channel,
-                        sequence,
-                        log_time,
-                        publish_time,
-                        data,
-                    } => writer
-                        .copy(&channel, sequence, log_time, publish_time, data)
-                        .expect("copy"),
+                    LogRecord::Message { .. } => writer.copy_record(&record).expect("copy"),
                     LogRecord::Attachment { .. } => attachments += 1,
                     _ => {}
                 }

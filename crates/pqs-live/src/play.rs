@@ -28,7 +28,7 @@ use super::{
     LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, subscribe,
     topic_name,
 };
-use pqs_log::{LogReader, LogRecord};
+use pqs_log::{ChannelInfo, LogReader, LogRecord};
 use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, Odometry, PoseWithCovarianceStamped, StringMsg, Time,
 };
@@ -232,6 +232,42 @@ fn role_of(topic: &str, schema_name: &str) -> Option<&'static str> {
         .filter(|t| !(*t == DETECTIONS_TYPE && topic.starts_with("/pqs/ground_truth/")))
 }
 
+/// The channels a log plays: the first of each type [`role_of`] names, decided once per channel.
+#[derive(Default)]
+struct PlayedChannels {
+    roles: std::collections::BTreeMap<u16, Option<&'static str>>,
+    chosen: std::collections::BTreeMap<&'static str, u16>,
+}
+
+impl PlayedChannels {
+    /// The message type `channel` is played as; `None` when it has none or another channel of
+    /// its type came first.
+    fn role(&mut self, channel: &ChannelInfo) -> Option<&'static str> {
+        *self.roles.entry(channel.id).or_insert_with(|| {
+            role_of(&channel.topic, &channel.schema_name)
+                .filter(|r| *self.chosen.entry(r).or_insert(channel.id) == channel.id)
+        })
+    }
+}
+
+/// Sleeps until `due` after `start`: most of the way asleep, the last few hundred
+/// microseconds spinning, as a 1 ms period needs better than the sleep's grain. Returns at
+/// once when `due` has passed.
+fn sleep_until(start: Instant, due: Duration) {
+    loop {
+        let now = start.elapsed();
+        if now >= due {
+            return;
+        }
+        let left = due - now;
+        if left > Duration::from_micros(300) {
+            std::thread::sleep(left - Duration::from_micros(200));
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
 /// The writers of what a log plays: detections always, odometry and camera info when they
 /// are switched on (never in a benchmark).
 struct Writers {
@@ -372,9 +408,7 @@ impl Player<'_> {
         {
             let t0 = *self.first_log_ns.get_or_insert(log_time);
             let due = Duration::from_secs_f64(log_time.saturating_sub(t0) as f64 * 1e-9 / speed);
-            if let Some(wait) = due.checked_sub(self.start.elapsed()) {
-                std::thread::sleep(wait);
-            }
+            sleep_until(self.start, due);
         }
     }
 
@@ -436,8 +470,7 @@ impl Player<'_> {
         summary: &mut PlaySummary,
     ) -> Result<(), LiveError> {
         let mut reader = LogReader::new(log);
-        let mut roles: std::collections::BTreeMap<u16, &'static str> = Default::default();
-        let mut chosen: std::collections::BTreeMap<&'static str, u16> = Default::default();
+        let mut played = PlayedChannels::default();
         let mut fault: Option<LiveError> = None;
         let walked = reader.visit(|record, _| {
             if self.stop.load(Ordering::Relaxed) {
@@ -452,15 +485,9 @@ impl Player<'_> {
             else {
                 return true;
             };
-            let role = *roles.entry(channel.id).or_insert_with(|| {
-                match role_of(&channel.topic, &channel.schema_name) {
-                    Some(r) if *chosen.entry(r).or_insert(channel.id) == channel.id => r,
-                    _ => "",
-                }
-            });
-            if role.is_empty() {
+            let Some(role) = played.role(&channel) else {
                 return true;
-            }
+            };
             self.pace(log_time);
             match self.send(role, &channel.topic, data, summary) {
                 Ok(()) => true,
@@ -607,12 +634,11 @@ fn take_one<M: serde::de::DeserializeOwned + 'static>(
 fn detections_of<R: std::io::Read>(log: R) -> Result<Vec<Detection2DArray>, LiveError> {
     let mut reader = LogReader::new(log);
     let mut out = Vec::new();
-    let mut chosen: Option<u16> = None;
+    let mut played = PlayedChannels::default();
     reader
         .visit(|record, _| {
             if let LogRecord::Message { channel, data, .. } = record
-                && role_of(&channel.topic, &channel.schema_name) == Some(DETECTIONS_TYPE)
-                && *chosen.get_or_insert(channel.id) == channel.id
+                && played.role(&channel) == Some(DETECTIONS_TYPE)
                 && let Ok(m) = decode::<Detection2DArray>(data)
             {
                 out.push(m);
@@ -691,20 +717,7 @@ fn bench_run(
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let due = period.mul_f64(i as f64);
-        // Sleep most of the way, then spin: a 1 ms period needs better than the sleep's grain.
-        loop {
-            let now = start.elapsed();
-            if now >= due {
-                break;
-            }
-            let left = due - now;
-            if left > Duration::from_micros(300) {
-                std::thread::sleep(left - Duration::from_micros(200));
-            } else {
-                std::hint::spin_loop();
-            }
-        }
+        sleep_until(start, period.mul_f64(i as f64));
         let mut m = dets[i % dets.len()].clone();
         let t = now_ns();
         m.header.stamp = Time::from_nanos(t);

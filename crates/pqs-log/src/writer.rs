@@ -8,7 +8,7 @@ use mcap::records::MessageHeader;
 use serde::Serialize;
 
 use crate::error::LogError;
-use crate::reader::ChannelInfo;
+use crate::reader::{ChannelInfo, LogRecord};
 use pqs_ros::{encode, schema};
 
 /// Chunk size before compression, bytes (rosbag2's MCAP default is 768 KiB too).
@@ -164,6 +164,30 @@ impl<W: Write + Seek> LogWriter<W> {
             }
         };
         self.raw(id, sequence, log_time, publish_time, data)
+    }
+
+    /// Copies a record of an input log unchanged: a message (as [`Self::copy`]), an attachment
+    /// (its log time also its creation time) or a metadata record. A
+    /// [`LogRecord::Channel`] writes nothing: a channel is copied with its first message.
+    pub fn copy_record(&mut self, record: &LogRecord<'_>) -> Result<(), LogError> {
+        match record {
+            LogRecord::Message {
+                channel,
+                sequence,
+                log_time,
+                publish_time,
+                data,
+            } => self.copy(channel, *sequence, *log_time, *publish_time, data),
+            LogRecord::Attachment {
+                name,
+                media_type,
+                log_time,
+                data,
+                ..
+            } => self.attach(name, media_type, *log_time, data),
+            LogRecord::Metadata(m) => self.metadata(&m.name, m.metadata.clone()),
+            LogRecord::Channel(_) => Ok(()),
+        }
     }
 
     /// Adds an attachment (e.g. the map the log was simulated on).

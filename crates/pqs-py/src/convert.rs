@@ -9,6 +9,17 @@ use pyo3::types::{PyDict, PyList};
 use roc_core::Map;
 use roc_core::camera::Intrinsics;
 
+/// `name` parsed as the value of `T` it names (a mode, a relation model, a route…); an unknown
+/// name raises `ValueError` with the parser's message, which lists the names there are.
+pub fn parse_name<T>(name: &str) -> PyResult<T>
+where
+    T: std::str::FromStr,
+    T::Err: std::fmt::Display,
+{
+    name.parse()
+        .map_err(|e: T::Err| PyValueError::new_err(e.to_string()))
+}
+
 /// A JSON value as the Python object `json.loads` makes of it.
 pub fn json_to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(v).map_err(|e| PyValueError::new_err(e.to_string()))?;

@@ -7,7 +7,7 @@ use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, ToPyArray};
 use pqs_engine::{Estimators, Tracker};
 use pqs_filter::pp::Evidence;
-use pqs_filter::{FilterOptions, Mode, Observation, UnknownName};
+use pqs_filter::{FilterOptions, Mode, Observation};
 use pqs_log::files::load_models;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -15,6 +15,7 @@ use pyo3::types::{PyDict, PyString};
 use roc_core::{Predicate, QualitativeMap, RelationModel, SLOTS_PER_PAIR};
 
 use crate::convert;
+use crate::convert::parse_name;
 use crate::errors::to_py;
 use crate::map::PyMap;
 
@@ -31,16 +32,6 @@ pub struct PyFilter {
     pp: Option<Evidence>,
     /// The mapped regions' ids as Python strings, made once (`update` returns one per call).
     ids: Vec<Py<PyString>>,
-}
-
-/// A Python string parsed as `T` names it; an unknown name raises `ValueError`.
-fn parse<T: std::str::FromStr<Err = UnknownName>>(v: &Bound<'_, PyAny>) -> PyResult<T> {
-    v.extract::<String>()?.parse().map_err(unknown_name)
-}
-
-/// An unknown name as Python's `ValueError`, saying which names there are.
-fn unknown_name(e: UnknownName) -> PyErr {
-    PyValueError::new_err(e.to_string())
 }
 
 fn options_with(
@@ -61,8 +52,8 @@ fn options_with(
             "recovery" => o.recovery = v.extract()?,
             "p_correct" => o.p_correct = v.extract()?,
             "confusion_decay" => o.confusion_decay = v.extract()?,
-            "evidence" => o.evidence = parse(&v)?,
-            "motion" => o.motion = parse(&v)?,
+            "evidence" => o.evidence = parse_name(&v.extract::<String>()?)?,
+            "motion" => o.motion = parse_name(&v.extract::<String>()?)?,
             other => {
                 return Err(PyTypeError::new_err(format!(
                     "Filter() got an unexpected parameter {other:?}: use sigma, second_ring, nominal_step, recovery, p_correct, confusion_decay, evidence, motion"
@@ -125,7 +116,7 @@ impl PyFilter {
         models: Option<PathBuf>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyFilter> {
-        let m: Mode = mode.parse().map_err(unknown_name)?;
+        let m: Mode = parse_name(mode)?;
         let options = options_with(m, map.qmap.relations(), params)?;
         let models = models
             .as_deref()

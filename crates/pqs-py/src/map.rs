@@ -15,7 +15,7 @@ use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::info::{MapInfo, PointLocation, PointView};
 use roc_core::{DeriveOptions, Location, Map, QualitativeMap, RelationModel};
 
-use crate::convert::json_to_py;
+use crate::convert::{json_to_py, parse_name};
 use crate::errors::to_py;
 
 /// A map of landmarks with its derived regions (`pqs map info`).
@@ -56,10 +56,7 @@ impl PyRegion {
 
 /// Derivation options from the keyword arguments; an unknown `relations` is a `ValueError`.
 pub(crate) fn derive_options(resolution: f64, relations: Option<&str>) -> PyResult<DeriveOptions> {
-    let relations = relations
-        .map(str::parse::<RelationModel>)
-        .transpose()
-        .map_err(PyValueError::new_err)?;
+    let relations = relations.map(parse_name::<RelationModel>).transpose()?;
     Ok(DeriveOptions {
         resolution,
         relations,

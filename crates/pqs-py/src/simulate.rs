@@ -12,6 +12,7 @@ use pqs_sim::flags::{SimFlags, sim_options};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::convert::parse_name;
 use crate::errors::to_py;
 use crate::map::PyMap;
 
@@ -39,9 +40,7 @@ pub fn simulate<'py>(
     progress: bool,
     route: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let route = route
-        .parse()
-        .map_err(pyo3::exceptions::PyValueError::new_err)?;
+    let route = parse_name(route)?;
     let flags = SimFlags {
         route,
         seed,

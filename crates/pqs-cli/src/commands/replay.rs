@@ -268,23 +268,9 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         |b| progress.set_position(b),
         |replay, record, frame| {
             if let Some(out) = annotated.as_mut() {
-                match record {
-                    LogRecord::Message {
-                        channel,
-                        sequence,
-                        log_time,
-                        publish_time,
-                        data,
-                    } => out.copy(channel, *sequence, *log_time, *publish_time, data)?,
-                    LogRecord::Attachment {
-                        name,
-                        media_type,
-                        log_time,
-                        data,
-                        ..
-                    } => out.attach(name, media_type, *log_time, data)?,
-                    LogRecord::Metadata(m) => out.metadata(&m.name, m.metadata.clone())?,
-                    LogRecord::Channel(c) => annotation.saw_channel(&c.topic),
+                out.copy_record(record)?;
+                if let LogRecord::Channel(c) = record {
+                    annotation.saw_channel(&c.topic);
                 }
                 if let Some(frame) = frame {
                     annotation.frame(out, replay, frame)?;
