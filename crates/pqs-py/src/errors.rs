@@ -22,14 +22,49 @@ create_exception!(
     "Learned models that are missing, malformed or fitted on another map."
 );
 
-/// The exception class of an error: the first cause in its chain that says what it is.
-pub fn to_py(e: impl Into<anyhow::Error>) -> PyErr {
-    let e: anyhow::Error = e.into();
-    let msg = pqs_log::error::error_line(e.as_ref());
-    for cause in e.chain() {
-        if let Some(le) = cause.downcast_ref::<pqs_log::LogError>() {
-            use pqs_log::LogError as E;
-            return match le {
+/// A failure of a binding call, by the library that reported it: each variant raises one
+/// Python exception class, with the message the CLI prints after `error: `.
+#[derive(Debug, thiserror::Error)]
+pub enum BindingError {
+    /// Reading, writing or replaying a log, or loading a map or models file.
+    #[error(transparent)]
+    Log(#[from] pqs_log::LogError),
+    /// A map text that does not parse or breaks a rule of maps.
+    #[error(transparent)]
+    Map(#[from] roc_core::MapError),
+    /// A map whose regions cannot be derived.
+    #[error("cannot derive regions")]
+    Derive(#[from] roc_core::DeriveError),
+    /// A mode that cannot run with the models given.
+    #[error(transparent)]
+    Engine(#[from] pqs_engine::EngineError),
+    /// Simulator options out of range, or a trajectory file that cannot be read.
+    #[error(transparent)]
+    Sim(#[from] pqs_sim::flags::SimError),
+    /// A failure while working on one log, named first as `pqs replay` names it.
+    #[error("{context}")]
+    InLog {
+        /// The log's path, or what was being done with it.
+        context: String,
+        /// What went wrong.
+        source: Box<BindingError>,
+    },
+}
+
+impl BindingError {
+    /// `source` with the log it happened in, named by `context`.
+    pub fn in_log(context: impl Into<String>, source: impl Into<BindingError>) -> BindingError {
+        BindingError::InLog {
+            context: context.into(),
+            source: Box::new(source.into()),
+        }
+    }
+
+    /// The Python exception of this error, raised with `msg`.
+    fn exception(&self, msg: String) -> PyErr {
+        use pqs_log::LogError as E;
+        match self {
+            BindingError::Log(e) => match e {
                 E::Engine(_) | E::ModelsFile { .. } => ModelError::new_err(msg),
                 E::Map(_) | E::Derive(_) | E::MapFile { .. } | E::DeriveFile { .. } => {
                     MapError::new_err(msg)
@@ -38,22 +73,27 @@ pub fn to_py(e: impl Into<anyhow::Error>) -> PyErr {
                 E::Directory { .. } => PyIsADirectoryError::new_err(msg),
                 E::NotAFileName { .. } => PyValueError::new_err(msg),
                 _ => LogError::new_err(msg),
-            };
-        }
-        if cause.is::<roc_core::MapError>() || cause.is::<roc_core::DeriveError>() {
-            return MapError::new_err(msg);
-        }
-        if cause.is::<pqs_filter::ModelError>()
-            || cause.is::<pqs_engine::EngineError>()
-            || cause.is::<serde_json::Error>()
-        {
-            return ModelError::new_err(msg);
-        }
-        if let Some(io) = cause.downcast_ref::<std::io::Error>() {
-            return io_error(io, msg);
+            },
+            BindingError::Map(_) | BindingError::Derive(_) => MapError::new_err(msg),
+            BindingError::Engine(_) => ModelError::new_err(msg),
+            BindingError::Sim(pqs_sim::flags::SimError::TrajectoryRead { source, .. }) => {
+                io_error(source, msg)
+            }
+            BindingError::Sim(_) => PyValueError::new_err(msg),
+            BindingError::InLog { source, .. } => source.exception(msg),
         }
     }
-    PyValueError::new_err(msg)
+}
+
+impl From<BindingError> for PyErr {
+    fn from(e: BindingError) -> PyErr {
+        e.exception(pqs_log::error::error_line(&e))
+    }
+}
+
+/// The Python exception of a library error (for `map_err`).
+pub fn to_py(e: impl Into<BindingError>) -> PyErr {
+    e.into().into()
 }
 
 /// An I/O error as `FileNotFoundError` or `OSError`.

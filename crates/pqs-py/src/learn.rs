@@ -3,14 +3,13 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::Context;
 use pqs_learn::{LearnOptions, MapFileOptions};
 use pqs_log::learn::{LearnLogOptions, learn_from_log};
 use pyo3::prelude::*;
 use roc_core::camera::Intrinsics;
 use roc_core::{Map, QualitativeMap};
 
-use crate::errors::to_py;
+use crate::errors::{BindingError, to_py};
 use crate::map::{PyMap, derive_options};
 
 /// Learns a map from a log's odometry and depth detections (`pqs map learn`) and derives its
@@ -51,7 +50,7 @@ pub fn learn_map(
         ..MapFileOptions::default()
     };
     let qmap = py
-        .detach(|| -> anyhow::Result<QualitativeMap> {
+        .detach(|| -> Result<QualitativeMap, BindingError> {
             let (file, _) = pqs_log::files::open_log(&log)?;
             // Named as `pqs map learn` names it in the file's header: by its file name.
             let source = log.file_name().map_or_else(
@@ -66,9 +65,11 @@ pub fn learn_map(
                 &file_options,
                 |_| {},
             )
-            .with_context(|| format!("cannot learn a map from {}", log.display()))?;
+            .map_err(|e| {
+                BindingError::in_log(format!("cannot learn a map from {}", log.display()), e)
+            })?;
             let map = Map::from_toml(&outcome.toml)?;
-            QualitativeMap::derive_with(map, derive).context("cannot derive regions")
+            Ok(QualitativeMap::derive_with(map, derive)?)
         })
         .map_err(to_py)?;
     Ok(PyMap {

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::Context;
 use nalgebra::{Isometry2, Point2, Vector2};
 use numpy::ndarray::Array2;
 use numpy::{PyArray2, PyReadonlyArray2, ToPyArray};
@@ -66,7 +65,7 @@ pub(crate) fn derive_options(resolution: f64, relations: Option<&str>) -> PyResu
 
 fn derive(py: Python<'_>, map: Map, options: DeriveOptions) -> PyResult<PyMap> {
     let qmap = py
-        .detach(|| QualitativeMap::derive_with(map, options).context("cannot derive regions"))
+        .detach(|| QualitativeMap::derive_with(map, options))
         .map_err(to_py)?;
     Ok(PyMap {
         qmap: Arc::new(qmap),

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use anyhow::Context;
 use indicatif::ProgressBar;
 use numpy::{PyArray1, ToPyArray};
 use pqs_engine::LocalizerOptions;
@@ -18,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::json_to_py;
-use crate::errors::to_py;
+use crate::errors::{BindingError, to_py};
 use crate::map::PyMap;
 
 /// The per-frame results of a replay, and its report.
@@ -84,7 +83,7 @@ struct Columns {
 }
 
 /// A fault of the log: whether it is damage (frames before it are good), and the error.
-type Fault = (bool, anyhow::Error);
+type Fault = (bool, BindingError);
 
 fn index(r: Option<usize>) -> i64 {
     r.map_or(-1, |r| r as i64)
@@ -131,7 +130,7 @@ pub fn replay(
     let log_name = path.display().to_string();
     let (replay, cols, fault) = py
         .detach(
-            move || -> anyhow::Result<(Replay, Columns, Option<Fault>)> {
+            move || -> Result<(Replay, Columns, Option<Fault>), BindingError> {
                 let models = models.as_deref().map(load_models).transpose()?;
                 let modes = modes_of(chosen, models.is_some());
                 let (file, size) = open_log(&path)?;
@@ -146,7 +145,7 @@ pub fn replay(
                     },
                     ..ReplayOptions::default()
                 })
-                .with_context(|| path.display().to_string())?;
+                .map_err(|e| BindingError::in_log(path.display().to_string(), e))?;
                 let bar = if progress {
                     let b = byte_progress(size);
                     b.set_message("replay");
@@ -158,7 +157,7 @@ pub fn replay(
                     outputs: vec![Vec::new(); modes.len()],
                     ..Columns::default()
                 };
-                let fault = drive(
+                let Ok(fault) = drive(
                     file,
                     &mut replay,
                     |b| bar.set_position(b),
@@ -176,15 +175,12 @@ pub fn replay(
                         }
                         Ok::<(), std::convert::Infallible>(())
                     },
-                )?;
+                );
                 bar.finish_and_clear();
                 // As `pqs replay` says it: the log's name, then what went wrong.
                 let fault = fault.map(|e| {
                     let damaged = e.is_damage();
-                    (
-                        damaged,
-                        anyhow::Error::new(e).context(path.display().to_string()),
-                    )
+                    (damaged, BindingError::in_log(path.display().to_string(), e))
                 });
                 Ok((replay, cols, fault))
             },

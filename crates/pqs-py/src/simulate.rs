@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::parse_name;
-use crate::errors::to_py;
+use crate::errors::{BindingError, to_py};
 use crate::map::PyMap;
 
 /// Simulates the robot on `map` (a `Map`, or a map file derived at 0.05 m as the CLI's
@@ -65,7 +65,7 @@ pub fn simulate<'py>(
     };
     let qmap = &qmap;
     let (summary, bytes) = py
-        .detach(|| -> anyhow::Result<_> {
+        .detach(|| -> Result<_, BindingError> {
             let options = sim_options(&flags)?;
             let mut out = AtomicFile::create(&path)?;
             let bar = if progress {
