@@ -7,9 +7,10 @@ script asks cargo for the binaries it built (`cargo test --no-run --message-form
 same build, so nothing is compiled twice), runs them in a pool of `--jobs` (default: the number
 of CPUs) with the working directory and `CARGO_*` variables cargo gives them, prints each one's
 output in one piece when it ends, and exits non-zero if any failed. Arguments after `--` go to
-every binary (for example `--ignored`). Doctests are not binaries: run `cargo test --doc`.
+every binary (for example `--ignored`). Doctests are not binaries: `--also "cargo test --doc"`
+runs a command as one more job of the pool (it starts first).
 
-Usage: scripts/run_tests.py [--jobs N] [cargo test arguments...] [-- binary arguments...]
+Usage: scripts/run_tests.py [--jobs N] [--also CMD]... [cargo test arguments...] [-- binary arguments...]
 """
 
 import argparse
@@ -56,6 +57,7 @@ def package_name(package_id):
 def main():
     parser = argparse.ArgumentParser(add_help=False)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--also", action="append", default=[])
     parser.add_argument("-h", "--help", action="store_true")
     known, rest = parser.parse_known_args()
     if known.help:
@@ -71,10 +73,15 @@ def main():
     # Integration tests first: they hold the long end-to-end and fault tests, and the pool
     # finishes soonest when the long jobs start first.
     tests.sort(key=lambda t: (t[2] != "test", t[3]))
+    tests[:0] = [("command", cmd, "command", cmd, os.getcwd()) for cmd in known.also]
     sysroot = subprocess.run(["rustc", "--print", "sysroot"], stdout=subprocess.PIPE, text=True).stdout.strip()
 
     def run(test):
         package, name, kind, exe, cwd = test
+        if kind == "command":
+            started = time.monotonic()
+            proc = subprocess.run(exe, shell=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            return test, proc.returncode, proc.stdout, time.monotonic() - started
         env = dict(os.environ)
         env["CARGO_MANIFEST_DIR"] = cwd
         env["CARGO_PKG_NAME"] = package_name(package)
@@ -91,15 +98,19 @@ def main():
     with ThreadPoolExecutor(max_workers=max(1, known.jobs)) as pool:
         for test, code, output, seconds in pool.map(run, tests):
             package, name, kind, exe, _ = test
-            label = f"{package_name(package)} {kind} {name}"
-            print(f"     Running {label} ({os.path.basename(exe)}) in {seconds:.1f} s", flush=True)
+            if kind == "command":
+                label = name
+                print(f"     Running {name} in {seconds:.1f} s", flush=True)
+            else:
+                label = f"{package_name(package)} {kind} {name}"
+                print(f"     Running {label} ({os.path.basename(exe)}) in {seconds:.1f} s", flush=True)
             sys.stdout.write(output)
             if code != 0:
                 failed.append(label)
     if failed:
         print("failed: " + ", ".join(failed), file=sys.stderr)
         return 1
-    print(f"{len(tests)} test binaries passed")
+    print(f"{len(tests) - len(known.also)} test binaries passed" + (f", and {len(known.also)} command{'s' if len(known.also) > 1 else ''}" if known.also else ""))
     return 0
 
 

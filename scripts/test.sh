@@ -24,9 +24,9 @@ step "cargo test"
 # cargo runs test binaries one after another, and the fault and end-to-end ones mostly wait on
 # child processes: run_tests.py runs the binaries of the same build two at a time.
 export PQS_TEST_BIN="$PWD/target/debug/pqs"
-python3 scripts/run_tests.py --workspace
-# pqs-py has no doctests, and cargo would build it (and pyo3) for them anyway; the wheel builds it.
-cargo test --workspace --doc --exclude pqs-py
+# The doctests compile while the binaries run; pqs-py has none, and cargo would build it (and
+# pyo3) for them anyway (the wheel builds it).
+python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py"
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then

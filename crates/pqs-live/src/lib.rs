@@ -151,6 +151,17 @@ pub fn now_ns() -> u64 {
         .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
+/// The DDS topic of `topic` (ROS name) of ROS type `type_name`.
+fn ros_topic(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    type_name: &str,
+    qos: &QosProfile,
+) -> Result<rustdds::Topic, LiveError> {
+    node.create_topic(&topic_name(topic)?, message_type(type_name), qos)
+        .map_err(LiveError::dds)
+}
+
 /// A subscription to `topic` (ROS name) of ROS type `type_name`.
 pub(crate) fn subscribe<M: serde::de::DeserializeOwned + 'static>(
     node: &mut ros2_client::Node,
@@ -158,10 +169,20 @@ pub(crate) fn subscribe<M: serde::de::DeserializeOwned + 'static>(
     type_name: &str,
     qos: QosProfile,
 ) -> Result<ros2_client::Subscription<M>, LiveError> {
-    let t = node
-        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
-        .map_err(LiveError::dds)?;
+    let t = ros_topic(node, topic, type_name, &qos)?;
     node.create_subscription::<M>(&t, Some(qos))
+        .map_err(LiveError::dds)
+}
+
+/// A publisher on `topic` (ROS name) of ROS type `type_name`.
+pub(crate) fn advertise<M: serde::Serialize>(
+    node: &mut ros2_client::Node,
+    topic: &str,
+    type_name: &str,
+    qos: QosProfile,
+) -> Result<ros2_client::Publisher<M>, LiveError> {
+    let t = ros_topic(node, topic, type_name, &qos)?;
+    node.create_publisher::<M>(&t, Some(qos))
         .map_err(LiveError::dds)
 }
 

@@ -21,13 +21,13 @@ use log::{debug, info, warn};
 use pqs_filter::Detection;
 use roc_core::QualitativeMap;
 use ros2_client::{
-    Message, MessageInfo, Node, NodeName, NodeOptions, Publisher, QosProfile, ServiceMapping,
-    ServiceTypeName, Subscription,
+    Message, MessageInfo, Node, NodeName, NodeOptions, Publisher, ServiceMapping, ServiceTypeName,
+    Subscription,
 };
 use serde::{Deserialize, Serialize};
 
 use super::{
-    LiveError, Network, context, latched_qos, message_type, now_ns, reliable_qos, sensor_qos,
+    LiveError, Network, advertise, context, latched_qos, now_ns, reliable_qos, sensor_qos,
     subscribe, topic_name,
 };
 use pqs_engine::{Localizer, RUN_GAP_S};
@@ -269,20 +269,6 @@ fn node_name(options: &LiveOptions) -> Result<NodeName, LiveError> {
         name: format!("{} in {}", options.node_name, options.namespace),
         why: format!("{e:?}"),
     })
-}
-
-/// A publisher on `topic` of ROS type `type_name`.
-fn advertise<M: Serialize>(
-    node: &mut Node,
-    topic: &str,
-    type_name: &str,
-    qos: QosProfile,
-) -> Result<Publisher<M>, LiveError> {
-    let t = node
-        .create_topic(&topic_name(topic)?, message_type(type_name), &qos)
-        .map_err(LiveError::dds)?;
-    node.create_publisher::<M>(&t, Some(qos))
-        .map_err(LiveError::dds)
 }
 
 /// The node's inputs: detections always, the others when switched on.
