@@ -24,9 +24,9 @@ step "cargo test"
 # cargo runs test binaries one after another, and the fault and end-to-end ones mostly wait on
 # child processes: run_tests.py runs the binaries of the same build two at a time.
 export PQS_TEST_BIN="$PWD/target/debug/pqs"
-# The doctests compile while the binaries run; pqs-py has none, and cargo would build it (and
-# pyo3) for them anyway (the wheel builds it).
-python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py"
+# The doctests compile while the binaries run. (Cargo builds pqs-py and pyo3 for them although
+# pqs-py has none; `--exclude pqs-py` would cost more: other features, so a 4.5-min rebuild.)
+python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc"
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then
