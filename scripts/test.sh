@@ -24,16 +24,17 @@ step "cargo test"
 # cargo runs test binaries one after another, and the fault and end-to-end ones mostly wait on
 # child processes: run_tests.py runs the binaries of the same build two at a time.
 export PQS_TEST_BIN="$PWD/target/debug/pqs"
-# The doctests compile while the binaries run. (Cargo builds pqs-py and pyo3 for them although
-# pqs-py has none; `--exclude pqs-py` would cost more: other features, so a 4.5-min rebuild.)
-python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc"
+# The doctests compile while the binaries run. pqs-py has none, but `--doc` overrides its
+# `doctest = false` and cargo built it and pyo3 for them (40 s): it is left out. That selection
+# keeps the test build's features only because the workspace-hack crate asks for the union.
+python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py"
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-.venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q mcap-ros2-support
-.venv/bin/python -c "import rosbags" 2>/dev/null || .venv/bin/pip install -q rosbags
+.venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q --no-compile mcap-ros2-support
+.venv/bin/python -c "import rosbags" 2>/dev/null || .venv/bin/pip install -q --no-compile rosbags
 test -x target/debug/pqs # built by cargo test above
 pylogs=$(mktemp -d)
 trap 'rm -rf "$pylogs"' EXIT
@@ -48,7 +49,7 @@ step "live: pqs live end to end and Cyclone DDS (Python) as its peer, in network
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then
   # Ignored by default (they need root): the build of the cargo test step, run here.
   cargo test --workspace -q --test live -- --ignored
-  if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q cyclonedds; then
+  if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q --no-compile cyclonedds; then
     tests/live/cyclone.sh target/debug/pqs
   else
     echo "skipped: no cyclonedds wheel installs here (the Rust live tests ran)"

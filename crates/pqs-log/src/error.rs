@@ -28,12 +28,12 @@ pub enum LogError {
         reason: String,
     },
     /// A record that does not parse, a bad CRC, a bad magic at the end.
-    #[error("the MCAP file is corrupt near byte {offset}: {message}")]
+    #[error("the MCAP file is corrupt near byte {offset}")]
     Corrupt {
         /// Bytes read when the fault was found.
         offset: u64,
         /// What was wrong.
-        message: String,
+        source: Corruption,
     },
     /// The MCAP writer failed.
     #[error("writing the MCAP file failed")]
@@ -88,11 +88,17 @@ pub enum LogError {
         source: serde_json::Error,
     },
     /// No channel of the wanted type.
-    #[error("{what}")]
+    #[error("{wanted}; it contains {}", topic_list(present))]
     MissingTopic {
-        /// The whole message, listing the topics present.
-        what: String,
+        /// What the replay looked for.
+        wanted: WantedTopic,
+        /// The topics the log has, each with its schema name (empty: none), sorted.
+        present: Vec<(String, String)>,
     },
+    /// A log that does not hold what learning a map from it needs.
+    #[cfg(feature = "learn")]
+    #[error("{0}")]
+    LearnInput(MissingLearnInput),
     /// The log stores no map before its first detection and none was given.
     #[error(
         "the log stores no map before its first detection (no pqs_map.toml attachment): pass --map MAP"
@@ -112,6 +118,101 @@ pub enum LogError {
     #[cfg(feature = "learn")]
     #[error(transparent)]
     Learn(#[from] pqs_learn::LearnError),
+}
+
+/// What is wrong with a corrupt MCAP file ([`LogError::Corrupt`]).
+#[derive(Debug, Error)]
+pub enum Corruption {
+    /// A message record shorter than its fixed header.
+    #[error("message record shorter than its header")]
+    ShortMessage,
+    /// A message on a channel no earlier record defined.
+    #[error("message on unknown channel {channel}")]
+    UnknownChannel {
+        /// The channel id.
+        channel: u16,
+    },
+    /// A channel whose schema id no earlier record defined.
+    #[error("channel {channel} ({topic}) names unknown schema {schema}")]
+    UnknownSchema {
+        /// The channel id.
+        channel: u16,
+        /// The channel's topic.
+        topic: String,
+        /// The schema id it names.
+        schema: u16,
+    },
+    /// A fault the MCAP reader found (a record that does not parse, a bad CRC, a bad magic).
+    #[error(transparent)]
+    Mcap(#[from] mcap::McapError),
+}
+
+/// The topic a replay looked for and did not find ([`LogError::MissingTopic`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum WantedTopic {
+    /// A colour image topic to segment (`--from-images`).
+    ImagesToSegment,
+    /// The topic the user named.
+    Named(String),
+    /// Any detection topic, or else a colour image topic.
+    Detections,
+}
+
+impl std::fmt::Display for WantedTopic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use pqs_ros::{msgs::IMAGE_TYPE, topics::DETECTIONS_TYPE};
+        match self {
+            WantedTopic::ImagesToSegment => {
+                write!(f, "the log has no colour {IMAGE_TYPE} topic to segment")
+            }
+            WantedTopic::Named(topic) => write!(f, "the log has no topic {topic}"),
+            WantedTopic::Detections => write!(
+                f,
+                "the log has no {DETECTIONS_TYPE} topic (nor colour {IMAGE_TYPE} topic)"
+            ),
+        }
+    }
+}
+
+/// `topic (schema), …`, or `no topics`.
+fn topic_list(present: &[(String, String)]) -> String {
+    if present.is_empty() {
+        return "no topics".to_owned();
+    }
+    present
+        .iter()
+        .map(|(t, ty)| format!("{t} ({})", if ty.is_empty() { "no schema" } else { ty }))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What a log lacks for learning a map from it ([`LogError::LearnInput`]).
+#[cfg(feature = "learn")]
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum MissingLearnInput {
+    /// No channel of detections.
+    #[error(
+        "no detections: the log has no vision_msgs/msg/Detection2DArray topic (pass --detections-topic)"
+    )]
+    DetectionsTopic,
+    /// A detection channel without messages.
+    #[error("no detections: the detection topic has no messages")]
+    DetectionMessages,
+    /// No channel of odometry.
+    #[error(
+        "no odometry: the log has no nav_msgs/msg/Odometry topic, and the learner chains its views by odometry (pass --odometry-topic)"
+    )]
+    OdometryTopic,
+    /// An odometry channel none of whose messages decode.
+    #[error(
+        "no usable odometry: none of the {messages} messages on {topic} decodes as nav_msgs/msg/Odometry"
+    )]
+    UsableOdometry {
+        /// The odometry topic.
+        topic: String,
+        /// Its messages, none decodable.
+        messages: u64,
+    },
 }
 
 /// An error and its causes as one line, outermost first, joined by `: ` (what `pqs` prints
@@ -147,7 +248,7 @@ impl LogError {
             | LogError::DeriveFile { .. }
             | LogError::ModelsFile { .. } => false,
             #[cfg(feature = "learn")]
-            LogError::Learn(_) => false,
+            LogError::Learn(_) | LogError::LearnInput(_) => false,
             LogError::Read { .. }
             | LogError::Truncated { .. }
             | LogError::Corrupt { .. }
@@ -159,7 +260,45 @@ impl LogError {
 
 #[cfg(test)]
 mod tests {
-    use super::LogError;
+    use super::{Corruption, LogError, WantedTopic, error_line};
+
+    /// The message a user saw before the variant held structure instead of text.
+    #[test]
+    fn missing_topic_names_the_wanted_topic_and_lists_those_present() {
+        let e = LogError::MissingTopic {
+            wanted: WantedTopic::Named("/det".into()),
+            present: vec![
+                ("/a".into(), "std_msgs/msg/String".into()),
+                ("/b".into(), String::new()),
+            ],
+        };
+        assert_eq!(
+            e.to_string(),
+            "the log has no topic /det; it contains /a (std_msgs/msg/String), /b (no schema)"
+        );
+        let none = LogError::MissingTopic {
+            wanted: WantedTopic::Detections,
+            present: Vec::new(),
+        };
+        assert!(none.to_string().ends_with("; it contains no topics"));
+    }
+
+    /// A corrupt record kept only the text of the MCAP reader's error, dropping its source.
+    #[test]
+    fn corrupt_record_keeps_the_mcap_error_as_its_source() {
+        let e = LogError::Corrupt {
+            offset: 7,
+            source: Corruption::Mcap(mcap::McapError::BadFooter),
+        };
+        assert!(matches!(
+            std::error::Error::source(&e).and_then(|s| s.downcast_ref::<Corruption>()),
+            Some(Corruption::Mcap(mcap::McapError::BadFooter))
+        ));
+        assert_eq!(
+            error_line(&e),
+            "the MCAP file is corrupt near byte 7: Footer record couldn't be found at the end of the file, before the magic bytes"
+        );
+    }
 
     /// The CLI tabulated the frames before a fault and Python raised them with the error: a
     /// file that is no MCAP was damage to one and not to the other.

@@ -7,6 +7,7 @@ use pqs_learn::{Frame, Pose2, Recording, Sensor, Sighting};
 use roc_core::camera::Intrinsics;
 
 use crate::LogError;
+use crate::error::MissingLearnInput;
 use crate::{LogReader, LogRecord};
 use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
 use pqs_ros::msgs::IMAGE_TYPE;
@@ -265,21 +266,16 @@ pub fn read_recording<R: Read>(
     })?;
     progress(reader.bytes_read());
     if chosen[0].is_none() {
-        return Err(LogError::MissingTopic {
-            what: "no detections: the log has no vision_msgs/msg/Detection2DArray topic (pass --detections-topic)".into(),
-        });
+        return Err(LogError::LearnInput(MissingLearnInput::DetectionsTopic));
     }
     if chosen[1].is_none() {
-        return Err(LogError::MissingTopic {
-            what: "no odometry: the log has no nav_msgs/msg/Odometry topic, and the learner chains its views by odometry (pass --odometry-topic)".into(),
-        });
+        return Err(LogError::LearnInput(MissingLearnInput::OdometryTopic));
     }
     if summary.odometry_messages == 0 {
-        return Err(LogError::MissingTopic {
-            what: format!(
-                "no usable odometry: none of the {odometry_undecodable} messages on {odometry_topic} decodes as nav_msgs/msg/Odometry"
-            ),
-        });
+        return Err(LogError::LearnInput(MissingLearnInput::UsableOdometry {
+            topic: odometry_topic,
+            messages: odometry_undecodable,
+        }));
     }
     summary.camera_info = intrinsics.is_some();
     let recording = Recording {
@@ -323,9 +319,7 @@ pub fn learn_from_log<R: Read>(
 ) -> Result<LearnOutcome, LogError> {
     let (recording, summary) = read_recording(source, log_options, progress)?;
     if summary.detection_messages == 0 {
-        return Err(LogError::MissingTopic {
-            what: "no detections: the detection topic has no messages".into(),
-        });
+        return Err(LogError::LearnInput(MissingLearnInput::DetectionMessages));
     }
     if recording.frames.is_empty() {
         return Err(pqs_learn::LearnError::NoOdometry.into());

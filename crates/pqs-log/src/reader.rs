@@ -7,7 +7,7 @@ use std::sync::Arc;
 use mcap::records::{Record, op};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
-use crate::error::LogError;
+use crate::error::{Corruption, LogError};
 
 /// A channel of the log with its schema.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -81,11 +81,11 @@ impl Books {
         data: &'a [u8],
         offset: u64,
     ) -> Result<Option<LogRecord<'a>>, LogError> {
-        let bad = |message: String| LogError::Corrupt { offset, message };
+        let bad = |source: Corruption| LogError::Corrupt { offset, source };
         match opcode {
             op::MESSAGE => {
                 if data.len() < MESSAGE_HEADER_LEN {
-                    return Err(bad("message record shorter than its header".into()));
+                    return Err(bad(Corruption::ShortMessage));
                 }
                 // The fixed header by hand: the generic parser costs more than the rest of a
                 // frame.
@@ -96,7 +96,9 @@ impl Books {
                 };
                 let channel_id = u16::from_le_bytes([data[0], data[1]]);
                 let Some(channel) = self.channels.get(&channel_id) else {
-                    return Err(bad(format!("message on unknown channel {channel_id}")));
+                    return Err(bad(Corruption::UnknownChannel {
+                        channel: channel_id,
+                    }));
                 };
                 Ok(Some(LogRecord::Message {
                     channel: channel.clone(),
@@ -108,7 +110,7 @@ impl Books {
             }
             op::SCHEMA => {
                 if let Record::Schema { header, data } =
-                    mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
+                    mcap::parse_record(opcode, data).map_err(|e| bad(e.into()))?
                 {
                     self.schemas.insert(
                         header.id,
@@ -119,7 +121,7 @@ impl Books {
             }
             op::CHANNEL => {
                 let Record::Channel(c) =
-                    mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
+                    mcap::parse_record(opcode, data).map_err(|e| bad(e.into()))?
                 else {
                     return Ok(None);
                 };
@@ -133,10 +135,11 @@ impl Books {
                     Some((n, e, d)) => (n.clone(), e.clone(), d.clone()),
                     None if c.schema_id == 0 => (String::new(), String::new(), Arc::from(&[][..])),
                     None => {
-                        return Err(bad(format!(
-                            "channel {} ({}) names unknown schema {}",
-                            c.id, c.topic, c.schema_id
-                        )));
+                        return Err(bad(Corruption::UnknownSchema {
+                            channel: c.id,
+                            topic: c.topic,
+                            schema: c.schema_id,
+                        }));
                     }
                 };
                 let info = Arc::new(ChannelInfo {
@@ -155,7 +158,7 @@ impl Books {
             op::ATTACHMENT => {
                 let Record::Attachment {
                     header, data: body, ..
-                } = mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))?
+                } = mcap::parse_record(opcode, data).map_err(|e| bad(e.into()))?
                 else {
                     return Ok(None);
                 };
@@ -170,12 +173,10 @@ impl Books {
                     data: data.get(start..end).unwrap_or(&[]),
                 }))
             }
-            op::METADATA => {
-                match mcap::parse_record(opcode, data).map_err(|e| bad(e.to_string()))? {
-                    Record::Metadata(m) => Ok(Some(LogRecord::Metadata(m))),
-                    _ => Ok(None),
-                }
-            }
+            op::METADATA => match mcap::parse_record(opcode, data).map_err(|e| bad(e.into()))? {
+                Record::Metadata(m) => Ok(Some(LogRecord::Metadata(m))),
+                _ => Ok(None),
+            },
             _ => Ok(None),
         }
     }
@@ -244,7 +245,7 @@ impl<R: Read> LogReader<R> {
 
     /// The error of a reader fault: a bad magic before the first 8 bytes were taken means the
     /// file is of another kind, not a damaged log.
-    fn fault(&self, e: &mcap::McapError) -> LogError {
+    fn fault(&self, e: mcap::McapError) -> LogError {
         if matches!(e, mcap::McapError::BadMagic) && !self.started {
             let shown: String = self
                 .first_bytes
@@ -296,7 +297,7 @@ impl<R: Read> LogReader<R> {
                 }
                 Some(Err(e)) => {
                     self.done = true;
-                    return Err(self.fault(&e));
+                    return Err(self.fault(e));
                 }
                 Some(Ok(LinearReadEvent::ReadRequest(n))) => {
                     if let Err(e) = self.fill(n) {
@@ -336,7 +337,7 @@ impl<R: Read> LogReader<R> {
                 }
                 Some(Err(e)) => {
                     self.done = true;
-                    return Err(self.fault(&e));
+                    return Err(self.fault(e));
                 }
                 Some(Ok(event)) => event,
             };
@@ -409,7 +410,7 @@ impl<R: Read> LogReader<R> {
     }
 }
 
-fn corrupt(e: &mcap::McapError, offset: u64) -> LogError {
+fn corrupt(e: mcap::McapError, offset: u64) -> LogError {
     match e {
         mcap::McapError::UnexpectedEof if offset == 0 => LogError::NotMcap {
             reason: "the file is empty".to_owned(),
@@ -417,7 +418,7 @@ fn corrupt(e: &mcap::McapError, offset: u64) -> LogError {
         mcap::McapError::UnexpectedEof => LogError::Truncated { offset },
         other => LogError::Corrupt {
             offset,
-            message: other.to_string(),
+            source: other.into(),
         },
     }
 }

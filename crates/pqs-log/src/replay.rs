@@ -19,7 +19,7 @@ use pqs_filter::{Detection, FitOptions, LearnedModels, Mode};
 use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
 
-use crate::error::LogError;
+use crate::error::{LogError, WantedTopic};
 use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT};
 use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
 use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg};
@@ -730,33 +730,18 @@ impl Replay {
         {
             return Ok(());
         }
-        let mut list: Vec<String> = self
-            .seen_topics
-            .iter()
-            .map(|(t, ty)| format!("{t} ({})", if ty.is_empty() { "no schema" } else { ty }))
-            .collect();
-        list.sort();
-        list.dedup();
-        let what = match (
+        let mut present: Vec<(String, String)> = self.seen_topics.clone();
+        present.sort();
+        present.dedup();
+        let wanted = match (
             &self.options.topics.detections,
             self.options.topics.from_images,
         ) {
-            (_, true) => format!("the log has no colour {IMAGE_TYPE} topic to segment"),
-            (Some(topic), false) => format!("the log has no topic {topic}"),
-            (None, false) => {
-                format!("the log has no {DETECTIONS_TYPE} topic (nor colour {IMAGE_TYPE} topic)")
-            }
+            (_, true) => WantedTopic::ImagesToSegment,
+            (Some(topic), false) => WantedTopic::Named(topic.clone()),
+            (None, false) => WantedTopic::Detections,
         };
-        Err(LogError::MissingTopic {
-            what: format!(
-                "{what}; it contains {}",
-                if list.is_empty() {
-                    "no topics".to_owned()
-                } else {
-                    list.join(", ")
-                }
-            ),
-        })
+        Err(LogError::MissingTopic { wanted, present })
     }
 }
 

@@ -16,24 +16,45 @@ fn center_of(p: &msgs::Point) -> Option<[f64; 3]> {
     (finite && p.z > 0.0).then_some([p.x, p.y, p.z])
 }
 
-/// The detections of a vision_msgs 4.x message (its best hypothesis each), into `out`.
+/// The detections of a vision_msgs 4.x message (its best hypothesis each), into `out`; the
+/// message's class ids move into them.
 pub fn to_detections(m: Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();
     for d in m.detections {
-        let Some(best) = d.results.into_iter().next() else {
+        let Some(mut best) = d.results.into_iter().next() else {
             continue;
         };
-        out.push(Detection {
-            landmark: best.hypothesis.class_id,
-            bbox: PixelBox::from_center_size(
-                d.bbox.center.position.x,
-                d.bbox.center.position.y,
-                d.bbox.size_x,
-                d.bbox.size_y,
-            ),
-            center_optical: center_of(&best.pose.pose.position),
-            score: best.hypothesis.score,
-        });
+        let landmark = std::mem::take(&mut best.hypothesis.class_id);
+        out.push(detection(&d.bbox, &best, landmark));
+    }
+}
+
+/// [`to_detections`] of a message the caller keeps (each class id is copied).
+pub fn to_detections_of(m: &Detection2DArray, out: &mut Vec<Detection>) {
+    out.clear();
+    for d in &m.detections {
+        if let Some(best) = d.results.first() {
+            out.push(detection(&d.bbox, best, best.hypothesis.class_id.clone()));
+        }
+    }
+}
+
+/// One 4.x detection of `landmark`, its box and its best hypothesis.
+fn detection(
+    bbox: &msgs::BoundingBox2D,
+    best: &msgs::ObjectHypothesisWithPose,
+    landmark: String,
+) -> Detection {
+    Detection {
+        landmark,
+        bbox: PixelBox::from_center_size(
+            bbox.center.position.x,
+            bbox.center.position.y,
+            bbox.size_x,
+            bbox.size_y,
+        ),
+        center_optical: center_of(&best.pose.pose.position),
+        score: best.hypothesis.score,
     }
 }
 

@@ -105,9 +105,31 @@ struct Hit {
     t_in: f64,
     t_out: f64,
     height: f64,
-    normal: Vector2<f64>,
-    albedo: [f64; 3],
+    /// The shaded colour of the side the ray enters and of the top (shaded once per column,
+    /// not per pixel).
+    side: [u8; 3],
+    top: [u8; 3],
     label: u8,
+}
+
+impl Hit {
+    fn new(
+        t_in: f64,
+        t_out: f64,
+        height: f64,
+        normal: Vector2<f64>,
+        albedo: [f64; 3],
+        label: u8,
+    ) -> Self {
+        Hit {
+            t_in,
+            t_out,
+            height,
+            side: shade(albedo, [normal.x, normal.y, 0.0]),
+            top: shade(albedo, [0.0, 0.0, 1.0]),
+            label,
+        }
+    }
 }
 
 /// Light direction (world x, y, up), normalised in [`shade`].
@@ -258,6 +280,7 @@ impl Renderer {
         z_clean.clear();
         z_clean.resize(w * h, 0.0);
         let mut hits: Vec<Hit> = Vec::with_capacity(map.landmarks().len() + occluders.len());
+        let floor_rgb = shade(FLOOR, [0.0, 0.0, 1.0]);
         for col in 0..w {
             let angle = k.column_angle(col as f64 + 0.5);
             let dir = world_from_camera.rotation * Vector2::new(angle.cos(), angle.sin());
@@ -265,30 +288,24 @@ impl Renderer {
             hits.clear();
             for (i, l) in map.landmarks().iter().enumerate() {
                 if let Some((t_in, t_out, normal)) = footprint_hit(&l.footprint, origin, dir) {
-                    hits.push(Hit {
+                    hits.push(Hit::new(
                         t_in,
                         t_out,
-                        height: l.height,
+                        l.height,
                         normal,
-                        albedo: l.color.unwrap_or(GREY).map(f64::from),
-                        label: u8::try_from(i + 1).unwrap_or(0),
-                    });
+                        l.color.unwrap_or(GREY).map(f64::from),
+                        u8::try_from(i + 1).unwrap_or(0),
+                    ));
                 }
             }
             for o in occluders {
                 if let Some((t_in, t_out, normal)) = circle_hit(origin, dir, o.center, o.radius) {
-                    hits.push(Hit {
-                        t_in,
-                        t_out,
-                        height: o.height,
-                        normal,
-                        albedo: PERSON,
-                        label: 0,
-                    });
+                    hits.push(Hit::new(t_in, t_out, o.height, normal, PERSON, 0));
                 }
             }
             hits.sort_by(|a, b| a.t_in.total_cmp(&b.t_in));
             let wall = wall_hit(map, origin, dir);
+            let wall_rgb = wall.map(|(_, n)| shade(WALL, [n.x, n.y, 0.0]));
             for row in 0..h {
                 // Height of the ray above the floor at distance t along `dir`: mount − s·t.
                 let s = (row as f64 + 0.5 - k.cy) / k.fy * axial;
@@ -300,28 +317,25 @@ impl Renderer {
                     }
                     let h_in = mount - s * hit.t_in;
                     if (0.0..=hit.height).contains(&h_in) {
-                        let n = [hit.normal.x, hit.normal.y, 0.0];
-                        seen = Some((hit.t_in, shade(hit.albedo, n), hit.label));
+                        seen = Some((hit.t_in, hit.side, hit.label));
                         break;
                     }
                     if h_in > hit.height && s > 0.0 {
                         let t_top = (mount - hit.height) / s;
                         if t_top <= hit.t_out {
-                            seen = Some((t_top, shade(hit.albedo, [0.0, 0.0, 1.0]), hit.label));
+                            seen = Some((t_top, hit.top, hit.label));
                             break;
                         }
                     }
                 }
-                let (t, rgb, label) = seen.unwrap_or_else(|| match wall {
-                    Some((t_wall, _)) if t_floor < t_wall => {
-                        (t_floor, shade(FLOOR, [0.0, 0.0, 1.0]), 0)
+                let (t, rgb, label) = seen.unwrap_or_else(|| match (wall, wall_rgb) {
+                    (Some((t_wall, _)), _) if t_floor < t_wall => (t_floor, floor_rgb, 0),
+                    (Some((t_wall, _)), Some(rgb)) if mount - s * t_wall <= options.wall_height => {
+                        (t_wall, rgb, 0)
                     }
-                    Some((t_wall, n)) if mount - s * t_wall <= options.wall_height => {
-                        (t_wall, shade(WALL, [n.x, n.y, 0.0]), 0)
-                    }
-                    Some(_) => (f64::INFINITY, CEILING, 0),
-                    None if t_floor.is_finite() => (t_floor, shade(FLOOR, [0.0, 0.0, 1.0]), 0),
-                    None => (f64::INFINITY, CEILING, 0),
+                    (Some(_), _) => (f64::INFINITY, CEILING, 0),
+                    (None, _) if t_floor.is_finite() => (t_floor, floor_rgb, 0),
+                    (None, _) => (f64::INFINITY, CEILING, 0),
                 });
                 let i = row * w + col;
                 out.rgb[3 * i..3 * i + 3].copy_from_slice(&rgb);
@@ -337,10 +351,11 @@ impl Renderer {
                 if z < options.min_depth || z > noise.max_depth {
                     continue;
                 }
-                let edge = [(col + 1 < w, i + 1), (row + 1 < h, i + w)]
-                    .iter()
-                    .chain(&[(col > 0, i.wrapping_sub(1)), (row > 0, i.wrapping_sub(w))])
-                    .any(|&(ok, j)| ok && (z_clean[j] - z).abs() > options.edge_jump * z);
+                let jump = |j: usize| (z_clean[j] - z).abs() > options.edge_jump * z;
+                let edge = (col + 1 < w && jump(i + 1))
+                    || (row + 1 < h && jump(i + w))
+                    || (col > 0 && jump(i - 1))
+                    || (row > 0 && jump(i - w));
                 if edge && rng.chance(options.edge_hole_chance) {
                     continue;
                 }

@@ -10,7 +10,7 @@ use roc_core::Map;
 
 use pqs_log::LogError;
 use pqs_log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
-use pqs_ros::convert::to_detections;
+use pqs_ros::convert::to_detections_of;
 use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, IMAGE_TYPE, Image, MarkerArray, Odometry, PoseStamped, StringMsg,
 };
@@ -215,7 +215,7 @@ impl SimSink for LocalizerSink {
     }
 
     fn detections(&mut self, time_ns: u64, m: &Detection2DArray) -> Result<(), LogError> {
-        to_detections(m.clone(), &mut self.detections);
+        to_detections_of(m, &mut self.detections);
         self.localizer.on_detections(time_ns, &self.detections);
         Ok(())
     }
