@@ -10,6 +10,12 @@ step() { printf '\n==> %s  [%dm%02ds]\n' "$*" $((SECONDS / 60)) $((SECONDS % 60)
 step "cargo fmt --check"
 cargo fmt --all --check
 
+# The Python packages of the later steps download and unpack while cargo compiles.
+python_work=$(mktemp -d)
+trap 'kill "$python_env" 2>/dev/null || true; rm -rf "$python_work"' EXIT
+scripts/python_env.sh "$python_work/wheel-test-venv" > "$python_work/python_env.log" 2>&1 &
+python_env=$!
+
 step "cargo clippy (all targets and the fuzz targets, warnings are errors)"
 # Clippy type-checks the fuzz targets (a workspace member) but never links them, so libFuzzer's
 # C++ need not be compiled: point libfuzzer-sys's build script at a library it will not open.
@@ -30,14 +36,15 @@ export PQS_TEST_BIN="$PWD/target/debug/pqs"
 python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py"
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
-if [ ! -x .venv/bin/python ]; then
-  python3 -m venv .venv
+if ! wait "$python_env"; then
+  echo "scripts/python_env.sh failed:" >&2
+  cat "$python_work/python_env.log" >&2
+  exit 1
 fi
-.venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q --no-compile mcap-ros2-support
-.venv/bin/python -c "import rosbags" 2>/dev/null || .venv/bin/pip install -q --no-compile rosbags
+cat "$python_work/python_env.log"
 test -x target/debug/pqs # built by cargo test above
-pylogs=$(mktemp -d)
-trap 'rm -rf "$pylogs"' EXIT
+pylogs=$python_work/logs
+mkdir "$pylogs"
 target/debug/pqs simulate maps/three_boxes.toml -o "$pylogs/sim.mcap" --duration 20 --seed 11
 target/debug/pqs replay "$pylogs/sim.mcap" -o "$pylogs/annotated.mcap" > /dev/null
 .venv/bin/python tests/python/decode_log.py "$pylogs/sim.mcap" --expect-frames 600
@@ -49,7 +56,7 @@ step "live: pqs live end to end and Cyclone DDS (Python) as its peer, in network
 if [ "$(id -u)" = 0 ] && unshare --net -- true 2>/dev/null; then
   # Ignored by default (they need root): the build of the cargo test step, run here.
   cargo test --workspace -q --test live -- --ignored
-  if .venv/bin/python -c "import cyclonedds" 2>/dev/null || .venv/bin/pip install -q --no-compile cyclonedds; then
+  if .venv/bin/python -c "import cyclonedds" 2>/dev/null; then # installed by python_env.sh
     tests/live/cyclone.sh target/debug/pqs
   else
     echo "skipped: no cyclonedds wheel installs here (the Rust live tests ran)"
@@ -59,7 +66,7 @@ else
 fi
 
 step "python: the pqs wheel (maturin build, a fresh venv, pytest, stubtest)"
-PQS_BIN="$PWD/target/debug/pqs" tests/python/wheel.sh
+PQS_BIN="$PWD/target/debug/pqs" PQS_WHEEL_TEST_VENV="$python_work/wheel-test-venv" tests/python/wheel.sh
 
 # The benchmarks are type-checked by clippy --all-targets above; building them in release
 # again would add minutes to a run that must stay under 30 on two cores.

@@ -7,21 +7,22 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
-venv=$root/.venv
-[ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-[ -x "$venv/bin/maturin" ] || "$venv/bin/pip" install -q --no-compile "maturin>=1.9.4,<2"
-
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-(cd crates/pqs-py && "$venv/bin/maturin" build --quiet -o "$work/wheels")
-# The throwaway venv gets no pip of its own (ensurepip took 8 of its 26 s): the outer pip installs
-# into it (`--python`, pip >= 22.3), without byte-compiling (7 s; modules compile when imported).
-if python3 -m venv --without-pip "$work/venv" && python3 -m pip --python "$work/venv/bin/python" --version >/dev/null 2>&1; then
-  python3 -m pip --python "$work/venv/bin/python" install -q --no-compile "$work"/wheels/pqs-*.whl pytest hypothesis mypy
+# PQS_WHEEL_TEST_VENV: a fresh venv holding the test tools, made ahead by scripts/python_env.sh
+# (test.sh does, while cargo compiles); without it, one is made here. Either way .venv holds
+# maturin.
+test_venv=${PQS_WHEEL_TEST_VENV:-}
+if [ -z "$test_venv" ]; then
+  test_venv=$work/venv
+  scripts/python_env.sh "$test_venv"
+fi
+(cd crates/pqs-py && "$root/.venv/bin/maturin" build --quiet -o "$work/wheels")
+if [ -x "$test_venv/bin/pip" ]; then
+  "$test_venv/bin/pip" install -q --no-compile "$work"/wheels/pqs-*.whl
 else
-  rm -rf "$work/venv" && python3 -m venv "$work/venv"
-  "$work/venv/bin/pip" install -q --no-compile "$work"/wheels/pqs-*.whl pytest hypothesis mypy
+  python3 -m pip --python "$test_venv/bin/python" install -q --no-compile "$work"/wheels/pqs-*.whl
 fi
 export PQS_BIN=${PQS_BIN:-$root/target/debug/pqs}
-"$work/venv/bin/python" -m pytest -q -p no:cacheprovider tests/python
-"$work/venv/bin/python" -m mypy.stubtest pqs
+"$test_venv/bin/python" -m pytest -q -p no:cacheprovider tests/python
+"$test_venv/bin/python" -m mypy.stubtest pqs
