@@ -33,15 +33,17 @@ export PQS_TEST_BIN="$PWD/target/debug/pqs"
 # The doctests compile while the binaries run. pqs-py has none, but `--doc` overrides its
 # `doctest = false` and cargo built it and pyo3 for them (40 s): it is left out. That selection
 # keeps the test build's features only because the workspace-hack crate asks for the union.
-python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py"
-
-step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
+# The wheel (maturin, dev profile) builds in the same pool, for the wheel step below.
 if ! wait "$python_env"; then
   echo "scripts/python_env.sh failed:" >&2
   cat "$python_work/python_env.log" >&2
   exit 1
 fi
 cat "$python_work/python_env.log"
+python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py" \
+  --also "cd crates/pqs-py && ../../.venv/bin/maturin build --quiet -o '$python_work/wheels'"
+
+step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 test -x target/debug/pqs # built by cargo test above
 pylogs=$python_work/logs
 mkdir "$pylogs"
@@ -65,8 +67,9 @@ else
   echo "skipped: live DDS tests need root (unshare --net)"
 fi
 
-step "python: the pqs wheel (maturin build, a fresh venv, pytest, stubtest)"
-PQS_BIN="$PWD/target/debug/pqs" PQS_WHEEL_TEST_VENV="$python_work/wheel-test-venv" tests/python/wheel.sh
+step "python: the pqs wheel (built above; a fresh venv, pytest, stubtest)"
+PQS_BIN="$PWD/target/debug/pqs" PQS_WHEEL_TEST_VENV="$python_work/wheel-test-venv" \
+  PQS_WHEEL_DIR="$python_work/wheels" tests/python/wheel.sh
 
 # The benchmarks are type-checked by clippy --all-targets above; building them in release
 # again would add minutes to a run that must stay under 30 on two cores.

@@ -17,11 +17,16 @@ if [ -z "$test_venv" ]; then
   test_venv=$work/venv
   scripts/python_env.sh "$test_venv"
 fi
-(cd crates/pqs-py && "$root/.venv/bin/maturin" build --quiet -o "$work/wheels")
+# PQS_WHEEL_DIR: where the wheel was built ahead (test.sh builds it while the Rust tests run).
+wheels=${PQS_WHEEL_DIR:-}
+if [ -z "$wheels" ]; then
+  wheels=$work/wheels
+  (cd crates/pqs-py && "$root/.venv/bin/maturin" build --quiet -o "$wheels")
+fi
 if [ -x "$test_venv/bin/pip" ]; then
-  "$test_venv/bin/pip" install -q --no-compile "$work"/wheels/pqs-*.whl
+  "$test_venv/bin/pip" install -q --no-compile "$wheels"/pqs-*.whl
 else
-  python3 -m pip --python "$test_venv/bin/python" install -q --no-compile "$work"/wheels/pqs-*.whl
+  python3 -m pip --python "$test_venv/bin/python" install -q --no-compile "$wheels"/pqs-*.whl
 fi
 export PQS_BIN=${PQS_BIN:-$root/target/debug/pqs}
 "$test_venv/bin/python" -m pytest -q -p no:cacheprovider tests/python
