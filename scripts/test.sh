@@ -16,16 +16,19 @@ trap 'kill "$python_env" 2>/dev/null || true; rm -rf "$python_work"' EXIT
 scripts/python_env.sh "$python_work/wheel-test-venv" > "$python_work/python_env.log" 2>&1 &
 python_env=$!
 
-step "cargo clippy (all targets and the fuzz targets, warnings are errors)"
-# Clippy type-checks the fuzz targets (a workspace member) but never links them, so libFuzzer's
-# C++ need not be compiled: point libfuzzer-sys's build script at a library it will not open.
-export CUSTOM_LIBFUZZER_PATH="$PWD/target/no-libfuzzer/libfuzzer.a"
-cargo clippy --workspace --all-targets --quiet -- -D warnings
-
-step "cargo doc (warnings are errors)"
-RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
-
-step "cargo test"
+step "cargo test (clippy and rustdoc check the workspace's crates as this build compiles them)"
+# `cargo clippy` and `cargo doc` would check every dependency a second time (clippy alone
+# spent 504 of its 668 CPU-s there): the test build's rustc for the workspace's own crates is
+# scripts/lint_rustc.py, clippy-driver with the lints `cargo clippy -- -D warnings` sets, then
+# rustdoc with warnings as errors on what `cargo doc --workspace --no-deps` documents. Every
+# target is built (--all-targets: benchmarks, examples and the fuzz targets too), so every
+# target is linted. The fuzz targets link against an empty stand-in for libFuzzer: their tests
+# call them on seeds, nothing calls into libFuzzer, and its C++ need not be compiled.
+export RUSTC_WORKSPACE_WRAPPER="$PWD/scripts/lint_rustc.py"
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+mkdir -p target/no-libfuzzer
+printf '!<arch>\n' > target/no-libfuzzer/libfuzzer.a # an empty static library
+export CUSTOM_LIBFUZZER_PATH="$PWD/target/no-libfuzzer/libfuzzer.a" CUSTOM_LIBFUZZER_STD_CXX=none
 # The end-to-end tests use the pqs binary this same build makes for pqs-cli's tests.
 # cargo runs test binaries one after another, and the fault and end-to-end ones mostly wait on
 # child processes: run_tests.py runs the binaries of the same build two at a time.
@@ -40,8 +43,11 @@ if ! wait "$python_env"; then
   exit 1
 fi
 cat "$python_work/python_env.log"
-python3 scripts/run_tests.py --workspace --also "cargo test --workspace --doc --exclude pqs-py" \
+python3 scripts/run_tests.py --workspace --all-targets --also "cargo test --workspace --doc --exclude pqs-py" \
+  --also "scripts/lint_rustc.py --self-test" \
   --also "cd crates/pqs-py && ../../.venv/bin/maturin build --quiet -o '$python_work/wheels'"
+
+scripts/lint_rustc.py --expect-documented target
 
 step "python: mcap-ros2-support and rosbags decode a simulated and an annotated log"
 test -x target/debug/pqs # built by cargo test above
@@ -71,8 +77,8 @@ step "python: the pqs wheel (built above; a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" PQS_WHEEL_TEST_VENV="$python_work/wheel-test-venv" \
   PQS_WHEEL_DIR="$python_work/wheels" tests/python/wheel.sh
 
-# The benchmarks are type-checked by clippy --all-targets above; building them in release
-# again would add minutes to a run that must stay under 30 on two cores.
+# The benchmarks are built, linted and run once each (criterion's test mode) by the cargo test
+# step; building them in release again would add minutes to a run that must stay fast.
 
 echo
 echo "all checks passed in $((SECONDS / 60))m$((SECONDS % 60))s"

@@ -1,7 +1,7 @@
 //! Any bytes as an MCAP log through the whole replay path (reader, roles, CDR, perception,
 //! PP, the region filters, evaluation), on the embedded three-box map derived once: damage ends
 //! the walk with an error, never a panic, and the beliefs stay finite and sum to 1.
-#![no_main]
+#![cfg_attr(not(test), no_main)]
 
 use std::sync::{Arc, OnceLock};
 
@@ -21,7 +21,9 @@ fn qmap() -> Arc<QualitativeMap> {
     .clone()
 }
 
-fuzz_target!(|data: &[u8]| {
+fuzz_target!(|data: &[u8]| check(data));
+
+fn check(data: &[u8]) {
     let options = ReplayOptions {
         qmap: Some(qmap()),
         // The region filters: the particle trackers cost ~100 ms an input under ASan, which
@@ -47,4 +49,19 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     let _ = replay.report();
-});
+}
+
+#[cfg(test)]
+mod tests {
+    /// Not a log, an empty one, and an MCAP header followed by garbage: errors, not panics.
+    #[test]
+    fn damaged_logs_end_without_a_panic() {
+        const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+        super::check(&[]);
+        super::check(b"not a log");
+        super::check(MAGIC);
+        let mut garbage = MAGIC.to_vec();
+        garbage.extend((0..4096u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8));
+        super::check(&garbage);
+    }
+}

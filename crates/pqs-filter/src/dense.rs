@@ -19,15 +19,10 @@ pub fn padded_stride(n: usize) -> usize {
 }
 
 /// The kernels' dispatcher, detected once.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Kernels {
+    /// `Arch::default()` is `Arch::new()`: the best instruction set this CPU has.
     arch: Arch,
-}
-
-impl Default for Kernels {
-    fn default() -> Self {
-        Kernels { arch: Arch::new() }
-    }
 }
 
 /// Sum over eight interleaved lanes, combined pairwise, then the tail past the last multiple
