@@ -39,6 +39,8 @@ def built_tests(cargo_args):
             continue
         if not msg["profile"]["test"]:
             continue  # a binary built for the integration tests, not a test harness
+        if msg["target"]["kind"][0] == "bench":
+            continue  # built to be linted; `cargo bench` runs them (setup alone is 35 CPU-s here)
         package = msg["package_id"]
         name = msg["target"]["name"]
         kind = msg["target"]["kind"][0]

@@ -21,8 +21,9 @@ step "cargo test (clippy and rustdoc check the workspace's crates as this build 
 # spent 504 of its 668 CPU-s there): the test build's rustc for the workspace's own crates is
 # scripts/lint_rustc.py, clippy-driver with the lints `cargo clippy -- -D warnings` sets, then
 # rustdoc with warnings as errors on what `cargo doc --workspace --no-deps` documents. Every
-# target is built (--all-targets: benchmarks, examples and the fuzz targets too), so every
-# target is linted. The fuzz targets link against an empty stand-in for libFuzzer: their tests
+# target is built (benchmarks, examples and the fuzz targets too; not --all-targets, which
+# would build the empty harnesses of the libraries marked `test = false`), so every target is
+# linted. The binding (pqs-py) is linted and documented by the wheel's build in the pool. The fuzz targets link against an empty stand-in for libFuzzer: their tests
 # call them on seeds, nothing calls into libFuzzer, and its C++ need not be compiled.
 export RUSTC_WORKSPACE_WRAPPER="$PWD/scripts/lint_rustc.py"
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
@@ -43,7 +44,7 @@ if ! wait "$python_env"; then
   exit 1
 fi
 cat "$python_work/python_env.log"
-python3 scripts/run_tests.py --workspace --all-targets --also "cargo test --workspace --doc --exclude pqs-py" \
+python3 scripts/run_tests.py --workspace --tests --benches --examples --also "cargo test --workspace --doc --exclude pqs-py" \
   --also "scripts/lint_rustc.py --self-test" \
   --also "cd crates/pqs-py && ../../.venv/bin/maturin build --quiet -o '$python_work/wheels'"
 
@@ -77,8 +78,8 @@ step "python: the pqs wheel (built above; a fresh venv, pytest, stubtest)"
 PQS_BIN="$PWD/target/debug/pqs" PQS_WHEEL_TEST_VENV="$python_work/wheel-test-venv" \
   PQS_WHEEL_DIR="$python_work/wheels" tests/python/wheel.sh
 
-# The benchmarks are built, linted and run once each (criterion's test mode) by the cargo test
-# step; building them in release again would add minutes to a run that must stay fast.
+# The benchmarks are built and linted by the cargo test step (not run: their set-up alone
+# costs 35 CPU-s in a dev build); building them in release would add minutes.
 
 echo
 echo "all checks passed in $((SECONDS / 60))m$((SECONDS % 60))s"
