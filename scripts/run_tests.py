@@ -71,7 +71,9 @@ def main():
     else:
         cargo_args, binary_args = rest, []
 
+    build_started = time.monotonic()
     tests = built_tests(cargo_args)
+    print(f"     Built {len(tests)} test binaries in {time.monotonic() - build_started:.0f} s", flush=True)
     # Integration tests first: they hold the long end-to-end and fault tests, and the pool
     # finishes soonest when the long jobs start first.
     tests.sort(key=lambda t: (t[2] != "test", t[3]))
@@ -97,6 +99,7 @@ def main():
         return test, proc.returncode, proc.stdout, time.monotonic() - started
 
     failed = []
+    pool_started = time.monotonic()
     with ThreadPoolExecutor(max_workers=max(1, known.jobs)) as pool:
         for test, code, output, seconds in pool.map(run, tests):
             package, name, kind, exe, _ = test
@@ -109,6 +112,7 @@ def main():
             sys.stdout.write(output)
             if code != 0:
                 failed.append(label)
+    print(f"     Ran the pool in {time.monotonic() - pool_started:.0f} s", flush=True)
     if failed:
         print("failed: " + ", ".join(failed), file=sys.stderr)
         return 1

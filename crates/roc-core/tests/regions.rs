@@ -113,9 +113,10 @@ fn three_box_map_has_the_papers_kind_of_regions() {
 }
 
 /// Cases of a property test: `fast` by default (what CI runs), ten times as many with
-/// `PQS_DEEP_TESTS` set (the deep run).
+/// `PQS_DEEP_TESTS=1` (the deep run).
 fn cases(fast: u32) -> u32 {
-    if std::env::var_os("PQS_DEEP_TESTS").is_some() {
+    // Set to anything but empty or `0`: `PQS_DEEP_TESTS=0` is a fast run, as a user reads it.
+    if std::env::var("PQS_DEEP_TESTS").is_ok_and(|v| !v.is_empty() && v != "0") {
         fast * 10
     } else {
         fast
