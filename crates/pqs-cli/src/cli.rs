@@ -603,7 +603,7 @@ pub struct DemoArgs {
     /// Driving time of the simulated run, seconds.
     #[arg(long, default_value_t = 60.0)]
     pub duration: f64,
-    /// Regions from observable relations or the paper's full signature (the default).
+    /// Regions from observable relations (the default) or the paper's full signature.
     #[arg(long, value_name = "observable|full")]
     pub relations: Option<RelationModel>,
 }
