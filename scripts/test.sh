@@ -23,8 +23,9 @@ step "cargo test (clippy and rustdoc check the workspace's crates as this build 
 # rustdoc with warnings as errors on what `cargo doc --workspace --no-deps` documents. Every
 # target is built (benchmarks, examples and the fuzz targets too; not --all-targets, which
 # would build the empty harnesses of the libraries marked `test = false`), so every target is
-# linted. The binding (pqs-py) is linted and documented by the wheel's build in the pool. The fuzz targets link against an empty stand-in for libFuzzer: their tests
-# call them on seeds, nothing calls into libFuzzer, and its C++ need not be compiled.
+# linted. The binding (pqs-py) is linted and documented by the wheel's build in the pool.
+# The fuzz targets link against an empty stand-in for libFuzzer: their tests call them on
+# seeds, nothing calls into libFuzzer, and its C++ need not be compiled.
 export RUSTC_WORKSPACE_WRAPPER="$PWD/scripts/lint_rustc.py"
 export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
 mkdir -p target/no-libfuzzer
@@ -44,7 +45,8 @@ if ! wait "$python_env"; then
   exit 1
 fi
 cat "$python_work/python_env.log"
-python3 scripts/run_tests.py --workspace --tests --benches --examples --also "cargo test --workspace --doc --exclude pqs-py" \
+python3 scripts/run_tests.py --workspace --tests --benches --examples \
+  --also "cargo test --workspace --doc --exclude pqs-py" \
   --also "scripts/lint_rustc.py --self-test" \
   --also "cd crates/pqs-py && ../../.venv/bin/maturin build --quiet -o '$python_work/wheels'"
 
