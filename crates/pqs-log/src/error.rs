@@ -192,7 +192,8 @@ fn topic_list(present: &[(String, String)]) -> String {
 pub enum MissingLearnInput {
     /// No channel of detections.
     #[error(
-        "no detections: the log has no vision_msgs/msg/Detection2DArray topic (pass --detections-topic)"
+        "no detections: the log has no {} topic (pass --detections-topic)",
+        pqs_ros::topics::DETECTIONS_TYPE
     )]
     DetectionsTopic,
     /// A detection channel without messages.
@@ -200,12 +201,14 @@ pub enum MissingLearnInput {
     DetectionMessages,
     /// No channel of odometry.
     #[error(
-        "no odometry: the log has no nav_msgs/msg/Odometry topic, and the learner chains its views by odometry (pass --odometry-topic)"
+        "no odometry: the log has no {} topic, and the learner chains its views by odometry (pass --odometry-topic)",
+        pqs_ros::topics::ODOMETRY_TYPE
     )]
     OdometryTopic,
     /// An odometry channel none of whose messages decode.
     #[error(
-        "no usable odometry: none of the {messages} messages on {topic} decodes as nav_msgs/msg/Odometry"
+        "no usable odometry: none of the {messages} messages on {topic} decodes as {}",
+        pqs_ros::topics::ODOMETRY_TYPE
     )]
     UsableOdometry {
         /// The odometry topic.
