@@ -328,3 +328,26 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
         stderr(&o)
     );
 }
+
+#[test]
+fn info_piped_into_head_exits_quietly_instead_of_panicking() {
+    // `pqs map info … | head`: the reader leaves after one line; 260 kB of JSON is more than
+    // a pipe holds, so pqs writes into a closed pipe. It used to panic in `println!`.
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(pqs_tests::pqs_bin())
+        .args(["map", "info", THREE, "--json"])
+        .current_dir(pqs_tests::root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run pqs");
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut first)
+        .expect("first line");
+    assert_eq!(first.trim(), "{");
+    let out = child.wait_with_output().expect("pqs ends");
+    assert!(out.status.success(), "{:?}: {}", out.status, stderr(&out));
+    assert_eq!(stderr(&out), "", "no message for a reader that left");
+}

@@ -12,6 +12,7 @@ use super::fit::trained_simulation;
 use super::replay::print_tables;
 use super::simulate::summary_text;
 use crate::cli::DemoArgs;
+use crate::stdout::{out, outln};
 use pqs_report::ReportText;
 
 /// Runs the demo.
@@ -32,10 +33,10 @@ pub fn run(args: DemoArgs) -> Result<()> {
     let run = trained_simulation(&qmap, &options, false)?;
     let report = run.localizer.report();
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&report.to_json()).context("JSON")?
-        );
+        )?;
         return Ok(());
     }
     let headline = format!(
@@ -46,12 +47,12 @@ pub fn run(args: DemoArgs) -> Result<()> {
         options.seed,
         summary_text(&run.summary)
     );
-    println!("{}\n", wrap(&headline, COLUMNS));
+    outln!("{}\n", wrap(&headline, COLUMNS))?;
     if args.tables {
-        print_tables(&report, None);
+        print_tables(&report, None)?;
     } else {
-        print!("{}", report.summary_text());
-        println!("\n{}", wrap(MODES_AND_TABLES, COLUMNS));
+        out!("{}", report.summary_text())?;
+        outln!("\n{}", wrap(MODES_AND_TABLES, COLUMNS))?;
     }
     Ok(())
 }

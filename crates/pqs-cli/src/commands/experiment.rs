@@ -13,6 +13,7 @@ use super::fit::trained_simulation;
 use super::replay::report_perception_warnings;
 use super::simulate::summary_text;
 use crate::cli::ExperimentArgs;
+use crate::stdout::{out, outln};
 use pqs_log::files::load_map;
 use pqs_log::files::write_atomically;
 use pqs_report::ReportText;
@@ -336,11 +337,11 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         .collect();
     let worst = confusions(&report, &qmap, "best");
     let ties = tie_sets_text(&report);
-    print!("{text}");
-    println!("Against the paper (accuracy %):\n{cmp}");
-    println!("{ties}");
-    println!("Goals:\n{}", goal_lines.join("\n"));
-    println!("\nLargest confusions of best:\n{worst}");
+    out!("{text}")?;
+    outln!("Against the paper (accuracy %):\n{cmp}")?;
+    outln!("{ties}")?;
+    outln!("Goals:\n{}", goal_lines.join("\n"))?;
+    outln!("\nLargest confusions of best:\n{worst}")?;
 
     if let Some(path) = &args.report {
         let json = serde_json::to_string_pretty(&report.to_json()).context("JSON")?;

@@ -17,6 +17,7 @@ use super::experiment::{
     pct, pqs_and_pp, pqs_below_pp, shares_close,
 };
 use crate::cli::ExperimentArgs;
+use crate::stdout::out;
 use pqs_log::files::write_atomically;
 use pqs_report::SeedsText;
 
@@ -57,7 +58,7 @@ pub fn run(
         .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
         .collect();
     let _ = writeln!(text, "Goals over seeds:\n{}", goal_lines.join("\n"));
-    print!("{text}");
+    out!("{text}")?;
 
     if let Some(path) = &args.report {
         let mut v = report.to_json();

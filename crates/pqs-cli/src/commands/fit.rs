@@ -22,6 +22,7 @@ use roc_core::QualitativeMap;
 
 use super::replay::{report_problems, topic_choice};
 use crate::cli::FitArgs;
+use crate::stdout::outln;
 use pqs_log::files::load_map;
 use pqs_log::files::open_log;
 use pqs_log::progress::byte_progress;
@@ -143,11 +144,11 @@ pub fn run(args: FitArgs) -> Result<()> {
     });
     let json = serde_json::to_string(&models).context("JSON")?;
     write_atomically(&output, json.as_bytes())?;
-    println!(
+    outln!(
         "wrote {}: models of {} regions from {} labelled frames",
         output.display(),
         models.regions.len(),
         models.frames
-    );
+    )?;
     Ok(())
 }

@@ -9,6 +9,7 @@ use roc_core::qmap::signature_text;
 use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
 
 use crate::cli::{InfoArgs, MapCommand, PointsArgs, RandomArgs, RenderArgs};
+use crate::stdout::out;
 use pqs_log::files::{load_map, load_qualitative_map};
 
 /// Runs one map subcommand.
@@ -65,7 +66,7 @@ fn info(args: InfoArgs) -> Result<()> {
     if args.json {
         return print_json(&MapInfo::new(&qmap, args.negligible));
     }
-    print!("{}", info_text(&qmap));
+    out!("{}", info_text(&qmap))?;
     Ok(())
 }
 
@@ -171,7 +172,7 @@ fn observe_points(args: PointsArgs) -> Result<()> {
             )),
         }
     }
-    print!("{out}");
+    out!("{out}")?;
     Ok(())
 }
 
@@ -198,7 +199,7 @@ fn locate(args: PointsArgs) -> Result<()> {
         };
         out.push_str(&format!("({}, {}): {answer}\n", at[0], at[1]));
     }
-    print!("{out}");
+    out!("{out}")?;
     Ok(())
 }
 
@@ -232,8 +233,12 @@ fn render(args: RenderArgs) -> Result<()> {
 }
 
 fn print_json(v: &impl serde::Serialize) -> Result<()> {
+    write_json(v).map_err(crate::stdout::from_io)
+}
+
+fn write_json(v: &impl serde::Serialize) -> std::io::Result<()> {
     let mut stdout = std::io::stdout().lock();
-    serde_json::to_writer_pretty(&mut stdout, v).context("cannot write to stdout")?;
-    writeln!(stdout).context("cannot write to stdout")?;
+    serde_json::to_writer_pretty(&mut stdout, v).map_err(std::io::Error::from)?;
+    writeln!(stdout).and_then(|()| stdout.flush())?;
     Ok(())
 }

@@ -12,6 +12,7 @@ use pqs_log::progress::byte_progress;
 use roc_core::camera::Intrinsics;
 
 use crate::cli::LearnArgs;
+use crate::stdout::{out, outln};
 use pqs_log::files::write_atomically;
 
 /// Free points sampled for the signature agreement of `--truth`.
@@ -141,17 +142,17 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 })).collect::<Vec<_>>(),
             })),
         });
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "wrote {}: {} landmarks from {} detections over {} keyframes ({:.2} s)",
         args.output.display(),
         learned.landmarks.len(),
         learned.sightings_used,
         learned.trajectory.len(),
         seconds
-    );
+    )?;
     if let Some(c) = &comparison {
         let mut text = String::new();
         let _ = writeln!(
@@ -189,7 +190,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         if !c.extra.is_empty() {
             let _ = writeln!(text, "extra: {}", c.extra.join(", "));
         }
-        print!("{text}");
+        out!("{text}")?;
     }
     Ok(())
 }

@@ -9,6 +9,7 @@ use pqs_log::files::open_log;
 
 use super::live::{init_logging, network};
 use crate::cli::PlayArgs;
+use crate::stdout::outln;
 
 /// Runs `pqs play`.
 pub fn run(args: PlayArgs) -> Result<()> {
@@ -61,9 +62,9 @@ pub fn run(args: PlayArgs) -> Result<()> {
     };
     let summary = play::play(std::io::BufReader::new(file), &options, &stop)
         .with_context(|| args.log.display().to_string())?;
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(&summary).context("JSON")?
-    );
+    )?;
     Ok(())
 }

@@ -21,6 +21,7 @@ use pqs_ros::topics::*;
 use roc_core::{DeriveOptions, QualitativeMap};
 
 use crate::cli::{ReplayArgs, TopicArgs};
+use crate::stdout::outln;
 use pqs_log::files::load_map;
 use pqs_log::files::{AtomicFile, write_atomically};
 use pqs_report::{ReportSvg, ReportText};
@@ -57,16 +58,17 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
 }
 
 /// Prints Tables 2 and 3, the intervals of Table 3 and the overall figures (and Table 1 of `confusion_of` if given).
-pub fn print_tables(report: &Report, confusion_of: Option<&str>) {
+pub fn print_tables(report: &Report, confusion_of: Option<&str>) -> Result<()> {
     if let Some(name) = confusion_of
         && let Some(t1) = report.table1_text(name)
     {
-        println!("{t1}");
+        outln!("{t1}")?;
     }
-    println!("{}", report.table2_text());
-    println!("{}", report.table3_text());
-    println!("{}", report.intervals_text());
-    println!("{}", report.overall_text());
+    outln!("{}", report.table2_text())?;
+    outln!("{}", report.table3_text())?;
+    outln!("{}", report.intervals_text())?;
+    outln!("{}", report.overall_text())?;
+    Ok(())
 }
 
 /// The CSV header for `modes`.
@@ -288,8 +290,8 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let chosen = modes.last().map_or("pqs", |m| m.name());
     let nothing_read = replay.frames() == 0 && fault.is_some();
     if let Some(report) = replay.report().filter(|_| !nothing_read) {
-        println!("{}", source_text(&replay));
-        print_tables(&report, args.confusion.then_some(chosen));
+        outln!("{}", source_text(&replay))?;
+        print_tables(&report, args.confusion.then_some(chosen))?;
         if let Some(path) = &args.report {
             let json = report_json(&replay, &report, &args.log.display().to_string());
             let text = serde_json::to_string_pretty(&json).context("JSON")?;

@@ -13,6 +13,7 @@ use pqs_sim::{SimOptions, SimSummary, simulate, simulate_into};
 use roc_core::QualitativeMap;
 
 use crate::cli::SimulateArgs;
+use crate::stdout::outln;
 
 /// Runs `pqs simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {
@@ -37,12 +38,12 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);
-    println!(
+    outln!(
         "wrote {}: {}, {:.1} MB",
         args.output.display(),
         summary_text(&summary),
         size as f64 / 1e6
-    );
+    )?;
     Ok(())
 }
 
