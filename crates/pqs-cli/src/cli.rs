@@ -495,6 +495,10 @@ pub struct LearnArgs {
     /// A landmark seen from fewer keyframes is left out (with a warning).
     #[arg(long, default_value_t = 5)]
     pub min_keyframes: usize,
+    /// Write every footprint as a box, also where a landmark seen from all round fits a
+    /// polygon better.
+    #[arg(long)]
+    pub boxes_only: bool,
     /// The map's name (default: the output file's stem).
     #[arg(long)]
     pub name: Option<String>,

@@ -9,6 +9,7 @@ use factrs::traits::Optimizer;
 use factrs::{assign_symbols, fac};
 
 use crate::input::{Pose2, Sensor};
+use crate::visual_hull::{self, HullOptions};
 
 assign_symbols!(S: VectorVar3);
 
@@ -24,22 +25,33 @@ pub(crate) struct View {
 }
 
 /// A fitted footprint and height.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Fit {
     pub size: [f64; 2],
     pub yaw: f64,
+    /// The visual hull (map frame, m, counter-clockwise) when the box does not fit it.
+    pub polygon: Option<Vec<[f64; 2]>>,
     pub height: f64,
 }
 
 /// Views used per landmark at most (evenly spread over the log): enough bearings, bounded cost.
 const MAX_VIEWS: usize = 200;
 /// A box edge this close to the image border may be cut by it, px.
-const BORDER_PX: f64 = 2.0;
+pub(crate) const BORDER_PX: f64 = 2.0;
 /// σ of a box edge's bearing, rad (pixel noise and the pose's error).
 const BEARING_SIGMA: f64 = 0.01;
 /// Smallest and largest side a fit may return, m.
 const MIN_SIDE: f64 = 0.05;
-const MAX_SIDE: f64 = 10.0;
+pub(crate) const MAX_SIDE: f64 = 10.0;
+/// The hull is written instead of the box when it is not box-like (it fills less than this
+/// share of its smallest enclosing rectangle) and the box explains the tangents worse (its
+/// robust cost over the hull's is above [`BOX_COST_RATIO`]). Measured on simulated 120–300 s
+/// logs: the 43 boxes of the shipped maps seen from all round 0.80–0.98 and 0.93–1.02; the
+/// 15 hexagons, triangles, octagons and pentagons of `scripts/learn_polygons.sh` 0.55–0.82
+/// and 1.05–1.41. Either test alone lets some box through.
+const BOX_RECTANGULARITY: f64 = 0.85;
+/// See [`BOX_RECTANGULARITY`].
+const BOX_COST_RATIO: f64 = 1.03;
 
 /// The bearings of a box's left and right edges seen from a camera, rad (positive left).
 #[derive(Clone, Debug)]
@@ -154,8 +166,9 @@ fn support_fit(views: &[(f64, f64, f64)]) -> Option<[f64; 3]> {
     best.map(|(_, x)| x)
 }
 
-/// Fits the footprint about the fixed `center` (m, map frame) to `views`, then the height.
-pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor) -> Fit {
+/// Fits the footprint about the fixed `center` (m, map frame) to `views` (a box, or with
+/// `polygons` the visual hull where no box fits), then the height.
+pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: bool) -> Fit {
     let k = sensor.intrinsics;
     let step = views.len().div_ceil(MAX_VIEWS).max(1);
     let chosen: Vec<&View> = views.iter().step_by(step).collect();
@@ -244,29 +257,48 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor) -> Fit {
     if !yaw.is_finite() {
         (w, d, yaw) = (side0, side0, 0.0);
     }
-    let height = fit_height(center, [w, d], yaw, &chosen, sensor);
+    let corners = box_corners(center, [w, d], yaw);
+    let tangents = visual_hull::tangents(center, views.iter().map(|v| (&v.camera, v.bbox)), sensor);
+    let hull_options = HullOptions::default();
+    let cost = |p: &[[f64; 2]]| visual_hull::cost(p, &tangents, hull_options.loss_scale_m);
+    // On exact views both costs are near 0 and their ratio is noise: the hull's gets a floor
+    // of 5 mm per tangent.
+    let floor = tangents.len() as f64 * (1.0 + (0.005 / hull_options.loss_scale_m).powi(2)).ln();
+    let polygon = polygons
+        .then(|| visual_hull::visual_hull(center, yaw, &tangents, &hull_options))
+        .flatten()
+        .filter(|hull| {
+            visual_hull::rectangularity(hull) < BOX_RECTANGULARITY
+                && cost(&corners) > BOX_COST_RATIO * (cost(hull) + floor)
+        });
+    let height = fit_height(polygon.as_deref().unwrap_or(&corners), &chosen, sensor);
     Fit {
         size: [w, d],
         yaw,
+        polygon,
         height,
     }
 }
 
-/// The height from the top edge of each box: the ray through it meets the box's top at the
-/// footprint's nearest vertex when the box rises above the camera, its farthest when it is
-/// seen from above. Median over views whose top is inside the image; the centre estimate's
-/// height (half the box) when none is.
-fn fit_height(center: [f64; 2], size: [f64; 2], yaw: f64, views: &[&View], sensor: &Sensor) -> f64 {
-    let k = sensor.intrinsics;
+/// The corners of a box (map frame, m), counter-clockwise.
+fn box_corners(center: [f64; 2], size: [f64; 2], yaw: f64) -> Vec<[f64; 2]> {
     let footprint = Pose2 {
         x: center[0],
         y: center[1],
         yaw,
     };
-    let corners: Vec<[f64; 2]> = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+    [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
         .iter()
         .map(|(sx, sy)| footprint.apply([0.5 * size[0] * sx, 0.5 * size[1] * sy]))
-        .collect();
+        .collect()
+}
+
+/// The height from the top edge of each box: the ray through it meets the landmark's top at
+/// the footprint's nearest vertex (of `corners`, map frame) when the landmark rises above the
+/// camera, its farthest when it is seen from above. Median over views whose top is inside the
+/// image; the centre estimate's height (half the box) when none is.
+fn fit_height(corners: &[[f64; 2]], views: &[&View], sensor: &Sensor) -> f64 {
+    let k = sensor.intrinsics;
     let mut from_top = Vec::new();
     let mut from_center = Vec::new();
     for v in views {

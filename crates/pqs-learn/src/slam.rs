@@ -45,6 +45,9 @@ pub struct LearnOptions {
     pub max_static_spread: f64,
     /// Iterations of Levenberg–Marquardt at most.
     pub max_iterations: usize,
+    /// A landmark seen from all round that no box fits is written as its visual hull (a convex
+    /// polygon); `false` writes boxes only.
+    pub polygons: bool,
 }
 
 impl Default for LearnOptions {
@@ -61,6 +64,7 @@ impl Default for LearnOptions {
             robust_scale: 2.0,
             max_static_spread: 0.5,
             max_iterations: 60,
+            polygons: true,
         }
     }
 }
@@ -76,6 +80,9 @@ pub struct LearnedLandmark {
     pub size: [f64; 2],
     /// Footprint yaw, rad, in [−π/2, π/2).
     pub yaw: f64,
+    /// The footprint as a convex polygon (map frame, m, counter-clockwise) when no box fits
+    /// it (its visual hull); `size` and `yaw` are then the best box, for reference.
+    pub polygon: Option<Vec<[f64; 2]>>,
     /// Height, m.
     pub height: f64,
     /// Median colour of its boxes, when the log has colour images.
@@ -404,7 +411,7 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
                 }
             })
             .collect();
-        let fit = footprint_fit::fit(center, &fit_views, sensor);
+        let fit = footprint_fit::fit(center, &fit_views, sensor, options.polygons);
         let mut colors: [Vec<f64>; 3] = Default::default();
         for c in raw.iter().filter_map(|v| v.color) {
             for (ch, &x) in colors.iter_mut().zip(&c) {
@@ -418,6 +425,7 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
             center,
             size: fit.size,
             yaw: fit.yaw,
+            polygon: fit.polygon,
             height: fit.height,
             color,
             keyframes: obs.len(),

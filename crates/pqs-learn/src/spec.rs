@@ -68,7 +68,10 @@ pub fn to_map_spec(learned: &LearnedMap, sensor: &Sensor, options: &MapFileOptio
         }
     };
     for l in &learned.landmarks {
-        grow(l.center, 0.5 * l.size[0].hypot(l.size[1]));
+        match &l.polygon {
+            Some(vertices) => vertices.iter().for_each(|&v| grow(v, 0.0)),
+            None => grow(l.center, 0.5 * l.size[0].hypot(l.size[1])),
+        }
     }
     for p in &learned.trajectory {
         grow([p.x, p.y], options.robot_radius);
@@ -78,17 +81,21 @@ pub fn to_map_spec(learned: &LearnedMap, sensor: &Sensor, options: &MapFileOptio
         .landmarks
         .iter()
         .map(|l| {
+            let box_ = l.polygon.is_none();
             toml::Spanned::new(
                 0..0,
                 LandmarkSpec {
                     id: l.id.clone(),
                     name: None,
                     color: l.color.map(|[r, g, b]| format!("#{r:02x}{g:02x}{b:02x}")),
-                    center: Some(l.center.map(|v| round_to(v, 0.001))),
-                    size: Some(l.size.map(|v| round_to(v, 0.001))),
-                    yaw_deg: Some(round_to(l.yaw.to_degrees(), 0.1)),
+                    center: box_.then(|| l.center.map(|v| round_to(v, 0.001))),
+                    size: box_.then(|| l.size.map(|v| round_to(v, 0.001))),
+                    yaw_deg: box_.then(|| round_to(l.yaw.to_degrees(), 0.1)),
                     height: round_to(l.height, 0.001),
-                    polygon: None,
+                    polygon: l
+                        .polygon
+                        .as_ref()
+                        .map(|p| p.iter().map(|v| v.map(|x| round_to(x, 0.001))).collect()),
                 },
             )
         })

@@ -10,10 +10,15 @@ use nalgebra::{Isometry2, Vector2};
 use roc_core::camera::{Intrinsics, modal_boxes, world_from_camera};
 use roc_core::{Map, THREE_BOXES_TOML};
 
-/// Two laps at 30 Hz around the boxes, 3.5 m from their middle, the camera (facing left)
-/// towards them; odometry overestimates distance by 3 % and drifts 0.01 rad per metre.
+/// Laps at 30 Hz around the boxes, 3.5 m from their middle, the camera (facing left) towards
+/// them; odometry overestimates distance by 3 % and drifts 0.01 rad per metre.
 fn recording(map: &Map, laps: f64, with_depth: bool) -> Recording {
-    let (cx, cy, radius) = (1.5, 1.2, 3.5);
+    recording_at(map, laps, with_depth, 3.5)
+}
+
+/// [`recording`] on a circle of `radius` m.
+fn recording_at(map: &Map, laps: f64, with_depth: bool, radius: f64) -> Recording {
+    let (cx, cy) = (1.5, 1.2);
     let frames_per_lap = 900;
     let n = (laps * frames_per_lap as f64) as usize;
     let mut odom = Pose2::default();
@@ -163,4 +168,66 @@ fn what_a_recording_lacks_is_said() {
         learn(&rec, &LearnOptions::default()),
         Err(LearnError::TooFewLandmarks { seen: 1, placed: 1 })
     );
+}
+
+/// The three-box scene with two landmarks no box fits: a hexagonal column where the red box
+/// was, a triangular wedge where the green one was; the blue box stays.
+fn column_wedge_and_box() -> Map {
+    let hexagon: Vec<String> = (0..6)
+        .map(|k| {
+            let a = std::f64::consts::TAU * f64::from(k) / 6.0 + 0.3;
+            format!("[{:.4}, {:.4}]", 0.35 * a.cos(), 0.35 * a.sin())
+        })
+        .collect();
+    let toml = THREE_BOXES_TOML
+        .replace(
+            "center = [0.0, 0.0]\nsize = [0.6, 0.4]\nyaw_deg = 0.0",
+            &format!("polygon = [{}]", hexagon.join(", ")),
+        )
+        .replace(
+            "center = [3.2, 0.6]\nsize = [0.4, 0.4]\nyaw_deg = 15.0",
+            "polygon = [[2.9, 0.3], [3.6, 0.5], [3.1, 1.0]]",
+        );
+    Map::from_toml(&toml).expect("polygon map")
+}
+
+#[test]
+fn a_landmark_no_box_fits_is_learned_as_its_polygon_and_boxes_stay_boxes() {
+    let map = column_wedge_and_box();
+    assert!(map.landmarks()[0].footprint.vertices().len() == 6);
+    // 5 m out, every landmark stays in the image all round: seen from every side.
+    let rec = recording_at(&map, 2.0, true, 5.0);
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
+    let by_id = |id: &str| learned.landmarks.iter().find(|l| l.id == id).expect(id);
+    let (column, wedge, blue) = (by_id("r"), by_id("g"), by_id("b"));
+    assert!(column.polygon.is_some() && wedge.polygon.is_some());
+    assert_eq!(blue.polygon, None, "a box is written as a box");
+    let text = to_toml(&learned, &rec, "synthetic", &MapFileOptions::default()).expect("toml");
+    assert!(text.contains("polygon = "), "{text}");
+    let learned_map = Map::from_toml(&text).expect("the file loads");
+    // Overlap with the truth, the learned map brought into its frame (`truth_from_learned`).
+    let (rotation, [tx, ty]) = crate::alignment(&learned_map, &map).expect("aligned");
+    let (s, c) = rotation.sin_cos();
+    for id in ["r", "g", "b"] {
+        let vertices = |m: &Map, aligned: bool| -> Vec<[f64; 2]> {
+            let l = &m.landmarks()[m.landmark_index(id).expect(id)];
+            l.footprint
+                .vertices()
+                .iter()
+                .map(|p| {
+                    if aligned {
+                        [c * p.x - s * p.y + tx, s * p.x + c * p.y + ty]
+                    } else {
+                        [p.x, p.y]
+                    }
+                })
+                .collect()
+        };
+        let overlap =
+            crate::visual_hull::iou(&vertices(&map, false), &vertices(&learned_map, true));
+        assert!(overlap > 0.8, "{id}: IoU {overlap:.3}");
+    }
+    let c = compare(&learned_map, &map, 2000, 7).expect("compare");
+    assert!(c.center_rms < 0.05, "centre RMS {}", c.center_rms);
+    assert!(c.size_error_max < 0.1, "{:?}", c.landmarks);
 }

@@ -13,9 +13,10 @@ use crate::errors::{BindingError, to_py};
 use crate::map::{PyMap, derive_options};
 
 /// Learns a map from a log's odometry and depth detections (`pqs map learn`) and derives its
-/// regions; `relations` and `resolution` as for `Map.load`.
+/// regions; `relations` and `resolution` as for `Map.load`; `polygons=False` writes every
+/// footprint as a box.
 #[pyfunction]
-#[pyo3(signature = (log, camera_yaw_deg = 90.0, mount_height = 0.45, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned"))]
+#[pyo3(signature = (log, camera_yaw_deg = 90.0, mount_height = 0.45, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned", polygons = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn_map(
     py: Python<'_>,
@@ -28,6 +29,7 @@ pub fn learn_map(
     relations: &str,
     resolution: f64,
     name: &str,
+    polygons: bool,
 ) -> PyResult<PyMap> {
     let derive = derive_options(resolution, Some(relations))?;
     let log_options = LearnLogOptions {
@@ -40,6 +42,7 @@ pub fn learn_map(
     };
     let learn_options = LearnOptions {
         min_keyframes: min_keyframes.max(1),
+        polygons,
         ..LearnOptions::default()
     };
     let file_options = MapFileOptions {

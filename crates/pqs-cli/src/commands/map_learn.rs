@@ -48,6 +48,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
     };
     let learn_options = LearnOptions {
         min_keyframes: args.min_keyframes.max(1),
+        polygons: !args.boxes_only,
         ..LearnOptions::default()
     };
     let name = args.name.clone().unwrap_or_else(|| {
@@ -119,6 +120,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
             "output": args.output.display().to_string(),
             "landmarks": learned.landmarks.iter().map(|l| serde_json::json!({
                 "id": l.id, "center": l.center, "size": l.size, "yaw_deg": l.yaw.to_degrees(),
+                "polygon": l.polygon,
                 "height": l.height, "keyframes": l.keyframes, "sightings": l.sightings,
             })).collect::<Vec<_>>(),
             "left_out": learned.left_out.iter().map(|l| match l {

@@ -177,6 +177,7 @@ def learn_map(
     relations: str = "observable",
     resolution: float = 0.05,
     name: str = "learned",
+    polygons: bool = True,
 ) -> Map: ...
 def simulate(
     map: Union[Map, _Path],
