@@ -352,6 +352,9 @@ def test_learn_map_is_the_clis(short_log, tmp_path):
     assert learned.source == out.read_text()
     assert {l["id"] for l in learned.landmarks} == {"r", "g", "b"}
     assert learned.relations == "observable" and learned.regions
+    boxes_only = pqs.learn_map(short_log, polygons=False)
+    run_cli("map", "learn", short_log, "-o", out, "--boxes-only")
+    assert boxes_only.source == out.read_text()
     with pytest.raises(FileNotFoundError):
         pqs.learn_map(tmp_path / "missing.mcap")
     with pytest.raises(OSError) as e:
