@@ -487,3 +487,44 @@ fn paper_mode_is_not_below_pp_in_any_landmark_bucket_on_the_paper_map() {
         }
     }
 }
+
+/// The overall accuracy (%) of `mode` in a replay's printed tables.
+fn overall_accuracy(out: &str, mode: &str) -> f64 {
+    out.lines()
+        .rev()
+        .find_map(|l| {
+            let mut w = l.split_whitespace();
+            (w.next() == Some(mode)).then(|| w.next()?.parse().ok())?
+        })
+        .unwrap_or_else(|| panic!("no overall line for {mode} in:\n{out}"))
+}
+
+#[test]
+fn replay_on_other_relations_scores_the_true_pose_not_another_maps_region_ids() {
+    // A log simulated with observable regions names them in its ground truth ("R3"); replayed
+    // with --relations full, region "R3" of the other map was compared with it (best 5 %).
+    let dir = temp_dir("replay-other-relations");
+    let log = simulate(&dir, "sim.mcap", &["--seed", "4"]);
+    let log = log.to_str().expect("path");
+    let full = pqs(&["replay", log, "--relations", "full"]);
+    assert!(full.status.success(), "{}", stderr(&full));
+    assert!(
+        stderr(&full).contains("note: accuracy scored against the true pose located on this map: the log's true regions are those of its map with observable relations, not full"),
+        "{}",
+        stderr(&full)
+    );
+    assert!(
+        overall_accuracy(&stdout(&full), "best") > 50.0,
+        "{}",
+        stdout(&full)
+    );
+    // Scoring from the pose is scoring from the region ids when the regions are the same: the
+    // same map under another text (a comment added) prints the same tables.
+    let copy = dir.join("copy.toml");
+    let text = std::fs::read_to_string(root().join("maps/three_boxes.toml")).expect("map");
+    std::fs::write(&copy, text + "# a copy\n").expect("write");
+    let same = pqs(&["replay", log]);
+    let copied = pqs(&["replay", log, "--map", copy.to_str().expect("path")]);
+    assert!(stderr(&copied).contains("those of the map attached to it"));
+    assert_eq!(stdout(&same), stdout(&copied));
+}

@@ -260,6 +260,16 @@ impl Localizer {
         self.odometer.on_pose(time_ns, x, y, yaw)
     }
 
+    /// Scores against the true pose located on this map from now on, not the true region ids
+    /// the log carries (they name the regions of the map it was simulated on, when that map or
+    /// its relations differ from this one's).
+    pub fn score_from_true_pose(&mut self) {
+        if self.truth_frame.is_none() {
+            self.truth_frame = Some([0.0; 3]);
+            self.truth = None;
+        }
+    }
+
     /// The true region's id as the simulator published it (`R3`, `N17`, `negligible`, or the
     /// id of a footprint). Ignored when scoring against true poses in another map's frame.
     pub fn on_ground_truth_region(&mut self, id: &str) {

@@ -24,5 +24,9 @@ pub const LIBRARY: &str = concat!("pqs ", env!("CARGO_PKG_VERSION"));
 /// Name of the attachment holding the map a log was simulated on.
 pub const MAP_ATTACHMENT: &str = "pqs_map.toml";
 
+/// Name of the metadata record holding a simulation's settings (seed, runs, duration, the map's
+/// name and the relations and resolution of the regions its true region ids name).
+pub const SIMULATION_METADATA: &str = "pqs_simulation";
+
 /// Media type of the map attachment.
 pub const MAP_MEDIA_TYPE: &str = "application/toml";

@@ -20,7 +20,7 @@ use roc_core::camera::Intrinsics;
 use roc_core::{DeriveOptions, Map, QualitativeMap};
 
 use crate::error::{LogError, WantedTopic};
-use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT};
+use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT, SIMULATION_METADATA};
 use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
 use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg};
 use pqs_ros::schema::{self, DetectionLayout};
@@ -90,6 +90,9 @@ pub struct Problems {
     pub perception: PerceptionWarnings,
     /// Channels of a wanted type ignored because another was chosen first.
     pub ignored_channels: Vec<String>,
+    /// Why the accuracy is scored against the true pose located on the replayed map rather
+    /// than the log's true region ids (they name another map's regions), if it is.
+    pub truth_from_pose: Option<String>,
     /// The first few problems in words.
     pub examples: Vec<String>,
 }
@@ -184,6 +187,17 @@ pub struct Replay {
     detections: Vec<Detection>,
     source: Option<Source>,
     images: ImagePath,
+    /// What the log says its ground-truth region ids refer to: the attached map's text and
+    /// the simulation's relations and resolution (m).
+    truth_map: TruthMap,
+}
+
+/// The map a simulated log's true region ids name (see [`Replay::check_truth_map`]).
+#[derive(Debug, Clone, Default)]
+struct TruthMap {
+    source: Option<String>,
+    relations: Option<roc_core::RelationModel>,
+    resolution: Option<f64>,
 }
 
 /// A colour or depth image waiting for its partner: stamp, size, step, encoding, bytes.
@@ -250,6 +264,7 @@ impl Replay {
             detections: Vec::new(),
             source: None,
             images: ImagePath::default(),
+            truth_map: TruthMap::default(),
         };
         if replay.options.localizer.modes.is_empty() {
             replay.options.localizer.modes.push(Mode::Paper);
@@ -314,6 +329,46 @@ impl Replay {
     /// The tables over the frames so far (`None` before the map is known).
     pub fn report(&self) -> Option<Report> {
         self.localizer.as_ref().map(Localizer::report)
+    }
+
+    /// When the log's true region ids name the regions of another map than the one replayed
+    /// on (another map file, other relations or resolution), scores against the true pose
+    /// instead: `pqs replay log --relations full` of a log simulated with observable regions
+    /// compared region "R3" of one map with region "R3" of the other.
+    fn check_truth_map(&mut self) {
+        let Some(localizer) = self.localizer.as_mut() else {
+            return;
+        };
+        let qmap = localizer.qmap().clone();
+        let t = &self.truth_map;
+        // Relations and resolution first: other relations also restate the map's text. The
+        // attachment comes before the metadata, so a later record may give a better reason.
+        let reason = if let Some(r) = t.relations.filter(|&r| r != qmap.relations()) {
+            Some(format!(
+                "the log's true regions are those of its map with {r} relations, not {}",
+                qmap.relations()
+            ))
+        } else if let Some(r) = t
+            .resolution
+            .filter(|&r| (r - qmap.options().resolution).abs() > 1e-12)
+        {
+            Some(format!(
+                "the log's true regions are those of its map at resolution {r} m, not {} m",
+                qmap.options().resolution
+            ))
+        } else if t
+            .source
+            .as_deref()
+            .is_some_and(|s| s != qmap.map().source())
+        {
+            Some("the log's true regions are those of the map attached to it, not this one".into())
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            localizer.score_from_true_pose();
+            self.problems.truth_from_pose = Some(reason);
+        }
     }
 
     fn start(&mut self, map: Map) -> Result<(), LogError> {
@@ -461,14 +516,25 @@ impl Replay {
                 Ok(None)
             }
             LogRecord::Attachment { name, data, .. } => {
-                if name == MAP_ATTACHMENT && self.localizer.is_none() {
+                if name == MAP_ATTACHMENT {
                     let text = String::from_utf8_lossy(data);
-                    let map = Map::from_toml(&text)?;
-                    self.start(map)?;
+                    if self.localizer.is_none() {
+                        self.start(Map::from_toml(&text)?)?;
+                    }
+                    self.truth_map.source = Some(text.into_owned());
+                    self.check_truth_map();
                 }
                 Ok(None)
             }
-            LogRecord::Metadata(_) => Ok(None),
+            LogRecord::Metadata(m) => {
+                if m.name == SIMULATION_METADATA {
+                    let get = |k: &str| m.metadata.get(k);
+                    self.truth_map.relations = get("relations").and_then(|r| r.parse().ok());
+                    self.truth_map.resolution = get("resolution_m").and_then(|r| r.parse().ok());
+                    self.check_truth_map();
+                }
+                Ok(None)
+            }
             LogRecord::Message {
                 channel,
                 log_time,

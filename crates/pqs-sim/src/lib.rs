@@ -242,7 +242,7 @@ pub fn simulate<W: Write + Seek>(
     writer: LogWriter<W>,
     progress: impl FnMut(f64),
 ) -> Result<(W, SimSummary), LogError> {
-    let mut sink = LogSink::new(writer, qmap.map(), options)?;
+    let mut sink = LogSink::new(writer, qmap, options)?;
     let summary = simulate_into(qmap, options, &mut sink, progress)?;
     Ok((sink.finish()?, summary))
 }

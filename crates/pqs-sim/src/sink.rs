@@ -6,10 +6,10 @@ use std::io::{Seek, Write};
 
 use pqs_engine::Localizer;
 use pqs_filter::Detection;
-use roc_core::Map;
+use roc_core::QualitativeMap;
 
 use pqs_log::LogError;
-use pqs_log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE};
+use pqs_log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE, SIMULATION_METADATA};
 use pqs_ros::convert::to_detections_of;
 use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, IMAGE_TYPE, Image, MarkerArray, Odometry, PoseStamped, StringMsg,
@@ -66,13 +66,15 @@ pub struct LogSink<W: Write + Seek> {
 }
 
 impl<W: Write + Seek> LogSink<W> {
-    /// A log of the simulation of `map` with `options` on `writer`: its map, settings and
-    /// channels are written now.
+    /// A log of the simulation on `qmap` with `options` on `writer`: its map, settings (the
+    /// regions' relations and resolution among them: the ground-truth region ids name its
+    /// regions) and channels are written now.
     pub fn new(
         mut writer: LogWriter<W>,
-        map: &Map,
+        qmap: &QualitativeMap,
         options: &SimOptions,
     ) -> Result<Self, LogError> {
+        let map = qmap.map();
         let w = &mut writer;
         w.attach(
             MAP_ATTACHMENT,
@@ -85,11 +87,16 @@ impl<W: Write + Seek> LogSink<W> {
         meta.insert("runs".to_owned(), options.runs.to_string());
         meta.insert("duration_s".to_owned(), options.duration.to_string());
         meta.insert("map".to_owned(), map.name.clone());
+        meta.insert("relations".to_owned(), qmap.relations().to_string());
+        meta.insert(
+            "resolution_m".to_owned(),
+            qmap.options().resolution.to_string(),
+        );
         meta.insert(
             "generator".to_owned(),
             format!("pqs {}", env!("CARGO_PKG_VERSION")),
         );
-        w.metadata("pqs_simulation", meta)?;
+        w.metadata(SIMULATION_METADATA, meta)?;
         let mut channels = Channels {
             detections: w.channel(DETECTIONS, DETECTIONS_TYPE)?,
             camera_info: w.channel(CAMERA_INFO, CAMERA_INFO_TYPE)?,

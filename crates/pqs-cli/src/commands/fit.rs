@@ -77,7 +77,7 @@ pub fn trained_simulation(
     )?);
     if keep_log {
         let writer = LogWriter::new(Cursor::new(Vec::new()), LIBRARY)?;
-        let mut tee = Tee(LogSink::new(writer, qmap.map(), options)?, scoring);
+        let mut tee = Tee(LogSink::new(writer, qmap, options)?, scoring);
         let summary = simulate_into_sink(qmap, options, &mut tee)?;
         let Tee(log, scoring) = tee;
         Ok(TrainedRun {

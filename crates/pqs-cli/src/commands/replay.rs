@@ -378,6 +378,9 @@ pub fn report_problems(replay: &Replay) {
     for e in &p.examples {
         eprintln!("  {e}");
     }
+    if let Some(why) = &p.truth_from_pose {
+        eprintln!("note: accuracy scored against the true pose located on this map: {why}");
+    }
     for t in &p.ignored_channels {
         eprintln!(
             "warning: ignored {t}: another topic of its type was chosen first (see --help for topic flags)"
