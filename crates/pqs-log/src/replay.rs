@@ -361,7 +361,12 @@ impl Replay {
             .as_deref()
             .is_some_and(|s| s != qmap.map().source())
         {
-            Some("the log's true regions are those of the map attached to it, not this one".into())
+            Some(
+                "the log's true regions are those of the map attached to it, not this one; a \
+                 map of the same place in another frame (a learned one) needs the true map to \
+                 align with (`pqs replay --truth-map`)"
+                    .into(),
+            )
         } else {
             None
         };
