@@ -118,6 +118,12 @@ pub(crate) fn visual_hull(
     options: &HullOptions,
 ) -> Option<Vec<[f64; 2]>> {
     use std::f64::consts::TAU;
+    let finite: Vec<Tangent> = tangents
+        .iter()
+        .filter(|t| t.offset.is_finite() && t.normal.iter().all(|x| x.is_finite()))
+        .copied()
+        .collect();
+    let tangents = finite.as_slice();
     let angle_of = |t: &Tangent| t.normal[1].atan2(t.normal[0]).rem_euclid(TAU);
     let mut angles: Vec<f64> = tangents.iter().map(angle_of).collect();
     angles.sort_by(f64::total_cmp);
@@ -200,7 +206,10 @@ pub(crate) fn visual_hull(
     }
     let hull = simplify(hull, options.simplify_m);
     let hull = sharpen_corners(hull, tangents, options);
-    (hull.len() >= 3 && area(&hull) > 1e-4).then_some(hull)
+    let side = super::footprint_fit::MAX_SIDE;
+    let sane =
+        hull.iter().flatten().all(|x| x.is_finite()) && (1e-4..=side * side).contains(&area(&hull));
+    (hull.len() >= 3 && sane).then_some(hull)
 }
 
 /// Moves each vertex of `poly` to where the tangents it supports cross: a tangent grazes the
@@ -537,6 +546,16 @@ mod tests {
         assert!((rectangularity(&turned) - 1.0).abs() < 1e-12);
         assert!((rectangularity(&hexagon(1.0)) - 0.75).abs() < 1e-9);
         assert!((rectangularity(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tangents_that_are_not_finite_are_left_out() {
+        let truth = hexagon(0.6);
+        let mut tangents = seen_all_round(&truth, 360);
+        tangents[0].offset = f64::NAN;
+        tangents[1].normal = [f64::INFINITY, 0.0];
+        let hull = visual_hull([0.0, 0.0], 0.0, &tangents, &HullOptions::default());
+        assert!(hull.is_some_and(|h| iou(&h, &truth) > 0.95));
     }
 
     #[test]
