@@ -351,7 +351,7 @@ fn localising_while_simulating_gives_the_replay_of_the_log() {
         ..SimOptions::default()
     };
     let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    let log = LogSink::new(writer, qmap, &options).expect("log");
+    let log = LogSink::new(writer, &qmap, &options).expect("log");
     let mut tee = Tee(log, LocalizerSink::new(localizer));
     simulate_into(&qmap, &options, &mut tee, |_| {}).expect("simulate");
     let Tee(log, direct) = tee;
