@@ -37,7 +37,7 @@ pub(crate) struct Fit {
 /// Views used per landmark at most (evenly spread over the log): enough bearings, bounded cost.
 const MAX_VIEWS: usize = 200;
 /// A box edge this close to the image border may be cut by it, px.
-pub(crate) const BORDER_PX: f64 = 2.0;
+const BORDER_PX: f64 = 2.0;
 /// σ of a box edge's bearing, rad (pixel noise and the pose's error).
 const BEARING_SIGMA: f64 = 0.01;
 /// Smallest and largest side a fit may return, m.
@@ -96,6 +96,17 @@ impl Residual1 for EdgeBearings {
         let right = self.right.map_or(T::from(0.0), |r| lo - T::from(r));
         VectorX::from_vec(vec![left, right])
     }
+}
+
+/// The bearings (rad, positive left) of a pixel box's left and right edges, each `None` when
+/// the image border may cut it.
+pub(crate) fn edge_bearings(bbox: [f64; 4], sensor: &Sensor) -> (Option<f64>, Option<f64>) {
+    let k = sensor.intrinsics;
+    let [u0, _, u1, _] = bbox;
+    (
+        (u0 > BORDER_PX).then(|| k.column_angle(u0)),
+        (u1 < f64::from(k.width) - BORDER_PX).then(|| k.column_angle(u1)),
+    )
 }
 
 fn median(mut v: Vec<f64>) -> Option<f64> {
@@ -169,7 +180,6 @@ fn support_fit(views: &[(f64, f64, f64)]) -> Option<[f64; 3]> {
 /// Fits the footprint about the fixed `center` (m, map frame) to `views` (a box, or with
 /// `polygons` the visual hull where no box fits), then the height.
 pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: bool) -> Fit {
-    let k = sensor.intrinsics;
     let step = views.len().div_ceil(MAX_VIEWS).max(1);
     let chosen: Vec<&View> = views.iter().step_by(step).collect();
     let mut residuals = Vec::with_capacity(chosen.len());
@@ -179,9 +189,7 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         if local[0] <= 0.1 {
             continue;
         }
-        let [u0, _, u1, _] = v.bbox;
-        let left = (u0 > BORDER_PX).then(|| k.column_angle(u0));
-        let right = (u1 < f64::from(k.width) - BORDER_PX).then(|| k.column_angle(u1));
+        let (left, right) = edge_bearings(v.bbox, sensor);
         if let (Some(l), Some(r)) = (left, right) {
             let dist = local[0].hypot(local[1]);
             // The ray's direction in the map frame, from the camera to the centre.
@@ -258,19 +266,11 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         (w, d, yaw) = (side0, side0, 0.0);
     }
     let corners = box_corners(center, [w, d], yaw);
-    let tangents = visual_hull::tangents(center, views.iter().map(|v| (&v.camera, v.bbox)), sensor);
-    let hull_options = HullOptions::default();
-    let cost = |p: &[[f64; 2]]| visual_hull::cost(p, &tangents, hull_options.loss_scale_m);
-    // On exact views both costs are near 0 and their ratio is noise: the hull's gets a floor
-    // of 5 mm per tangent.
-    let floor = tangents.len() as f64 * (1.0 + (0.005 / hull_options.loss_scale_m).powi(2)).ln();
-    let polygon = polygons
-        .then(|| visual_hull::visual_hull(center, yaw, &tangents, &hull_options))
-        .flatten()
-        .filter(|hull| {
-            visual_hull::rectangularity(hull) < BOX_RECTANGULARITY
-                && cost(&corners) > BOX_COST_RATIO * (cost(hull) + floor)
-        });
+    let polygon = if polygons {
+        polygon_where_no_box_fits(center, yaw, &corners, views, sensor)
+    } else {
+        None
+    };
     let height = fit_height(polygon.as_deref().unwrap_or(&corners), &chosen, sensor);
     Fit {
         size: [w, d],
@@ -278,6 +278,27 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         polygon,
         height,
     }
+}
+
+/// The visual hull of a landmark's `views` about `center` (m, map frame) when the box fit
+/// (`corners`, its yaw `yaw`) is not its shape; see [`BOX_RECTANGULARITY`].
+fn polygon_where_no_box_fits(
+    center: [f64; 2],
+    yaw: f64,
+    corners: &[[f64; 2]],
+    views: &[View],
+    sensor: &Sensor,
+) -> Option<Vec<[f64; 2]>> {
+    let tangents = visual_hull::tangents(center, views.iter().map(|v| (&v.camera, v.bbox)), sensor);
+    let options = HullOptions::default();
+    let hull = visual_hull::visual_hull(center, yaw, &tangents, &options)?;
+    let cost = |p: &[[f64; 2]]| visual_hull::cost(p, &tangents, options.loss_scale_m);
+    // On exact views both costs are near 0 and their ratio is noise: the hull's gets a floor
+    // of 5 mm per tangent.
+    let floor = tangents.len() as f64 * (1.0 + (0.005 / options.loss_scale_m).powi(2)).ln();
+    (visual_hull::rectangularity(&hull) < BOX_RECTANGULARITY
+        && cost(corners) > BOX_COST_RATIO * (cost(&hull) + floor))
+        .then_some(hull)
 }
 
 /// The corners of a box (map frame, m), counter-clockwise.

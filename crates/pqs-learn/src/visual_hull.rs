@@ -1,7 +1,8 @@
 //! A landmark's footprint as its visual hull: each vertical edge of a box in the image is a ray
 //! from the camera that grazes the footprint, so the footprint lies in the half-plane behind
-//! that ray. The intersection of those half-planes, taken robustly per direction, is a convex
-//! polygon: the shape to write when a box does not fit (a column, a wedge, a round bin).
+//! that ray. The convex polygon whose support function best fits those half-planes (robust to
+//! views that see the landmark narrower) is the shape to write when a box does not fit (a
+//! column, a wedge, a round bin).
 
 use crate::input::Sensor;
 
@@ -86,15 +87,12 @@ pub(crate) fn tangents<'a>(
     views: impl IntoIterator<Item = (&'a crate::input::Pose2, [f64; 4])>,
     sensor: &Sensor,
 ) -> Vec<Tangent> {
-    let k = sensor.intrinsics;
-    let border = super::footprint_fit::BORDER_PX;
     let mut out = Vec::new();
-    for (camera, [u0, _, u1, _]) in views {
+    for (camera, bbox) in views {
         if camera.inverse().apply(center)[0] <= 0.1 {
             continue;
         }
-        let left = (u0 > border).then(|| k.column_angle(u0));
-        let right = (u1 < f64::from(k.width) - border).then(|| k.column_angle(u1));
+        let (left, right) = super::footprint_fit::edge_bearings(bbox, sensor);
         out.extend(view_tangents(camera, left, right));
     }
     out
@@ -106,8 +104,9 @@ pub(crate) fn tangents<'a>(
 ///
 /// The polygon is the intersection of the half-planes `n_k · (x − center) ≤ h_k` with fixed
 /// normals `n_k` every 360°/`directions` from `phase` (rad; the box fit's yaw, so that a box's
-/// edges are among them and its corners are not cut off by the normals between). Between two neighbouring normals its support is that
-/// of their common vertex, linear in (h_k, h_k+1), so each tangent's offset is a linear
+/// edges are among them and its corners are not cut off by the normals between). Between two
+/// neighbouring normals its support is that of their common vertex, linear in
+/// (h_k, h_k+1), so each tangent's offset is a linear
 /// measurement of two unknowns: a least-squares problem, reweighted by a Cauchy loss, kept
 /// smooth where few tangents say anything. Its corners are then sharpened by
 /// [`sharpen_corners`].
@@ -132,7 +131,7 @@ pub(crate) fn visual_hull(
         .zip(angles.iter().cycle().skip(1))
         .map(|(a, b)| (b - a).rem_euclid(TAU))
         .fold(0.0, f64::max);
-    if angles.len() < 3 || angles.len() > 1 && widest_gap > options.max_gap_deg.to_radians() {
+    if angles.len() < 3 || widest_gap > options.max_gap_deg.to_radians() {
         return None;
     }
     let m = options.directions.max(3);
@@ -266,35 +265,16 @@ fn sharpen_corners(
     poly
 }
 
-/// The convex hull of points, counter-clockwise (Andrew's monotone chain).
-fn convex_hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    points.dedup();
-    if points.len() < 3 {
-        return points;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * points.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(points.iter())
-        } else {
-            Box::new(points.iter().rev())
-        };
-        for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(p);
-        }
-        hull.pop();
-    }
-    hull
+/// The convex hull of points, counter-clockwise (parry's).
+fn convex_hull(points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let at: Vec<parry2d_f64::math::Vector2> = points
+        .iter()
+        .map(|p| parry2d_f64::math::Vector2::new(p[0], p[1]))
+        .collect();
+    parry2d_f64::transformation::convex_hull_idx(&at)
+        .into_iter()
+        .map(|k| points[k])
+        .collect()
 }
 
 /// The part of the convex polygon `poly` inside `half` (Sutherland–Hodgman, one edge).
