@@ -344,6 +344,7 @@ def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
     assert str(e.value) == cli_error(run_cli("simulate", MAP, "-o", tmp_path / "x.mcap", "--duration=-1", check=False))
 
 
+@pytest.mark.filterwarnings("ignore:landmark .* was seen whole")
 def test_learn_map_is_the_clis(short_log, tmp_path):
     """`pqs.learn_map` writes what `pqs map learn` writes, and fails as it does."""
     learned = pqs.learn_map(short_log)
@@ -355,6 +356,18 @@ def test_learn_map_is_the_clis(short_log, tmp_path):
     boxes_only = pqs.learn_map(short_log, polygons=False)
     run_cli("map", "learn", short_log, "-o", out, "--boxes-only")
     assert boxes_only.source == out.read_text()
+    # The CLI's `warning:` lines are Python warnings, word for word.
+    fewest = min(
+        json.loads(run_cli("map", "learn", short_log, "-o", out, "--json").stdout)["landmarks"],
+        key=lambda l: l["keyframes"],
+    )
+    threshold = fewest["keyframes"] + 1
+    proc = run_cli("map", "learn", short_log, "-o", out, "--min-keyframes", threshold)
+    expected = [l[len("warning: ") :] for l in proc.stderr.splitlines() if l.startswith("warning: ")]
+    assert any(f'landmark "{fewest["id"]}" left out' in w for w in expected), proc.stderr
+    with pytest.warns(UserWarning) as caught:
+        pqs.learn_map(short_log, min_keyframes=threshold)
+    assert [str(w.message) for w in caught] == expected
     with pytest.raises(FileNotFoundError):
         pqs.learn_map(tmp_path / "missing.mcap")
     with pytest.raises(OSError) as e:

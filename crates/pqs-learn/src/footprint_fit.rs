@@ -9,6 +9,7 @@ use factrs::traits::Optimizer;
 use factrs::{assign_symbols, fac};
 
 use crate::input::{Pose2, Sensor};
+use crate::occlusion::Hidden;
 use crate::visual_hull::{self, HullOptions};
 
 assign_symbols!(S: VectorVar3);
@@ -22,6 +23,26 @@ pub(crate) struct View {
     pub bbox: [f64; 4],
     /// The centre estimate in the optical frame, m.
     pub center_optical: [f64; 3],
+    /// Parts of the box a nearer detection may hide.
+    pub hidden: Hidden,
+}
+
+impl View {
+    /// The bearings (rad, positive left) of the box's left and right edges, each `None` when
+    /// the image border or a nearer detection may cut it.
+    pub(crate) fn edges(&self, sensor: &Sensor) -> (Option<f64>, Option<f64>) {
+        let (left, right) = edge_bearings(self.bbox, sensor);
+        (
+            left.filter(|_| !self.hidden.left),
+            right.filter(|_| !self.hidden.right),
+        )
+    }
+
+    /// The direction (rad, map frame) of the ray from the camera to `center` (m, map frame).
+    fn direction_to(&self, center: [f64; 2]) -> f64 {
+        let local = self.camera.inverse().apply(center);
+        self.camera.yaw + local[1].atan2(local[0])
+    }
 }
 
 /// A fitted footprint and height.
@@ -32,26 +53,74 @@ pub(crate) struct Fit {
     /// The visual hull (map frame, m, counter-clockwise) when the box does not fit it.
     pub polygon: Option<Vec<[f64; 2]>>,
     pub height: f64,
+    /// Views showing both edges of the box (see [`View::edges`]).
+    pub whole_views: usize,
+    /// The arc of directions those views span, rad.
+    pub whole_arc: f64,
+}
+
+/// The smallest arc holding every direction of `angles` (rad): 2π less the largest gap
+/// between neighbours; 0 for fewer than two.
+fn arc_spanned(mut angles: Vec<f64>) -> f64 {
+    if angles.len() < 2 {
+        return 0.0;
+    }
+    let tau = std::f64::consts::TAU;
+    for a in &mut angles {
+        *a = a.rem_euclid(tau);
+    }
+    angles.sort_by(f64::total_cmp);
+    let wrap = angles[0] + tau - angles[angles.len() - 1];
+    let gap = angles.windows(2).map(|w| w[1] - w[0]).fold(wrap, f64::max);
+    tau - gap
 }
 
 /// Views used per landmark at most (evenly spread over the log): enough bearings, bounded cost.
 const MAX_VIEWS: usize = 200;
-/// A box edge this close to the image border may be cut by it, px.
-const BORDER_PX: f64 = 2.0;
-/// σ of a box edge's bearing, rad (pixel noise and the pose's error).
-const BEARING_SIGMA: f64 = 0.01;
+/// A box edge this close to the image border may be cut by it, px: about four σ of a
+/// detector's edge noise (a Kinect-like 1.5 px), as a cut edge jitters off the border too.
+const BORDER_PX: f64 = 6.0;
+/// σ of a box edge's bearing against the other edge of the same box, rad: pixel noise
+/// (about 1.5 px of a 640-px Kinect image) and the pose's position error.
+const EDGE_SIGMA: f64 = 0.004;
+/// σ of the camera's heading at a view after the joint solve, rad. It turns both edges of a box
+/// together, so it weighs on where the box sits in the image, not on how wide it looks.
+const HEADING_SIGMA: f64 = 0.01;
+/// σ of a box's bottom row, px.
+const BOTTOM_SIGMA_PX: f64 = 1.5;
+/// σ of the camera's position at a view after the joint solve, m (it moves the bottom row).
+const POSITION_SIGMA: f64 = 0.02;
+/// The bottom row is used from this depth on, m: nearer, it is cut by the image or changes
+/// too fast with the pose's error.
+const BOTTOM_MIN_DEPTH: f64 = 1.0;
 /// Smallest and largest side a fit may return, m.
 const MIN_SIDE: f64 = 0.05;
 pub(crate) const MAX_SIDE: f64 = 10.0;
 /// The hull is written instead of the box when it is not box-like (it fills less than this
 /// share of its smallest enclosing rectangle) and the box explains the tangents worse (its
-/// robust cost over the hull's is above [`BOX_COST_RATIO`]). Measured on simulated 120–300 s
-/// logs: the 43 boxes of the shipped maps seen from all round 0.80–0.98 and 0.93–1.02; the
-/// 15 hexagons, triangles, octagons and pentagons of `scripts/learn_polygons.sh` 0.55–0.82
-/// and 1.05–1.41. Either test alone lets some box through.
-const BOX_RECTANGULARITY: f64 = 0.85;
+/// robust cost over the hull's is above [`BOX_COST_RATIO`]). Measured on simulated 60 and
+/// 300 s logs of the shipped maps and of `scripts/learn_polygons.sh`: the 36 boxes seen from
+/// all round 0.84–0.98 and 0.88–1.04; the 14 hexagons, triangles, octagons and pentagons
+/// 0.55–0.81 and 1.07–1.51. Either test alone lets some box through.
+const BOX_RECTANGULARITY: f64 = 0.825;
 /// See [`BOX_RECTANGULARITY`].
-const BOX_COST_RATIO: f64 = 1.03;
+const BOX_COST_RATIO: f64 = 1.045;
+
+/// The corners of the box `(width, depth, yaw)` about a landmark centre at `center` in the
+/// camera's floor frame (x forward, y left, m), the camera heading `camera_yaw` (rad, map
+/// frame), in that frame.
+fn corners_seen<T: Numeric>(v: &VectorVar3<T>, center: [f64; 2], camera_yaw: f64) -> [[T; 2]; 4] {
+    let (w, d, yaw) = (v.0[0], v.0[1], v.0[2]);
+    // Box axes in the camera frame.
+    let rel = yaw - T::from(camera_yaw);
+    let (s, c) = (rel.sin(), rel.cos());
+    let half = T::from(0.5);
+    let (cx, cy) = (T::from(center[0]), T::from(center[1]));
+    [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].map(|(sx, sy)| {
+        let (a, b) = (half * w * T::from(sx), half * d * T::from(sy));
+        [cx + c * a - s * b, cy + s * a + c * b]
+    })
+}
 
 /// The bearings of a box's left and right edges seen from a camera, rad (positive left).
 #[derive(Clone, Debug)]
@@ -74,27 +143,75 @@ impl Residual1 for EdgeBearings {
     type DimOut = Const<2>;
 
     /// Predicted minus observed edge bearings of the box `(width, depth, yaw)` about the
-    /// landmark's centre; an edge at the image border contributes 0.
+    /// landmark's centre, in σ: with both edges, their difference and their sum; with one, that
+    /// edge; an edge not seen (see [`View::edges`]) contributes 0.
     fn residual1<T: Numeric>(&self, v: VectorVar3<T>) -> VectorX<T> {
-        let (w, d, yaw) = (v.0[0], v.0[1], v.0[2]);
-        // Box axes in the camera frame.
-        let rel = yaw - T::from(self.camera_yaw);
-        let (s, c) = (rel.sin(), rel.cos());
-        let half = T::from(0.5);
-        let (cx, cy) = (T::from(self.center[0]), T::from(self.center[1]));
         let mut hi = T::from(-10.0);
         let mut lo = T::from(10.0);
-        for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            let (a, b) = (half * w * T::from(sx), half * d * T::from(sy));
-            let x = cx + c * a - s * b;
-            let y = cy + s * a + c * b;
+        for [x, y] in corners_seen(&v, self.center, self.camera_yaw) {
             let angle = y.atan2(x);
             hi = hi.max(angle);
             lo = lo.min(angle);
         }
-        let left = self.left.map_or(T::from(0.0), |l| hi - T::from(l));
-        let right = self.right.map_or(T::from(0.0), |r| lo - T::from(r));
-        VectorX::from_vec(vec![left, right])
+        // Whitened: a heading error turns both edges together, pixel noise moves each alone,
+        // so the width (their difference) is far better known than their mean.
+        let scale = |k: f64| T::from(k);
+        match (self.left, self.right) {
+            (Some(l), Some(r)) => {
+                let (el, er) = (hi - T::from(l), lo - T::from(r));
+                let sum_sigma = (EDGE_SIGMA.powi(2) + 2.0 * HEADING_SIGMA.powi(2)).sqrt();
+                VectorX::from_vec(vec![
+                    (el - er) * scale(1.0 / (std::f64::consts::SQRT_2 * EDGE_SIGMA)),
+                    (el + er) * scale(1.0 / (std::f64::consts::SQRT_2 * sum_sigma)),
+                ])
+            }
+            (l, r) => {
+                let one = EDGE_SIGMA.hypot(HEADING_SIGMA);
+                let e = match (l, r) {
+                    (Some(l), _) => hi - T::from(l),
+                    (_, Some(r)) => lo - T::from(r),
+                    _ => T::from(0.0),
+                };
+                VectorX::from_vec(vec![e * scale(1.0 / one), T::from(0.0)])
+            }
+        }
+    }
+}
+
+/// A box's bottom row: on the floor, it is where the footprint comes nearest the camera
+/// along the optical axis, so with the centre known it measures the box's extent towards the
+/// camera, which the edges of views from one side leave open.
+#[derive(Clone, Debug)]
+struct BottomRow {
+    /// The landmark centre in the camera's floor frame (x forward, y left), m.
+    center: [f64; 2],
+    /// The camera's heading in the map frame, rad.
+    camera_yaw: f64,
+    /// Observed bottom row, px (rows grow down).
+    row: f64,
+    /// `fy · mount height`, px·m: the row is `cy + this / depth`.
+    fy_mount: f64,
+    /// Principal point row, px.
+    cy: f64,
+    /// σ of the row, px.
+    sigma: f64,
+}
+
+#[factrs::mark]
+impl Residual1 for BottomRow {
+    type Differ = ForwardProp<<Self as Residual1>::DimIn>;
+    type V1 = VectorVar3;
+    type DimIn = Const<3>;
+    type DimOut = Const<1>;
+
+    /// Predicted minus observed bottom row of the box `(width, depth, yaw)`, in σ.
+    fn residual1<T: Numeric>(&self, v: VectorVar3<T>) -> VectorX<T> {
+        let near = corners_seen(&v, self.center, self.camera_yaw)
+            .into_iter()
+            .fold(T::from(f64::INFINITY), |near, [x, _]| near.min(x))
+            .max(T::from(0.1));
+        let row = T::from(self.cy) + T::from(self.fy_mount) / near;
+        VectorX::from_vec(vec![(row - T::from(self.row)) / T::from(self.sigma)])
     }
 }
 
@@ -184,20 +301,36 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     let chosen: Vec<&View> = views.iter().step_by(step).collect();
     let mut residuals = Vec::with_capacity(chosen.len());
     let mut half_widths = Vec::with_capacity(chosen.len());
+    let mut bottoms = Vec::with_capacity(chosen.len());
     for v in &chosen {
         let local = v.camera.inverse().apply(center);
         if local[0] <= 0.1 {
             continue;
         }
-        let (left, right) = edge_bearings(v.bbox, sensor);
+        let (left, right) = v.edges(sensor);
         if let (Some(l), Some(r)) = (left, right) {
             let dist = local[0].hypot(local[1]);
-            // The ray's direction in the map frame, from the camera to the centre.
-            let direction = v.camera.yaw + local[1].atan2(local[0]);
-            half_widths.push((direction, dist, dist * (0.5 * (l - r)).sin()));
+            half_widths.push((v.direction_to(center), dist, dist * (0.5 * (l - r)).sin()));
         }
         if left.is_none() && right.is_none() {
             continue;
+        }
+        let k = sensor.intrinsics;
+        if left.is_some()
+            && right.is_some()
+            && !v.hidden.bottom
+            && local[0] >= BOTTOM_MIN_DEPTH
+            && v.bbox[3] < f64::from(k.height) - BORDER_PX
+        {
+            let fy_mount = k.fy * sensor.mount_height;
+            bottoms.push(BottomRow {
+                center: local,
+                camera_yaw: v.camera.yaw,
+                row: v.bbox[3],
+                fy_mount,
+                cy: k.cy,
+                sigma: BOTTOM_SIGMA_PX.hypot(fy_mount / local[0].powi(2) * POSITION_SIGMA),
+            });
         }
         residuals.push(EdgeBearings {
             center: local,
@@ -220,12 +353,11 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
         let mut graph = Graph::new();
         for r in &residuals {
-            graph.add_factor(fac![
-                r.clone(),
-                S(0),
-                BEARING_SIGMA as std,
-                Cauchy::new(2.0)
-            ]);
+            graph.add_factor(fac![r.clone(), S(0), 1.0 as std, Cauchy::new(2.0)]);
+        }
+        // Occluded bottoms look too high (too far): the robust loss lets them go.
+        for b in &bottoms {
+            graph.add_factor(fac![b.clone(), S(0), 1.0 as std, Cauchy::new(2.0)]);
         }
         // A prior on the sides from the support fit keeps the system positive definite when
         // the views leave a direction unconstrained (all from one side), and the sides from
@@ -272,7 +404,14 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         None
     };
     let height = fit_height(polygon.as_deref().unwrap_or(&corners), &chosen, sensor);
+    let whole: Vec<f64> = views
+        .iter()
+        .filter(|v| matches!(v.edges(sensor), (Some(_), Some(_))))
+        .map(|v| v.direction_to(center))
+        .collect();
     Fit {
+        whole_views: whole.len(),
+        whole_arc: arc_spanned(whole),
         size: [w, d],
         yaw,
         polygon,
@@ -289,7 +428,7 @@ fn polygon_where_no_box_fits(
     views: &[View],
     sensor: &Sensor,
 ) -> Option<Vec<[f64; 2]>> {
-    let tangents = visual_hull::tangents(center, views.iter().map(|v| (&v.camera, v.bbox)), sensor);
+    let tangents = visual_hull::tangents(center, views, sensor);
     let options = HullOptions::default();
     let hull = visual_hull::visual_hull(center, yaw, &tangents, &options)?;
     let cost = |p: &[[f64; 2]]| visual_hull::cost(p, &tangents, options.loss_scale_m);

@@ -16,6 +16,7 @@ mod compare;
 mod error;
 mod footprint_fit;
 mod input;
+mod occlusion;
 mod slam;
 mod spec;
 #[cfg(test)]
@@ -25,5 +26,7 @@ mod visual_hull;
 pub use compare::{Comparison, LandmarkComparison, alignment, compare};
 pub use error::LearnError;
 pub use input::{Frame, Pose2, Recording, Sensor, Sighting};
-pub use slam::{LearnOptions, LearnedLandmark, LearnedMap, LeftOut, learn};
+pub use slam::{
+    FEW_WHOLE_VIEWS, LearnOptions, LearnedLandmark, LearnedMap, LeftOut, NARROW_WHOLE_ARC, learn,
+};
 pub use spec::{MapFileOptions, to_map_spec, to_toml};

@@ -16,6 +16,7 @@ use factrs::{assign_symbols, fac};
 use crate::error::LearnError;
 use crate::footprint_fit::{self, View};
 use crate::input::{Pose2, Recording, Sensor, Sighting, wrap};
+use crate::occlusion::{Hidden, hidden_parts};
 
 assign_symbols!(X: SE2; L: VectorVar2);
 
@@ -91,7 +92,32 @@ pub struct LearnedLandmark {
     pub keyframes: usize,
     /// Detections of it used.
     pub sightings: usize,
+    /// Detections showing both edges of its box, clear of the image border and of nearer
+    /// landmarks: only these measure its width, and views from one side of few of them leave
+    /// its footprint's extent to the prior (see [`FEW_WHOLE_VIEWS`]).
+    pub whole_views: usize,
+    /// The arc of directions (rad) from which those detections saw it.
+    pub whole_arc: f64,
 }
+
+/// A landmark seen whole in fewer detections than this, or from an arc of directions narrower
+/// than [`NARROW_WHOLE_ARC`], has a footprint its views barely constrain. On simulated 60-s
+/// logs (`three_boxes` and `room_6`, seeds 1–6), the 4 landmarks learned with a size error
+/// over 20 % were all below one of the two, and 3 of the 49 others.
+pub const FEW_WHOLE_VIEWS: usize = 20;
+/// See [`FEW_WHOLE_VIEWS`], rad (20°).
+pub const NARROW_WHOLE_ARC: f64 = 20.0 * std::f64::consts::PI / 180.0;
+
+impl LearnedLandmark {
+    /// True when its views leave its footprint's extent open (see [`FEW_WHOLE_VIEWS`]).
+    pub fn extent_uncertain(&self) -> bool {
+        self.whole_views < FEW_WHOLE_VIEWS || self.whole_arc < NARROW_WHOLE_ARC
+    }
+}
+
+/// A frame this close in time (ns) is a neighbour whose detections may name an occluder the
+/// detector missed (see [`crate::occlusion::hidden_parts`]): about three frames at 30 Hz.
+const NEIGHBOUR_FRAME_NS: u64 = 100_000_000;
 
 /// Why a landmark seen in the log is not in the learned map.
 #[derive(Debug, Clone, PartialEq)]
@@ -145,6 +171,7 @@ struct RawView {
     bbox: [f64; 4],
     center_optical: [f64; 3],
     color: Option<[u8; 3]>,
+    hidden: Hidden,
 }
 
 /// The landmark measurement factor: a landmark centre seen from a pose, in the pose's frame.
@@ -239,7 +266,7 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
     let mut views: BTreeMap<String, Vec<RawView>> = BTreeMap::new();
     let mut seen: BTreeMap<String, ()> = BTreeMap::new();
     let mut used = 0usize;
-    for frame in &recording.frames {
+    for (f, frame) in recording.frames.iter().enumerate() {
         let usable: Vec<&Sighting> = frame
             .sightings
             .iter()
@@ -274,6 +301,13 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
                 bbox: s.bbox,
                 center_optical: c,
                 color: s.color,
+                hidden: hidden_parts(
+                    s,
+                    recording.frames[f.saturating_sub(1)..(f + 2).min(recording.frames.len())]
+                        .iter()
+                        .filter(|n| n.stamp_ns.abs_diff(frame.stamp_ns) <= NEIGHBOUR_FRAME_NS)
+                        .flat_map(|n| &n.sightings),
+                ),
             });
             used += 1;
         }
@@ -408,6 +442,7 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
                     }),
                     bbox: v.bbox,
                     center_optical: v.center_optical,
+                    hidden: v.hidden,
                 }
             })
             .collect();
@@ -430,6 +465,8 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
             color,
             keyframes: obs.len(),
             sightings: raw.len(),
+            whole_views: fit.whole_views,
+            whole_arc: fit.whole_arc,
         });
     }
     if landmarks.len() < 2 {

@@ -231,3 +231,38 @@ fn a_landmark_no_box_fits_is_learned_as_its_polygon_and_boxes_stay_boxes() {
     assert!(c.center_rms < 0.05, "centre RMS {}", c.center_rms);
     assert!(c.size_error_max < 0.1, "{:?}", c.landmarks);
 }
+
+#[test]
+fn a_box_seen_from_one_side_gets_its_depth_from_its_bottom_row() {
+    // A sixth of a lap: each box is seen from an arc of some 40-60 degrees, where the edges
+    // alone leave the extent along the rays nearly free.
+    let map = three_boxes();
+    let rec = recording(&map, 0.17, true);
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
+    let text = to_toml(&learned, &rec, "one-side", &MapFileOptions::default()).expect("toml");
+    let c = compare(&Map::from_toml(&text).expect("loads"), &map, 500, 3).expect("compare");
+    assert!(c.size_error_max < 0.05, "{:?}", c.landmarks);
+}
+
+#[test]
+fn a_landmark_seen_whole_from_one_direction_only_is_flagged_and_one_seen_all_round_is_not() {
+    let map = three_boxes();
+    let all_round = learn(&recording(&map, 1.0, true), &LearnOptions::default()).expect("learns");
+    assert!(
+        all_round.landmarks.iter().all(|l| !l.extent_uncertain()),
+        "{:?}",
+        all_round.landmarks
+    );
+    // A glimpse: 11 degrees of a lap, with keyframes close enough to place the boxes.
+    let options = LearnOptions {
+        keyframe_distance: 0.08,
+        ..LearnOptions::default()
+    };
+    let glimpse = learn(&recording(&map, 0.03, true), &options).expect("learns");
+    assert!(!glimpse.landmarks.is_empty());
+    assert!(
+        glimpse.landmarks.iter().all(|l| l.extent_uncertain()),
+        "{:?}",
+        glimpse.landmarks
+    );
+}

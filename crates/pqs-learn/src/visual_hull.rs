@@ -80,20 +80,20 @@ pub(crate) fn view_tangents(
         .chain(right.map(|r| tangent(r, false)))
 }
 
-/// The tangents of every view of a landmark about `center` (map frame, m): `views` as
-/// `(world_from_camera on the floor, pixel box)`.
-pub(crate) fn tangents<'a>(
+/// The tangents of every view of a landmark about `center` (map frame, m), from the edges
+/// that neither the image border nor a nearer detection may cut (see [`crate::footprint_fit::View::edges`]).
+pub(crate) fn tangents(
     center: [f64; 2],
-    views: impl IntoIterator<Item = (&'a crate::input::Pose2, [f64; 4])>,
+    views: &[crate::footprint_fit::View],
     sensor: &Sensor,
 ) -> Vec<Tangent> {
     let mut out = Vec::new();
-    for (camera, bbox) in views {
-        if camera.inverse().apply(center)[0] <= 0.1 {
+    for v in views {
+        if v.camera.inverse().apply(center)[0] <= 0.1 {
             continue;
         }
-        let (left, right) = super::footprint_fit::edge_bearings(bbox, sensor);
-        out.extend(view_tangents(camera, left, right));
+        let (left, right) = v.edges(sensor);
+        out.extend(view_tangents(&v.camera, left, right));
     }
     out
 }

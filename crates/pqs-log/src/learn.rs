@@ -307,6 +307,43 @@ pub struct LearnOutcome {
     pub toml: String,
 }
 
+impl LearnOutcome {
+    /// What a user of the learned map should be told, one sentence each: landmarks left out
+    /// and why, landmarks whose footprint the views leave open
+    /// ([`pqs_learn::LearnedLandmark::extent_uncertain`]), intrinsics assumed. `min_keyframes`
+    /// is the learner's threshold, named in the message.
+    pub fn warnings(&self, min_keyframes: usize) -> Vec<String> {
+        use pqs_learn::LeftOut;
+        let mut out: Vec<String> = self
+            .learned
+            .left_out
+            .iter()
+            .map(|l| match l {
+                LeftOut::TooFewViews { id, keyframes } => format!(
+                    "landmark {id:?} left out: seen from {keyframes} keyframe(s), fewer than the {min_keyframes} needed to place it"
+                ),
+                LeftOut::Moving { id, spread } => format!(
+                    "landmark {id:?} left out: its views disagree by {spread:.2} m at the median (it moves, or the detector confuses it)"
+                ),
+            })
+            .collect();
+        out.extend(self.learned.landmarks.iter().filter(|l| l.extent_uncertain()).map(|l| {
+            format!(
+                "landmark {:?} was seen whole (both sides of its box clear of the image border and of nearer landmarks) in {} detection(s), from an arc of {:.0} deg: its footprint's extent is little more than a guess (drive past it longer, or from other sides)",
+                l.id,
+                l.whole_views,
+                l.whole_arc.to_degrees()
+            )
+        }));
+        if !self.summary.camera_info {
+            out.push(
+                "the log has no camera info: the default Kinect intrinsics were assumed".into(),
+            );
+        }
+        out
+    }
+}
+
 /// Reads the log at `path` and learns its map: [`read_recording`], [`pqs_learn::learn`],
 /// [`pqs_learn::to_toml`] (the file names `source` as its origin).
 pub fn learn_from_log<R: Read>(

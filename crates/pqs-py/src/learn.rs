@@ -14,7 +14,7 @@ use crate::map::{PyMap, derive_options};
 
 /// Learns a map from a log's odometry and depth detections (`pqs map learn`) and derives its
 /// regions; `relations` and `resolution` as for `Map.load`; `polygons=False` writes every
-/// footprint as a box.
+/// footprint as a box. What the CLI prints as `warning:` lines is issued as `UserWarning`s.
 #[pyfunction]
 #[pyo3(signature = (log, camera_yaw_deg = 90.0, mount_height = 0.45, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned", polygons = true))]
 #[allow(clippy::too_many_arguments)]
@@ -52,8 +52,8 @@ pub fn learn_map(
         relations: derive.relations.unwrap_or_default(),
         ..MapFileOptions::default()
     };
-    let qmap = py
-        .detach(|| -> Result<QualitativeMap, BindingError> {
+    let (qmap, warnings) = py
+        .detach(|| -> Result<(QualitativeMap, Vec<String>), BindingError> {
             let (file, _) = pqs_log::files::open_log(&log)?;
             // Named as `pqs map learn` names it in the file's header: by its file name.
             let source = log.file_name().map_or_else(
@@ -72,9 +72,16 @@ pub fn learn_map(
                 BindingError::in_log(format!("cannot learn a map from {}", log.display()), e)
             })?;
             let map = Map::from_toml(&outcome.toml)?;
-            Ok(QualitativeMap::derive_with(map, derive)?)
+            let warnings = outcome.warnings(learn_options.min_keyframes);
+            Ok((QualitativeMap::derive_with(map, derive)?, warnings))
         })
         .map_err(to_py)?;
+    // What `pqs map learn` prints as `warning:` lines, as Python warnings.
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for warning in warnings {
+        let text = std::ffi::CString::new(warning).unwrap_or_default();
+        PyErr::warn(py, &category, &text, 1)?;
+    }
     Ok(PyMap {
         qmap: Arc::new(qmap),
     })

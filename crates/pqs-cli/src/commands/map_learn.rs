@@ -83,21 +83,8 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let seconds = started.elapsed().as_secs_f64();
     write_atomically(&args.output, outcome.toml.as_bytes())?;
     let learned_map = roc_core::Map::from_toml(&outcome.toml).context("the learned map")?;
-    for l in &outcome.learned.left_out {
-        match l {
-            LeftOut::TooFewViews { id, keyframes } => eprintln!(
-                "warning: landmark {id:?} left out: seen from {keyframes} keyframe(s), fewer than the {} needed to place it",
-                learn_options.min_keyframes
-            ),
-            LeftOut::Moving { id, spread } => eprintln!(
-                "warning: landmark {id:?} left out: its views disagree by {spread:.2} m at the median (it moves, or the detector confuses it)"
-            ),
-        }
-    }
-    if !outcome.summary.camera_info {
-        eprintln!(
-            "warning: the log has no camera info: the default Kinect intrinsics were assumed"
-        );
+    for warning in outcome.warnings(learn_options.min_keyframes) {
+        eprintln!("warning: {warning}");
     }
     let comparison = match &truth {
         Some(t) => {
@@ -122,6 +109,8 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 "id": l.id, "center": l.center, "size": l.size, "yaw_deg": l.yaw.to_degrees(),
                 "polygon": l.polygon,
                 "height": l.height, "keyframes": l.keyframes, "sightings": l.sightings,
+                "whole_views": l.whole_views, "whole_arc_deg": l.whole_arc.to_degrees(),
+                "extent_uncertain": l.extent_uncertain(),
             })).collect::<Vec<_>>(),
             "left_out": learned.left_out.iter().map(|l| match l {
                 LeftOut::TooFewViews { id, keyframes } => serde_json::json!({"id": id, "reason": "too_few_views", "keyframes": keyframes}),
