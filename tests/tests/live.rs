@@ -187,6 +187,12 @@ fn live_keeps_running_through_restarts_garbage_and_disorder() {
             &domain,
             "--loopback-only",
             "--reliable",
+            // Deep enough for all three plays: with the default 10, a node slowed by a busy
+            // machine lost the three malformed messages (pushed out of its reader's history by
+            // the frames after them); another run logged none of the swapped pairs as out of
+            // order.
+            "--queue-depth",
+            "2000",
             "--camera-info-topic",
             "/camera/camera_info",
         ],
