@@ -605,12 +605,16 @@ impl ParticleFilter {
         // In view or not by cosines against the camera axis: no arc tangent. A landmark
         // straddling the image border may or may not be detected: within its angular
         // half-width (plus a margin) of the border, it says nothing.
-        let cos_rel = (ax * dx + ay * dy) / dist;
+        // Multiplications by reciprocals, not divisions: this runs for every particle and
+        // landmark in range, and the thresholds move by an ulp at most.
+        let inv_dist = 1.0 / dist;
+        let cos_rel = (ax * dx + ay * dy) * inv_dist;
         let (sin_h, cos_h) = (self.half_fov_sin, self.half_fov_cos);
-        let w = (self.radii[i] / dist).min(1.0) + EDGE_MARGIN;
+        let w = (self.radii[i] * inv_dist).min(1.0) + EDGE_MARGIN;
+        let w2 = w * w;
         let (sw, cw) = (
-            w - w * w * w / 6.0,
-            1.0 - 0.5 * w * w + w * w * w * w / 24.0,
+            w - w2 * w * (1.0 / 6.0),
+            1.0 - 0.5 * w2 + w2 * w2 * (1.0 / 24.0),
         );
         let inner = cos_h * cw + sin_h * sw; // cos(half_fov − w)
         let outer = cos_h * cw - sin_h * sw; // cos(half_fov + w)
