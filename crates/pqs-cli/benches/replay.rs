@@ -1,11 +1,16 @@
 //! Replay throughput: a 10,000-frame simulated detection log replayed in memory, one thread.
 //!
-//! `replay/three-boxes/10000`: decode every record, perceive, PP and the paper-mode filter,
-//! i.e. everything `pqs replay --filter pqs` does per frame; the map's derivation is done once
-//! outside the timed loop. `replay/warehouse-24/10000`: the same on the shipped warehouse map
-//! (396 observable regions), where PP and the prediction dominate. `replay-best/three-boxes/10000`: the same with the particle tracker
-//! of the best mode added (what `pqs replay` runs by default). `decode/three-boxes/10000`:
-//! MCAP and CDR decoding alone.
+//! - `replay/three-boxes/10000`: decode every record, perceive, PP and the paper-mode filter,
+//!   i.e. everything `pqs replay --filter pqs` does per frame; the map's derivation is done once
+//!   outside the timed loop.
+//! - `replay/warehouse-24/10000`: the same on the shipped warehouse map (396 observable
+//!   regions), where PP and the prediction dominate.
+//! - `replay-best/three-boxes/10000` and `replay-best/warehouse-24/10000`: the same with the
+//!   particle tracker of the best mode added (what `pqs replay` runs by default); on the
+//!   warehouse, more landmarks are in range of each particle, and the tracker is most of what
+//!   the live node's latency there is made of.
+//! - `decode/three-boxes/10000`: MCAP and CDR decoding alone.
+//!
 //! The log is also written to `target/bench-replay-10000.mcap` for `scripts/bench_replay.sh`,
 //! which times Python's mcap-ros2-support on the same file.
 
@@ -73,6 +78,14 @@ fn bench_replay(c: &mut Criterion) {
             "three-boxes",
             &qmap,
             &bytes,
+            vec![Mode::Paper, Mode::Best],
+            10,
+        ),
+        (
+            "replay-best",
+            "warehouse-24",
+            &warehouse,
+            &warehouse_bytes,
             vec![Mode::Paper, Mode::Best],
             10,
         ),
