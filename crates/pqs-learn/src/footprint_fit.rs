@@ -155,14 +155,13 @@ impl Residual1 for EdgeBearings {
         }
         // Whitened: a heading error turns both edges together, pixel noise moves each alone,
         // so the width (their difference) is far better known than their mean.
-        let scale = |k: f64| T::from(k);
         match (self.left, self.right) {
             (Some(l), Some(r)) => {
                 let (el, er) = (hi - T::from(l), lo - T::from(r));
                 let sum_sigma = (EDGE_SIGMA.powi(2) + 2.0 * HEADING_SIGMA.powi(2)).sqrt();
                 VectorX::from_vec(vec![
-                    (el - er) * scale(1.0 / (std::f64::consts::SQRT_2 * EDGE_SIGMA)),
-                    (el + er) * scale(1.0 / (std::f64::consts::SQRT_2 * sum_sigma)),
+                    (el - er) * T::from(1.0 / (std::f64::consts::SQRT_2 * EDGE_SIGMA)),
+                    (el + er) * T::from(1.0 / (std::f64::consts::SQRT_2 * sum_sigma)),
                 ])
             }
             (l, r) => {
@@ -172,7 +171,7 @@ impl Residual1 for EdgeBearings {
                     (_, Some(r)) => lo - T::from(r),
                     _ => T::from(0.0),
                 };
-                VectorX::from_vec(vec![e * scale(1.0 / one), T::from(0.0)])
+                VectorX::from_vec(vec![e * T::from(1.0 / one), T::from(0.0)])
             }
         }
     }

@@ -81,7 +81,8 @@ pub(crate) fn view_tangents(
 }
 
 /// The tangents of every view of a landmark about `center` (map frame, m), from the edges
-/// that neither the image border nor a nearer detection may cut (see [`crate::footprint_fit::View::edges`]).
+/// that neither the image border nor a nearer detection may cut (see
+/// [`crate::footprint_fit::View::edges`]).
 pub(crate) fn tangents(
     center: [f64; 2],
     views: &[crate::footprint_fit::View],
