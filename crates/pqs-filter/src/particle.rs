@@ -115,6 +115,27 @@ const RANGE_MARGIN: f64 = 0.3;
 /// count as "maybe in view", rad (2°).
 const EDGE_MARGIN: f64 = 0.035;
 
+/// `(cos(half_fov − w), cos(half_fov + w))` for a border band of `w` rad (at most about
+/// 1.04), from the half field of view's sine and cosine and `w`'s Taylor terms: no `sin`,
+/// `cos` per particle. Both fall as `w` grows over that span.
+#[inline(always)]
+fn border_cosines(w: f64, sin_h: f64, cos_h: f64) -> (f64, f64) {
+    let w2 = w * w;
+    let (sw, cw) = (
+        w - w2 * w * (1.0 / 6.0),
+        1.0 - 0.5 * w2 + w2 * w2 * (1.0 / 24.0),
+    );
+    (cos_h * cw + sin_h * sw, cos_h * cw - sin_h * sw)
+}
+
+/// What the tracker reads of a grid cell of the map ([`ParticleFilter`]'s `cells`).
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    region: u32,
+    signature: u32,
+    home: u32,
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Particle {
     x: f64,
@@ -159,10 +180,11 @@ pub struct ParticleFilter {
     /// (a sin, cos, log and sqrt per draw would cost more than the rest of a particle's step).
     normals: Vec<f64>,
     grid: roc_core::raster::Grid,
-    /// Per cell: region index, or `u32::MAX` inside a footprint.
-    cells: Vec<u32>,
-    /// Per cell: the nearest mapped region (by grid steps), what a particle there votes for.
-    home: Vec<u32>,
+    /// Per grid cell: its region index (`u32::MAX` inside a footprint); with observable
+    /// relations, its sampled signature id (else `u32::MAX`); and the nearest mapped region
+    /// (by grid steps), what a particle there votes for. Side by side, because a particle's
+    /// weight and vote need all three and a map's grid is far larger than the cache.
+    cells: Vec<Cell>,
     /// ln P(detected or not | in view or not), indexed `2·in_view + seen`.
     ln_seen: [f64; 4],
     mapped: usize,
@@ -174,6 +196,9 @@ pub struct ParticleFilter {
     half_fov: f64,
     half_fov_sin: f64,
     half_fov_cos: f64,
+    /// Whether a landmark behind the camera's plane is out of view whatever its width: the
+    /// widest border band still ends short of 90° (true for fields of view up to about 60°).
+    behind_is_out_of_view: bool,
     camera_yaw: f64,
     /// The sensor's range (`camera.max_range`), m.
     max_range: f64,
@@ -184,15 +209,17 @@ pub struct ParticleFilter {
     particles: Vec<Particle>,
     /// Per region, this frame's log-likelihood (NaN until needed).
     region_ll: Vec<f64>,
-    /// Observable relations: per grid cell, its sampled signature id; per id, its
-    /// co-observable pairs and relations. Particles are weighed by the relations at their own
-    /// cell, not their region's: a region holds many cells' worth of distinctions.
-    cell_signatures: Vec<u32>,
+    /// Observable relations: per signature id (`cells`), its co-observable pairs and
+    /// relations. Particles are weighed by the relations at their own cell, not their
+    /// region's: a region holds many cells' worth of distinctions.
     signature_pairs: Vec<Vec<(usize, PairRelation)>>,
     /// This frame's log-likelihood per signature id (NaN until needed), and the ids computed
     /// this frame (so clearing costs what the frame touched, not every signature).
     signature_ll: Vec<f64>,
     signature_ll_set: Vec<u32>,
+    /// This frame's observed pairs, ascending: most of a large map's pairs are not observed,
+    /// and every signature's evidence would otherwise scan them all.
+    observed_pairs: Vec<u32>,
     mass: Vec<f64>,
     best: usize,
     /// This frame's metric cues, prepared once for every particle.
@@ -230,18 +257,23 @@ impl ParticleFilter {
         models: Option<&LearnedModels>,
     ) -> ParticleFilter {
         let map = qmap.map();
-        let cells: Vec<u32> = qmap
+        let signatures = qmap.cell_signatures().unwrap_or(&[]);
+        let home = qmap.nearest_mapped_cells();
+        let cells: Vec<Cell> = qmap
             .cell_regions()
-            .map(|c| c.map_or(u32::MAX, |r| r as u32))
+            .enumerate()
+            .map(|(k, c)| Cell {
+                region: c.map_or(u32::MAX, |r| r as u32),
+                signature: signatures.get(k).copied().unwrap_or(u32::MAX),
+                home: home.get(k).copied().unwrap_or(u32::MAX),
+            })
             .collect();
-        let home = qmap.nearest_mapped_cells().to_vec();
         let mut f = ParticleFilter {
             options,
             rng: SplitMix64::new(options.seed),
             normals: normal_table(options.seed),
             grid: *qmap.grid(),
             cells,
-            home,
             ln_seen: [
                 (1.0 - options.p_seen_out_of_view).ln(),
                 options.p_seen_out_of_view.ln(),
@@ -270,6 +302,13 @@ impl ParticleFilter {
             half_fov: 0.5 * map.camera.hfov,
             half_fov_sin: (0.5 * map.camera.hfov).sin(),
             half_fov_cos: (0.5 * map.camera.hfov).cos(),
+            // The band is widest, and its outer cosine least, at w = 1 + EDGE_MARGIN.
+            behind_is_out_of_view: border_cosines(
+                1.0 + EDGE_MARGIN,
+                (0.5 * map.camera.hfov).sin(),
+                (0.5 * map.camera.hfov).cos(),
+            )
+            .1 > 1e-9,
             camera_yaw: map.camera.yaw,
             max_range: map.camera.max_range,
             camera_sin: map.camera.yaw.sin(),
@@ -278,12 +317,12 @@ impl ParticleFilter {
             confusion: models.map_or(confusion, |m| m.confusion.clone()),
             particles: Vec::with_capacity(options.count.max(1)),
             region_ll: vec![f64::NAN; qmap.regions().len()],
-            cell_signatures: qmap.cell_signatures().map_or(Vec::new(), <[u32]>::to_vec),
             signature_pairs: (0..qmap.signature_count() as u32)
                 .map(|id| qmap.signature_pairs(id).collect())
                 .collect(),
             signature_ll: vec![f64::NAN; qmap.signature_count()],
             signature_ll_set: Vec::new(),
+            observed_pairs: Vec::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
             best: 0,
             cues: Vec::new(),
@@ -340,7 +379,7 @@ impl ParticleFilter {
 
     fn region_at(&self, x: f64, y: f64) -> Option<usize> {
         let (i, j) = self.grid.cell_of(Point2::new(x, y))?;
-        let label = *self.cells.get(self.grid.index(i, j))?;
+        let label = self.cells.get(self.grid.index(i, j))?.region;
         (label != u32::MAX).then_some(label as usize)
     }
 
@@ -380,9 +419,17 @@ impl ParticleFilter {
         let o = self.options;
         let mut lls = Vec::with_capacity(self.particles.len());
         let mut max = f64::NEG_INFINITY;
+        // The grid is far larger than the cache and the particles sit anywhere on it: each
+        // particle's cell is read while the one before is weighed, so the miss overlaps work.
+        let mut next = self.particles.first().and_then(|p| self.cell_at(p.x, p.y));
         for k in 0..self.particles.len() {
             let p = self.particles[k];
-            let ll = self.weigh(p.x, p.y, p.hc, p.hs, observation) * o.evidence_weight;
+            let cell = next;
+            next = self
+                .particles
+                .get(k + 1)
+                .and_then(|q| self.cell_at(q.x, q.y));
+            let ll = self.weigh_in(cell, p.x, p.y, p.hc, p.hs, observation) * o.evidence_weight;
             max = max.max(ll);
             lls.push(ll);
         }
@@ -430,6 +477,11 @@ impl ParticleFilter {
         for id in self.signature_ll_set.drain(..) {
             self.signature_ll[id as usize] = f64::NAN;
         }
+        self.observed_pairs.clear();
+        self.observed_pairs.extend(
+            (0..observation.pairs.len() as u32)
+                .filter(|&k| observation.pairs[k as usize].is_some()),
+        );
         self.absent_ll = (0..self.landmarks.len().min(64))
             .map(|i| self.ln_seen[usize::from(observation.seen_mask & (1 << i) != 0)])
             .sum();
@@ -504,8 +556,11 @@ impl ParticleFilter {
             .get(id as usize)
             .map_or(&[][..], |v| v.as_slice());
         let mut ll = 0.0;
-        for (k, o) in observation.pairs.iter().enumerate() {
-            let Some(o) = o else { continue };
+        for &k in &self.observed_pairs {
+            let k = k as usize;
+            let Some(Some(o)) = observation.pairs.get(k) else {
+                continue;
+            };
             ll += match pairs.binary_search_by_key(&k, |(p, _)| *p) {
                 Ok(at) => self.confusion.pair_log_likelihood(&pairs[at].1, o),
                 Err(_) => UNEXPECTED_PAIR.ln(),
@@ -518,23 +573,37 @@ impl ParticleFilter {
         ll
     }
 
+    /// The grid cell at `(x, y)`, `None` off the grid: one lookup serves the region, the
+    /// cell's signature and its vote.
+    #[inline]
+    fn cell_at(&self, x: f64, y: f64) -> Option<Cell> {
+        let (i, j) = self.grid.cell_of(Point2::new(x, y))?;
+        self.cells.get(self.grid.index(i, j)).copied()
+    }
+
     fn weigh(&mut self, x: f64, y: f64, hc: f64, hs: f64, observation: &Observation) -> f64 {
-        // One grid lookup serves the region and the cell's signature.
-        let Some(cell) = self
-            .grid
-            .cell_of(Point2::new(x, y))
-            .map(|(i, j)| self.grid.index(i, j))
-        else {
-            return f64::NEG_INFINITY;
-        };
-        let r = match self.cells.get(cell) {
-            Some(&label) if label != u32::MAX => label as usize,
+        let cell = self.cell_at(x, y);
+        self.weigh_in(cell, x, y, hc, hs, observation)
+    }
+
+    /// [`ParticleFilter::weigh`] with the grid cell already looked up ([`ParticleFilter::cell_at`]).
+    fn weigh_in(
+        &mut self,
+        cell: Option<Cell>,
+        x: f64,
+        y: f64,
+        hc: f64,
+        hs: f64,
+        observation: &Observation,
+    ) -> f64 {
+        let (r, cell_signature) = match cell {
+            Some(c) if c.region != u32::MAX => (c.region as usize, c.signature),
             _ => return f64::NEG_INFINITY,
         };
-        let cell_signature = self.cell_signatures.get(cell).copied();
-        let mut ll = match cell_signature {
-            Some(id) => self.signature_log_likelihood(id, observation),
-            None => self.region_log_likelihood(r, observation),
+        let mut ll = if cell_signature != u32::MAX {
+            self.signature_log_likelihood(cell_signature, observation)
+        } else {
+            self.region_log_likelihood(r, observation)
         };
         let (ax, ay) = (
             hc * self.camera_cos - hs * self.camera_sin,
@@ -544,21 +613,21 @@ impl ParticleFilter {
         // out of view" and correct for the few that could be detected (not O(landmarks)).
         let n = self.landmarks.len();
         let all = if n >= 64 { u64::MAX } else { (1u64 << n) - 1 };
-        let (clear, partly) = self
-            .visibility
-            .cell(x, y)
-            .map_or((all, 0), |cell| self.visibility.masks(cell));
+        let ((clear, partly), within) = self.visibility.cell(x, y).map_or(((all, 0), 0), |cell| {
+            (self.visibility.masks(cell), self.visibility.within(cell))
+        });
         ll += self.absent_ll;
         let mut bits = (clear | partly) & all;
         while bits != 0 {
             let i = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let seen = observation.seen_mask & (1 << i) != 0;
+            let (partly, within) = (partly & (1 << i) != 0, within & (1 << i) != 0);
             ll -= self.ln_seen[usize::from(seen)];
-            ll += self.view_term(i, x, y, (ax, ay), seen, partly & (1 << i) != 0);
+            ll += self.view_term(i, x, y, (ax, ay), seen, partly, within);
         }
         for i in 64..n {
-            ll += self.view_term(i, x, y, (ax, ay), false, false);
+            ll += self.view_term(i, x, y, (ax, ay), false, false, false);
         }
         // Bearing by von Mises, (cos e − 1)/σ² ≈ −e²/2σ² for small errors e: a dot product
         // against the observed direction, no arc tangent. Both terms are capped (robust).
@@ -580,8 +649,9 @@ impl ParticleFilter {
 
     /// ln P(landmark `i` detected or not) from `(x, y)` with camera axis `axis` (unit), for
     /// a landmark in range and not hidden (`partly`: partly hidden, so detection says nothing
-    /// when it is in view).
+    /// when it is in view; `within`: surely in range and short of the range's margin).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn view_term(
         &self,
         i: usize,
@@ -590,9 +660,18 @@ impl ParticleFilter {
         (ax, ay): (f64, f64),
         seen: bool,
         partly: bool,
+        within: bool,
     ) -> f64 {
         let c = self.landmarks[i];
         let (dx, dy) = (c.x - x, c.y - y);
+        let dot = ax * dx + ay * dy;
+        // Behind the camera's plane is out of view whatever the landmark's width, when even
+        // the widest border band (`behind_is_out_of_view`) ends short of 90°: the tests below
+        // would say the same, without the square root (surely in range) or the division.
+        let behind = dot <= 0.0 && self.behind_is_out_of_view;
+        if behind && within {
+            return self.ln_seen[usize::from(seen)];
+        }
         let dist = (dx * dx + dy * dy).sqrt().max(1e-3);
         // Beyond the sensor's range a landmark is not detected; near the limit, where the
         // particle's distance is uncertain, it says nothing.
@@ -607,17 +686,14 @@ impl ParticleFilter {
         // half-width (plus a margin) of the border, it says nothing.
         // Multiplications by reciprocals, not divisions: this runs for every particle and
         // landmark in range, and the thresholds move by an ulp at most.
+        if behind {
+            return self.ln_seen[usize::from(seen)];
+        }
         let inv_dist = 1.0 / dist;
-        let cos_rel = (ax * dx + ay * dy) * inv_dist;
+        let cos_rel = dot * inv_dist;
         let (sin_h, cos_h) = (self.half_fov_sin, self.half_fov_cos);
         let w = (self.radii[i] * inv_dist).min(1.0) + EDGE_MARGIN;
-        let w2 = w * w;
-        let (sw, cw) = (
-            w - w2 * w * (1.0 / 6.0),
-            1.0 - 0.5 * w2 + w2 * w2 * (1.0 / 24.0),
-        );
-        let inner = cos_h * cw + sin_h * sw; // cos(half_fov − w)
-        let outer = cos_h * cw - sin_h * sw; // cos(half_fov + w)
+        let (inner, outer) = border_cosines(w, sin_h, cos_h);
         if cos_rel > inner {
             if partly {
                 0.0
@@ -779,7 +855,7 @@ impl ParticleFilter {
         let mut total = 0.0;
         for p in &self.particles {
             if let Some((i, j)) = self.grid.cell_of(Point2::new(p.x, p.y))
-                && let Some(&r) = self.home.get(self.grid.index(i, j))
+                && let Some(r) = self.cells.get(self.grid.index(i, j)).map(|c| c.home)
                 && (r as usize) < self.mapped
             {
                 self.mass[r as usize] += p.weight;
@@ -826,4 +902,67 @@ fn normal_table(seed: u64) -> Vec<f64> {
         out.push(r * s);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roc_core::Map;
+
+    fn room() -> QualitativeMap {
+        let map = Map::from_toml(include_str!("../../../maps/room_6.toml")).expect("map");
+        QualitativeMap::derive(map).expect("regions")
+    }
+
+    #[test]
+    fn skipping_landmarks_behind_the_camera_changes_no_likelihood() {
+        let q = room();
+        let options = ParticleOptions::default();
+        let mut fast = ParticleFilter::new(
+            &q,
+            options,
+            ConfusionModel::from_neighbourhood(0.85, 0.25),
+            None,
+        );
+        assert!(
+            fast.behind_is_out_of_view,
+            "a 57° camera sees nothing behind its plane"
+        );
+        let mut full = fast.clone();
+        full.behind_is_out_of_view = false;
+        let b = q.map().bounds;
+        let mut rng = SplitMix64::new(7);
+        let mut compared = 0;
+        for k in 0..4000u64 {
+            // Every detection pattern over the six landmarks, so that "detected" and "not"
+            // both meet "behind" and "in view".
+            let observation = Observation {
+                pairs: vec![None; q.map().pairs().len()],
+                landmarks_seen: (k % 64).count_ones() as usize,
+                seen_mask: k % 64,
+                views: Vec::new(),
+            };
+            let (x, y) = (rng.uniform(b.min.x, b.max.x), rng.uniform(b.min.y, b.max.y));
+            let heading = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let a = fast.log_likelihood_at(x, y, heading, &observation);
+            let r = full.log_likelihood_at(x, y, heading, &observation);
+            assert_eq!(a.to_bits(), r.to_bits(), "at ({x}, {y}) heading {heading}");
+            compared += usize::from(a.is_finite());
+        }
+        assert!(compared > 3000, "only {compared} poses in free space");
+    }
+
+    #[test]
+    fn a_wide_camera_takes_no_shortcut_behind_its_plane() {
+        let mut map = Map::from_toml(include_str!("../../../maps/room_6.toml")).expect("map");
+        map.camera.hfov = 120f64.to_radians();
+        let q = QualitativeMap::derive(map).expect("regions");
+        let f = ParticleFilter::new(
+            &q,
+            ParticleOptions::default(),
+            ConfusionModel::from_neighbourhood(0.85, 0.25),
+            None,
+        );
+        assert!(!f.behind_is_out_of_view);
+    }
 }

@@ -20,7 +20,8 @@ pub(crate) const CLEAR_FRACTION: f64 = 0.5;
 /// pixels); in between, whether it is says nothing.
 pub(crate) const HIDDEN_FRACTION: f64 = 0.1;
 
-/// Per coarse cell, bit masks of the first 64 landmarks in the clear and partly hidden.
+/// Per coarse cell, bit masks of the first 64 landmarks in the clear and partly hidden, and
+/// of those surely in range from anywhere in the cell.
 #[derive(Debug, Clone)]
 pub(crate) struct VisibilityGrid {
     origin: Point2<f64>,
@@ -28,13 +29,18 @@ pub(crate) struct VisibilityGrid {
     ny: usize,
     clear: Vec<u64>,
     partly: Vec<u64>,
+    within: Vec<u64>,
 }
 
 impl VisibilityGrid {
     /// Tabulates `map` over its bounds at cell centres; landmarks farther than
-    /// `camera.max_range + range_pad` from every point of a cell count as hidden there.
+    /// `camera.max_range + range_pad` from every point of a cell count as hidden there, and
+    /// those nearer than `camera.max_range − range_pad` (less a micrometre for rounding) to
+    /// every point of it are surely in range.
     pub(crate) fn new(map: &Map, range_pad: f64) -> VisibilityGrid {
-        let reach = map.camera.max_range + range_pad + STEP * std::f64::consts::FRAC_1_SQRT_2;
+        let half_diagonal = STEP * std::f64::consts::FRAC_1_SQRT_2;
+        let reach = map.camera.max_range + range_pad + half_diagonal;
+        let sure = map.camera.max_range - range_pad - half_diagonal - 1e-6;
         let (lo, hi) = (map.bounds.min, map.bounds.max);
         let nx = (((hi.x - lo.x) / STEP).ceil() as usize).max(1);
         let ny = (((hi.y - lo.y) / STEP).ceil() as usize).max(1);
@@ -45,6 +51,7 @@ impl VisibilityGrid {
             .collect();
         let mut clear = vec![0u64; nx * ny];
         let mut partly = vec![0u64; nx * ny];
+        let mut within = vec![0u64; nx * ny];
         let mut fractions = Vec::new();
         for j in 0..ny {
             for i in 0..nx {
@@ -53,10 +60,14 @@ impl VisibilityGrid {
                     lo.y + (j as f64 + 0.5) * STEP,
                 );
                 visible_fractions(map, p, &mut fractions);
-                let (mut c, mut q) = (0u64, 0u64);
+                let (mut c, mut q, mut w) = (0u64, 0u64, 0u64);
                 for (k, &f) in fractions.iter().enumerate().take(64) {
-                    if (centroids[k] - p).norm() > reach {
+                    let d = (centroids[k] - p).norm();
+                    if d > reach {
                         continue;
+                    }
+                    if d < sure {
+                        w |= 1 << k;
                     }
                     if f >= CLEAR_FRACTION {
                         c |= 1 << k;
@@ -66,6 +77,7 @@ impl VisibilityGrid {
                 }
                 clear[j * nx + i] = c;
                 partly[j * nx + i] = q;
+                within[j * nx + i] = w;
             }
         }
         VisibilityGrid {
@@ -74,6 +86,7 @@ impl VisibilityGrid {
             ny,
             clear,
             partly,
+            within,
         }
     }
 
@@ -92,6 +105,13 @@ impl VisibilityGrid {
     #[inline]
     pub(crate) fn masks(&self, cell: usize) -> (u64, u64) {
         (self.clear[cell], self.partly[cell])
+    }
+
+    /// Bit mask of the first 64 landmarks whose centroid is nearer than the range less the
+    /// pad to every point of `cell` (hidden or not).
+    #[inline]
+    pub(crate) fn within(&self, cell: usize) -> u64 {
+        self.within[cell]
     }
 }
 
