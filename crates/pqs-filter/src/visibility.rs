@@ -27,9 +27,8 @@ pub(crate) struct VisibilityGrid {
     origin: Point2<f64>,
     nx: usize,
     ny: usize,
-    clear: Vec<u64>,
-    partly: Vec<u64>,
-    within: Vec<u64>,
+    /// Per cell `[clear, partly, within]`, side by side: a particle reads all three.
+    cells: Vec<[u64; 3]>,
 }
 
 impl VisibilityGrid {
@@ -49,9 +48,7 @@ impl VisibilityGrid {
             .iter()
             .map(|l| l.footprint.centroid())
             .collect();
-        let mut clear = vec![0u64; nx * ny];
-        let mut partly = vec![0u64; nx * ny];
-        let mut within = vec![0u64; nx * ny];
+        let mut cells = vec![[0u64; 3]; nx * ny];
         let mut fractions = Vec::new();
         for j in 0..ny {
             for i in 0..nx {
@@ -75,18 +72,14 @@ impl VisibilityGrid {
                         q |= 1 << k;
                     }
                 }
-                clear[j * nx + i] = c;
-                partly[j * nx + i] = q;
-                within[j * nx + i] = w;
+                cells[j * nx + i] = [c, q, w];
             }
         }
         VisibilityGrid {
             origin: lo,
             nx,
             ny,
-            clear,
-            partly,
-            within,
+            cells,
         }
     }
 
@@ -104,14 +97,15 @@ impl VisibilityGrid {
     /// Bit masks of the first 64 landmarks in the clear and partly hidden from `cell`.
     #[inline]
     pub(crate) fn masks(&self, cell: usize) -> (u64, u64) {
-        (self.clear[cell], self.partly[cell])
+        let [clear, partly, _] = self.cells[cell];
+        (clear, partly)
     }
 
     /// Bit mask of the first 64 landmarks whose centroid is nearer than the range less the
     /// pad to every point of `cell` (hidden or not).
     #[inline]
     pub(crate) fn within(&self, cell: usize) -> u64 {
-        self.within[cell]
+        self.cells[cell][2]
     }
 }
 
