@@ -354,6 +354,42 @@ struct Handler {
     summary: LiveSummary,
     /// Time spent handling events since the last progress line.
     busy: Duration,
+    /// How long the last frames took, from their arrival to their last output.
+    frame_times: FrameTimes,
+}
+
+/// The handling times of the last [`FrameTimes::KEPT`] frames, s, for the last log line: what
+/// the node itself adds to the latency, apart from DDS.
+#[derive(Debug, Default)]
+struct FrameTimes {
+    seconds: Vec<f32>,
+    next: usize,
+}
+
+impl FrameTimes {
+    /// Frames kept (a ring: a long run reports its last hour at 30 Hz).
+    const KEPT: usize = 1 << 17;
+
+    fn push(&mut self, d: Duration) {
+        let s = d.as_secs_f32();
+        if self.seconds.len() < Self::KEPT {
+            self.seconds.push(s);
+        } else {
+            self.seconds[self.next] = s;
+        }
+        self.next = (self.next + 1) % Self::KEPT;
+    }
+
+    /// `(p50, p99)` in ms, `None` before the first frame.
+    fn percentiles_ms(&self) -> Option<(f64, f64)> {
+        let mut v = self.seconds.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_unstable_by(f32::total_cmp);
+        let at = |q: f64| f64::from(v[((v.len() - 1) as f64 * q).round() as usize]) * 1e3;
+        Some((at(0.5), at(0.99)))
+    }
 }
 
 impl Handler {
@@ -407,6 +443,7 @@ impl Handler {
                     let best = frame.outputs.last().copied().unwrap_or(0);
                     self.outputs
                         .publish(localizer, best, frame.time_ns, summary);
+                    self.frame_times.push(started.elapsed());
                     debug!(
                         "frame {} at {:.6} s: {} landmarks → {}",
                         frame.index,
@@ -510,6 +547,7 @@ pub fn run(
         detections: Vec::new(),
         summary: LiveSummary::default(),
         busy: Duration::ZERO,
+        frame_times: FrameTimes::default(),
     };
     let subs = &subscriptions;
     let mut det_stream = optional_stream(Some(subs.detections.async_stream().boxed_local()));
@@ -576,8 +614,14 @@ pub fn run(
     // The spinner stopped with the loop (its future is gone); the node goes with `node`.
     drop(node);
     let s = handler.summary;
+    let took = handler
+        .frame_times
+        .percentiles_ms()
+        .map_or(String::new(), |(p50, p99)| {
+            format!("; a frame took p50 {p50:.3} ms, p99 {p99:.3} ms from arrival to last output")
+        });
     info!(
-        "stopped: {} frames, {} other messages, {} malformed, {} out of order, {} resets",
+        "stopped: {} frames, {} other messages, {} malformed, {} out of order, {} resets{took}",
         s.frames, s.other_messages, s.malformed, s.out_of_order, s.resets
     );
     Ok(s)
@@ -602,4 +646,33 @@ fn optional_stream<'a, T: 'a>(
 ) -> impl FusedStream<Item = T> + Unpin + 'a {
     s.unwrap_or_else(|| futures::stream::pending().boxed_local())
         .fuse()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_times_give_the_median_and_p99_of_the_last_frames() {
+        let mut t = FrameTimes::default();
+        assert_eq!(t.percentiles_ms(), None);
+        // 1..=100 ms: the median rounds to the 51st value, p99 to the 99th.
+        for ms in 1..=100u64 {
+            t.push(Duration::from_millis(ms));
+        }
+        let (p50, p99) = t.percentiles_ms().expect("frames");
+        assert!(
+            (p50 - 51.0).abs() < 1e-3 && (p99 - 99.0).abs() < 1e-3,
+            "{p50} {p99}"
+        );
+        // Past the ring's size the oldest go: all that is left is the 5 ms frames.
+        for _ in 0..FrameTimes::KEPT {
+            t.push(Duration::from_millis(5));
+        }
+        let (p50, p99) = t.percentiles_ms().expect("frames");
+        assert!(
+            (p50 - 5.0).abs() < 1e-3 && (p99 - 5.0).abs() < 1e-3,
+            "{p50} {p99}"
+        );
+    }
 }
