@@ -1,10 +1,11 @@
 //! # pqs-log: ROS 2 MCAP logs
 //!
 //! A streaming reader ([`LogReader`], memory bounded by the largest chunk), a ROS 2 writer
-//! ([`LogWriter`]), the replay of a log through the localisation engine ([`replay`]) and, with
+//! ([`LogWriter`], or [`BackgroundWriter`] on a thread of its own), the replay of a log through the localisation engine ([`replay`]) and, with
 //! feature `learn`, a log read as a recording to learn a map from ([`learn`]). One error type,
 //! [`LogError`].
 
+pub mod background;
 pub mod error;
 pub mod files;
 #[cfg(feature = "learn")]
@@ -14,6 +15,7 @@ pub mod reader;
 pub mod replay;
 pub mod writer;
 
+pub use background::BackgroundWriter;
 pub use error::LogError;
 pub use reader::{ChannelInfo, LogReader, LogRecord};
 pub use writer::LogWriter;

@@ -32,7 +32,17 @@ fn write_error(e: mcap::McapError) -> LogError {
 impl<W: Write + Seek> LogWriter<W> {
     /// A log on `w`, zstd-compressed chunks, written by `library` (e.g. `pqs 0.1.0`).
     pub fn new(w: W, library: &str) -> Result<Self, LogError> {
-        let writer = mcap::WriteOptions::new()
+        Self::with_options(w, library, mcap::WriteOptions::new())
+    }
+
+    /// As [`Self::new`], compressing on the calling thread only (for a writer that has a thread
+    /// of its own: zstd's workers would only add locking to every small write).
+    pub fn single_threaded(w: W, library: &str) -> Result<Self, LogError> {
+        Self::with_options(w, library, mcap::WriteOptions::new().compression_threads(0))
+    }
+
+    fn with_options(w: W, library: &str, options: mcap::WriteOptions) -> Result<Self, LogError> {
+        let writer = options
             .profile("ros2")
             .library(library)
             .compression(Some(mcap::Compression::Zstd))
@@ -106,7 +116,8 @@ impl<W: Write + Seek> LogWriter<W> {
         *s
     }
 
-    fn raw(
+    /// Writes an already encoded message on `channel_id` with the given sequence number.
+    pub(crate) fn raw(
         &mut self,
         channel_id: u16,
         sequence: u32,
@@ -136,7 +147,13 @@ impl<W: Write + Seek> LogWriter<W> {
         publish_time: u64,
         data: &[u8],
     ) -> Result<(), LogError> {
-        let id = match self.copied.get(&channel.id) {
+        let id = self.copied_channel(channel)?;
+        self.raw(id, sequence, log_time, publish_time, data)
+    }
+
+    /// The output channel copying input channel `channel` (and its schema), added on first use.
+    pub(crate) fn copied_channel(&mut self, channel: &ChannelInfo) -> Result<u16, LogError> {
+        Ok(match self.copied.get(&channel.id) {
             Some(&id) => id,
             None => {
                 let schema_id = if channel.schema_id == 0 {
@@ -162,8 +179,7 @@ impl<W: Write + Seek> LogWriter<W> {
                 self.copied.insert(channel.id, id);
                 id
             }
-        };
-        self.raw(id, sequence, log_time, publish_time, data)
+        })
     }
 
     /// Copies a record of an input log unchanged: a message (as [`Self::copy`]), an attachment

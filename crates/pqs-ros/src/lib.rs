@@ -38,12 +38,20 @@ pub enum CdrError {
 /// Encodes `value` as little-endian CDR with its encapsulation header.
 pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
     let mut out = Vec::with_capacity(256);
+    encode_into(&mut out, value);
+    out
+}
+
+/// Appends `value` to `out` as [`encode`] writes it (alignment counts from the message's own
+/// header, not from the start of `out`); returns the message's length in bytes.
+pub fn encode_into<T: Serialize>(out: &mut Vec<u8>, value: &T) -> usize {
+    let start = out.len();
     out.extend_from_slice(&CDR_LE);
     // Writing to a Vec cannot fail, and every mirror type is serialisable.
-    if cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, value).is_err() {
-        out.truncate(CDR_LE.len());
+    if cdr_encoding::to_writer::<T, LittleEndian, _>(&mut *out, value).is_err() {
+        out.truncate(start + CDR_LE.len());
     }
-    out
+    out.len() - start
 }
 
 /// Decodes a CDR message (either byte order); alignment counts from after the header.

@@ -256,6 +256,17 @@ fn remove_collinear(lp: Vec<(usize, usize)>) -> Vec<(usize, usize)> {
 
 /// Douglas–Peucker simplification of a closed loop, tolerance `eps` (m).
 pub fn simplify_loop(points: &[Point2<f64>], eps: f64) -> Vec<Point2<f64>> {
+    simplify_loop_keeping_area(points, eps, f64::INFINITY)
+}
+
+/// As [`simplify_loop`], and a run of vertices is replaced by its chord only if the area between
+/// them is at most `max_area` (m²), so the loop's area drifts by at most that much per chord
+/// (Douglas–Peucker alone bounds the distance, not the area, of a staircase it straightens).
+pub fn simplify_loop_keeping_area(
+    points: &[Point2<f64>],
+    eps: f64,
+    max_area: f64,
+) -> Vec<Point2<f64>> {
     let n = points.len();
     if n <= 4 {
         return points.to_vec();
@@ -276,12 +287,29 @@ pub fn simplify_loop(points: &[Point2<f64>], eps: f64) -> Vec<Point2<f64>> {
         .copied()
         .chain(std::iter::once(points[0]))
         .collect();
-    dp(&closed, 0, far, eps, &mut keep);
-    dp(&closed, far, n, eps, &mut keep);
+    let bounds = Bounds { eps, max_area };
+    dp(&closed, 0, far, bounds, &mut keep);
+    dp(&closed, far, n, bounds, &mut keep);
     (0..n).filter(|&k| keep[k]).map(|k| points[k]).collect()
 }
 
-fn dp(p: &[Point2<f64>], a: usize, b: usize, eps: f64, keep: &mut [bool]) {
+/// What a chord may differ from the run of vertices it replaces by.
+#[derive(Clone, Copy)]
+struct Bounds {
+    /// Distance of any vertex from the chord, m.
+    eps: f64,
+    /// Area between the run and the chord, m² (infinite: not checked).
+    max_area: f64,
+}
+
+/// Area between the run `p[a..=b]` and its chord, m².
+fn chain_area(p: &[Point2<f64>], a: usize, b: usize) -> f64 {
+    let o = p[a];
+    let twice: f64 = (a..b).map(|k| (p[k] - o).perp(&(p[k + 1] - o))).sum();
+    0.5 * twice.abs()
+}
+
+fn dp(p: &[Point2<f64>], a: usize, b: usize, bounds: Bounds, keep: &mut [bool]) {
     if b <= a + 1 {
         return;
     }
@@ -300,10 +328,12 @@ fn dp(p: &[Point2<f64>], a: usize, b: usize, eps: f64, keep: &mut [bool]) {
             worst = (d, k);
         }
     }
-    if worst.0 > eps {
+    let too_much_area =
+        bounds.max_area.is_finite() && worst.1 > a && chain_area(p, a, b) > bounds.max_area;
+    if worst.0 > bounds.eps || too_much_area {
         keep[worst.1] = true;
-        dp(p, a, worst.1, eps, keep);
-        dp(p, worst.1, b, eps, keep);
+        dp(p, a, worst.1, bounds, keep);
+        dp(p, worst.1, b, bounds, keep);
     }
 }
 
@@ -319,6 +349,60 @@ pub fn signed_area(points: &[Point2<f64>]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cell staircase under the digital line `y = slope·x` (columns of `h`), closed along
+    /// the axes: what tracing a region bounded by a slanted line of sight gives.
+    fn staircase(columns: usize, slope: f64, h: f64) -> Vec<Point2<f64>> {
+        let top = |i: usize| ((slope * i as f64).floor() + 1.0) * h;
+        let mut lp = vec![Point2::new(0.0, 0.0), Point2::new(columns as f64 * h, 0.0)];
+        for i in (0..columns).rev() {
+            lp.push(Point2::new((i + 1) as f64 * h, top(i)));
+            lp.push(Point2::new(i as f64 * h, top(i)));
+        }
+        lp
+    }
+
+    fn distance_to_loop(q: Point2<f64>, lp: &[Point2<f64>]) -> f64 {
+        (0..lp.len())
+            .map(|k| {
+                let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
+                let t = ((q - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+                (q - (a + (b - a) * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn keeping_area_straightens_a_staircase_within_its_bounds() {
+        let h = 0.05;
+        for slope in [0.3, 0.45, 0.7] {
+            let lp = staircase(60, slope, h);
+            let plain = simplify_loop(&lp, 0.5 * h);
+            let kept = simplify_loop_keeping_area(&lp, h, 0.25 * h * h);
+            // A third fewer vertices at least (about 45 % fewer on the shipped maps).
+            assert!(
+                kept.len() * 3 < plain.len() * 2,
+                "{slope}: {} vs {}",
+                kept.len(),
+                plain.len()
+            );
+            let drift = (signed_area(&kept) - signed_area(&lp)).abs();
+            assert!(
+                drift <= kept.len() as f64 * 0.25 * h * h,
+                "{slope}: drift {drift}"
+            );
+            assert!(drift <= 0.01 * signed_area(&lp), "{slope}: drift {drift}");
+            for &q in &lp {
+                assert!(distance_to_loop(q, &kept) <= h + 1e-12, "{slope}: {q}");
+            }
+        }
+        // Unbounded area is plain Douglas–Peucker.
+        let lp = staircase(20, 0.3, h);
+        assert_eq!(
+            simplify_loop_keeping_area(&lp, 0.5 * h, f64::INFINITY),
+            simplify_loop(&lp, 0.5 * h)
+        );
+    }
 
     fn grid(nx: usize, ny: usize) -> Grid {
         Grid {

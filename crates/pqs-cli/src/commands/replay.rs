@@ -14,7 +14,7 @@ use pqs_log::files::{load_models, open_log};
 use pqs_log::progress::byte_progress;
 use pqs_log::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
 use pqs_log::replay::{drive, report_json};
-use pqs_log::{LogRecord, LogWriter};
+use pqs_log::{BackgroundWriter, LogRecord};
 use pqs_ros::markers::{BeliefMarkers, PathMarkers, map_markers};
 use pqs_ros::published::{belief_label, belief_message, belief_pose, region_message};
 use pqs_ros::topics::*;
@@ -129,7 +129,7 @@ impl Annotation {
     /// Writes `/pqs/region`, `/pqs/belief`, `/pqs/pose` and the markers for one frame.
     fn frame(
         &mut self,
-        out: &mut LogWriter<&mut File>,
+        out: &mut BackgroundWriter<File>,
         replay: &Replay,
         frame: &Frame,
     ) -> std::result::Result<(), LogError> {
@@ -140,11 +140,11 @@ impl Annotation {
         let t = frame.time_ns;
         self.last_time_ns = t;
         let best = frame.outputs.last().copied().unwrap_or(0);
-        let ch_region = out.channel(REGION, STRING_TYPE)?;
-        let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE)?;
-        let ch_pose = out.channel(POSE, POSE_COV_TYPE)?;
-        let ch_map = out.channel(MAP_MARKERS, MARKER_ARRAY_TYPE)?;
-        let ch_belief_markers = out.channel(BELIEF_MARKERS, MARKER_ARRAY_TYPE)?;
+        let ch_region = out.channel(REGION, STRING_TYPE);
+        let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE);
+        let ch_pose = out.channel(POSE, POSE_COV_TYPE);
+        let ch_map = out.channel(MAP_MARKERS, MARKER_ARRAY_TYPE);
+        let ch_belief_markers = out.channel(BELIEF_MARKERS, MARKER_ARRAY_TYPE);
         if !self.map_written {
             self.map_written = true;
             out.write(ch_map, t, &map_markers(qmap, t).array)?;
@@ -162,7 +162,7 @@ impl Annotation {
         if let Some(truth) = frame.truth {
             self.scored += 1;
             self.correct += u64::from(truth == best);
-            let ch = out.channel(ACCURACY, FLOAT64_TYPE)?;
+            let ch = out.channel(ACCURACY, FLOAT64_TYPE);
             let data = self.correct as f64 / self.scored as f64;
             out.write(ch, t, &pqs_ros::msgs::Float64Msg { data })?;
         }
@@ -170,18 +170,18 @@ impl Annotation {
             && let Some([x, y]) = frame.truth_position
             && let Some(segment) = self.path.push(t, nalgebra::Point2::new(x, y))
         {
-            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
             out.write(ch, t, &segment)?;
         }
         Ok(())
     }
 
     /// Writes the path's last segment.
-    fn finish(&mut self, out: &mut LogWriter<&mut File>) -> std::result::Result<(), LogError> {
+    fn finish(&mut self, out: &mut BackgroundWriter<File>) -> std::result::Result<(), LogError> {
         if !self.input_has_path
             && let Some(segment) = self.path.flush(self.last_time_ns)
         {
-            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?;
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
             out.write(ch, self.last_time_ns, &segment)?;
         }
         Ok(())
@@ -254,10 +254,14 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     }
     let mut mcap_file = args.output.as_deref().map(AtomicFile::create).transpose()?;
     let mut annotated = match mcap_file.as_mut() {
-        Some(f) => Some(LogWriter::new(
-            f.file(),
-            concat!("pqs ", env!("CARGO_PKG_VERSION")),
-        )?),
+        Some(f) => {
+            // The writer thread owns a handle of the file; the temporary is committed by `f`.
+            let file = f.file().try_clone().context("opening the output log")?;
+            Some(BackgroundWriter::new(
+                file,
+                concat!("pqs ", env!("CARGO_PKG_VERSION")),
+            )?)
+        }
         None => None,
     };
 
