@@ -43,7 +43,9 @@ echo "three-box log: $frames frames, $(stat -c %s "$dir/log.mcap") bytes; annota
 for l in "${labels[@]}"; do
   # shellcheck disable=SC2086
   m=$(median ${times[$l]})
-  echo "replay/$l/three-boxes/$frames: median of 5 ${m} s, $(echo "$frames / $m" | bc) frames/s (runs:${times[$l]})"
+  op=replay-$l
+  [ "$l" = plain ] && op=replay
+  echo "$op/three-boxes/$frames: median of 5 ${m} s, $(echo "$frames / $m" | bc) frames/s (runs:${times[$l]})"
 done
 if [ -n "$base" ]; then
   # shellcheck disable=SC2086
