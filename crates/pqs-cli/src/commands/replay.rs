@@ -110,6 +110,8 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
 struct Annotation {
     map_written: bool,
     belief: Option<BeliefMarkers>,
+    /// `/pqs/belief`'s label (the mapped regions' ids), composed once.
+    belief_label: Option<String>,
     path: PathMarkers,
     input_has_path: bool,
     last_time_ns: u64,
@@ -150,7 +152,8 @@ impl Annotation {
             out.write(ch_map, t, &map_markers(qmap, t).array)?;
         }
         out.write(ch_region, t, &region_message(qmap, best))?;
-        out.write(ch_belief, t, &belief_message(&belief_label(qmap), belief))?;
+        let label = self.belief_label.get_or_insert_with(|| belief_label(qmap));
+        out.write(ch_belief, t, &belief_message(label, belief))?;
         out.write(ch_pose, t, &belief_pose(qmap, belief, t))?;
         let markers = self.belief.get_or_insert_with(|| BeliefMarkers::new(qmap));
         if let Some(m) = markers.update(belief, best, t) {
