@@ -121,6 +121,9 @@ pub(super) fn tie_sets_text(report: &Report) -> String {
     s
 }
 
+/// Relations listed per confusion; beyond this many, the count and the first ones.
+const CONFUSION_RELATIONS_SHOWN: usize = 6;
+
 /// The largest confusions of `method`, each with the relations that tell the two regions
 /// apart: where the frames could not.
 fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
@@ -150,20 +153,33 @@ fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
             .filter(|(x, y)| x != y)
             .map(|(x, y)| format!("{x} vs {y}"))
             .collect();
+        let how = differences_text(&differ);
         let _ = writeln!(
             s,
-            "- {} taken for {}: {n} frames ({:.1} % of all); they differ in {}",
+            "- {} taken for {}: {n} frames ({:.1} % of all); they differ in {how}",
             a.id,
             b.id,
             100.0 * n as f64 / total.max(1) as f64,
-            if differ.is_empty() {
-                "nothing (perceptual aliases)".to_owned()
-            } else {
-                differ.join(", ")
-            }
         );
     }
     s
+}
+
+/// What two confused regions differ in: every relation, or past
+/// [`CONFUSION_RELATIONS_SHOWN`] their count and the first ones (regions far apart differ in
+/// dozens, and the count says as much).
+fn differences_text(differ: &[String]) -> String {
+    if differ.is_empty() {
+        "nothing (perceptual aliases)".to_owned()
+    } else if differ.len() <= CONFUSION_RELATIONS_SHOWN {
+        differ.join(", ")
+    } else {
+        format!(
+            "{} relations ({}, …)",
+            differ.len(),
+            differ[..CONFUSION_RELATIONS_SHOWN].join(", ")
+        )
+    }
 }
 
 /// The goals of the experiment, each with whether it holds.
@@ -368,4 +384,24 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
         write_atomically(path, md.as_bytes())?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_confusion_of_far_regions_gives_the_count_not_83_relations() {
+        let differ: Vec<String> = (0..83)
+            .map(|k| format!("Left(c{k},c24) vs Right(c{k},c24)"))
+            .collect();
+        let text = differences_text(&differ);
+        assert!(
+            text.starts_with("83 relations (Left(c0,c24) vs Right(c0,c24), "),
+            "{text}"
+        );
+        assert_eq!(text.matches(" vs ").count(), CONFUSION_RELATIONS_SHOWN);
+        assert_eq!(differences_text(&differ[..2]), differ[..2].join(", "));
+        assert_eq!(differences_text(&[]), "nothing (perceptual aliases)");
+    }
 }
