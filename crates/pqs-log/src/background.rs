@@ -118,17 +118,21 @@ impl<W: Write + Seek + Send + 'static> BackgroundWriter<W> {
         id
     }
 
-    /// Encodes `message` as CDR and writes it on `channel` at `time_ns` (log and publish time).
+    /// Encodes `message` as CDR and writes it on `channel` (from [`Self::channel`]) at `time_ns`
+    /// (log and publish time).
     pub fn write<T: Serialize>(
         &mut self,
         channel: u16,
         time_ns: u64,
         message: &T,
     ) -> Result<(), LogError> {
-        let len = pqs_ros::encode_into(&mut self.batch.bytes, message);
-        let s = &mut self.sequences[usize::from(channel)];
+        let Some(s) = self.sequences.get_mut(usize::from(channel)) else {
+            // As the plain writer answers a channel it never gave out.
+            return Err(LogError::Write(mcap::McapError::UnknownChannel(0, channel)));
+        };
         *s = s.wrapping_add(1);
         let sequence = *s;
+        let len = pqs_ros::encode_into(&mut self.batch.bytes, message);
         self.batch.ops.push(Op::Message {
             channel,
             sequence,
@@ -396,6 +400,17 @@ mod tests {
         assert_eq!(plain.1, ["map.toml"]);
         assert_eq!(plain.2, ["settings"]);
         assert_eq!(content(&annotate(&input, true)), plain);
+    }
+
+    #[test]
+    fn a_channel_never_given_out_is_an_error_not_a_panic() {
+        let mut w = BackgroundWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+        let e = w.write(3, 0, &text("x")).expect_err("no channel 3");
+        assert!(
+            matches!(e, LogError::Write(mcap::McapError::UnknownChannel(_, 3))),
+            "{e:?}"
+        );
+        assert!(w.finish().is_ok());
     }
 
     /// A file that takes `left` bytes, then fails.
