@@ -9,7 +9,7 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -c "import mcap_ros2" 2>/dev/null || .venv/bin/pip install -q mcap-ros2-support
-cargo bench -p pqs-cli --bench replay 2>&1 | grep -E "^(replay|replay-best|decode)/|time:|thrpt:"
+cargo bench -p pqs-cli --bench replay 2>&1 | grep -E "^(replay|replay-best|replay-annotated|decode)/|time:|thrpt:"
 cargo build -q --release -p pqs-cli
 log=target/bench-replay-10000.mcap
 times=()

@@ -9,6 +9,9 @@
 //!   particle tracker of the best mode added (what `pqs replay` runs by default); on the
 //!   warehouse, more landmarks are in range of each particle, and the tracker is most of what
 //!   the live node's latency there is made of.
+//! - `replay-annotated/three-boxes/10000`: paper mode writing the annotated log of `pqs replay
+//!   --filter pqs -o` (every input record copied, the per-frame topics, the map and belief
+//!   markers, the true path) into memory through its writer thread, finished (summary written).
 //! - `decode/three-boxes/10000`: MCAP and CDR decoding alone.
 //!
 //! The log is also written to `target/bench-replay-10000.mcap` for `scripts/bench_replay.sh`,
@@ -20,8 +23,9 @@ use std::io::Cursor;
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use pqs_engine::LocalizerOptions;
 use pqs_filter::Mode;
+use pqs_log::annotate::Annotator;
 use pqs_log::replay::{Replay, ReplayOptions};
-use pqs_log::{LogReader, LogRecord, LogWriter};
+use pqs_log::{BackgroundWriter, LogReader, LogRecord, LogWriter};
 use pqs_ros::decode;
 use pqs_ros::msgs::Detection2DArray;
 use pqs_sim::{SimOptions, simulate};
@@ -123,6 +127,47 @@ fn bench_replay(c: &mut Criterion) {
         });
         group.finish();
     }
+
+    let mut group = c.benchmark_group("replay-annotated");
+    group.throughput(Throughput::Elements(FRAMES));
+    group.sample_size(10);
+    group.bench_function(format!("three-boxes/{FRAMES}"), |b| {
+        b.iter_batched(
+            || {
+                let replay = Replay::new(ReplayOptions {
+                    qmap: Some(qmap.clone()),
+                    localizer: LocalizerOptions {
+                        modes: vec![Mode::Paper],
+                        ..LocalizerOptions::default()
+                    },
+                    ..ReplayOptions::default()
+                })
+                .expect("replay");
+                let out = Cursor::new(Vec::with_capacity(8 * bytes.len()));
+                let writer = BackgroundWriter::new(out, "bench").expect("writer");
+                (replay, writer)
+            },
+            |(mut replay, mut writer)| {
+                let mut annotator = Annotator::new();
+                let mut reader = LogReader::new(bytes.as_slice());
+                reader
+                    .visit(|record, _| {
+                        let frame = replay.feed(&record).expect("feed");
+                        annotator
+                            .record(&mut writer, &replay, &record, frame.as_ref())
+                            .expect("annotate");
+                        true
+                    })
+                    .expect("whole log");
+                annotator.finish(&mut writer).expect("path");
+                let out = writer.finish().expect("finish").into_inner();
+                assert_eq!(replay.frames(), FRAMES);
+                black_box(out.len())
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
 
     let mut group = c.benchmark_group("decode");
     group.throughput(Throughput::Elements(FRAMES));

@@ -1,10 +1,12 @@
 //! # pqs-log: ROS 2 MCAP logs
 //!
 //! A streaming reader ([`LogReader`], memory bounded by the largest chunk), a ROS 2 writer
-//! ([`LogWriter`], or [`BackgroundWriter`] on a thread of its own), the replay of a log through the localisation engine ([`replay`]) and, with
+//! ([`LogWriter`], or [`BackgroundWriter`] on a thread of its own), the annotated log of a replay
+//! ([`annotate`]), the replay of a log through the localisation engine ([`replay`]) and, with
 //! feature `learn`, a log read as a recording to learn a map from ([`learn`]). One error type,
 //! [`LogError`].
 
+pub mod annotate;
 pub mod background;
 pub mod error;
 pub mod files;

@@ -1,6 +1,5 @@
 //! `pqs replay LOG`: PQS over a recorded log; tables on stdout, files on request.
 
-use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use anyhow::{Context, Result, bail};
@@ -9,15 +8,13 @@ use pqs_engine::modes_of;
 use pqs_filter::Mode;
 use pqs_filter::evaluation::Report;
 use pqs_filter::perception::PerceptionWarnings;
+use pqs_log::BackgroundWriter;
 use pqs_log::LogError;
+use pqs_log::annotate::Annotator;
 use pqs_log::files::{load_models, open_log};
 use pqs_log::progress::byte_progress;
 use pqs_log::replay::{Frame, Replay, ReplayOptions, Source, TopicChoice};
 use pqs_log::replay::{drive, report_json};
-use pqs_log::{BackgroundWriter, LogRecord};
-use pqs_ros::markers::{BeliefMarkers, PathMarkers, map_markers};
-use pqs_ros::published::{belief_label, belief_message, belief_pose, region_message};
-use pqs_ros::topics::*;
 use roc_core::{DeriveOptions, QualitativeMap};
 
 use crate::cli::{ReplayArgs, TopicArgs};
@@ -104,93 +101,6 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
     row
 }
 
-/// What an annotated log has written so far beyond the input: the map's markers (once), the
-/// belief's markers (changes only) and the true path (unless the input has it).
-#[derive(Default)]
-struct Annotation {
-    map_written: bool,
-    belief: Option<BeliefMarkers>,
-    /// `/pqs/belief`'s label (the mapped regions' ids), composed once.
-    belief_label: Option<String>,
-    path: PathMarkers,
-    input_has_path: bool,
-    last_time_ns: u64,
-    /// This run's frames with a known truth, and those answered exactly.
-    scored: u64,
-    correct: u64,
-}
-
-impl Annotation {
-    /// Notes what the input already carries.
-    fn saw_channel(&mut self, topic: &str) {
-        if topic == GROUND_TRUTH_PATH {
-            self.input_has_path = true;
-        }
-    }
-
-    /// Writes `/pqs/region`, `/pqs/belief`, `/pqs/pose` and the markers for one frame.
-    fn frame(
-        &mut self,
-        out: &mut BackgroundWriter<File>,
-        replay: &Replay,
-        frame: &Frame,
-    ) -> std::result::Result<(), LogError> {
-        let (Some(qmap), Some(belief)) = (replay.qmap(), replay.belief(replay.modes().len() - 1))
-        else {
-            return Ok(());
-        };
-        let t = frame.time_ns;
-        self.last_time_ns = t;
-        let best = frame.outputs.last().copied().unwrap_or(0);
-        let ch_region = out.channel(REGION, STRING_TYPE);
-        let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE);
-        let ch_pose = out.channel(POSE, POSE_COV_TYPE);
-        let ch_map = out.channel(MAP_MARKERS, MARKER_ARRAY_TYPE);
-        let ch_belief_markers = out.channel(BELIEF_MARKERS, MARKER_ARRAY_TYPE);
-        if !self.map_written {
-            self.map_written = true;
-            out.write(ch_map, t, &map_markers(qmap, t).array)?;
-        }
-        out.write(ch_region, t, &region_message(qmap, best))?;
-        let label = self.belief_label.get_or_insert_with(|| belief_label(qmap));
-        out.write(ch_belief, t, &belief_message(label, belief))?;
-        out.write(ch_pose, t, &belief_pose(qmap, belief, t))?;
-        let markers = self.belief.get_or_insert_with(|| BeliefMarkers::new(qmap));
-        if let Some(m) = markers.update(belief, best, t) {
-            out.write(ch_belief_markers, t, &m)?;
-        }
-        if frame.new_run {
-            (self.scored, self.correct) = (0, 0);
-        }
-        if let Some(truth) = frame.truth {
-            self.scored += 1;
-            self.correct += u64::from(truth == best);
-            let ch = out.channel(ACCURACY, FLOAT64_TYPE);
-            let data = self.correct as f64 / self.scored as f64;
-            out.write(ch, t, &pqs_ros::msgs::Float64Msg { data })?;
-        }
-        if !self.input_has_path
-            && let Some([x, y]) = frame.truth_position
-            && let Some(segment) = self.path.push(t, nalgebra::Point2::new(x, y))
-        {
-            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
-            out.write(ch, t, &segment)?;
-        }
-        Ok(())
-    }
-
-    /// Writes the path's last segment.
-    fn finish(&mut self, out: &mut BackgroundWriter<File>) -> std::result::Result<(), LogError> {
-        if !self.input_has_path
-            && let Some(segment) = self.path.flush(self.last_time_ns)
-        {
-            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
-            out.write(ch, self.last_time_ns, &segment)?;
-        }
-        Ok(())
-    }
-}
-
 /// `map_from_truth` for `--truth-map`: the inverse of the alignment of the true map's landmark
 /// centres onto the replayed map's.
 #[cfg(feature = "learn")]
@@ -268,7 +178,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         None => None,
     };
 
-    let mut annotation = Annotation::default();
+    let mut annotation = Annotator::new();
     let progress = byte_progress(size);
     progress.set_message("replay");
     let fault = drive(
@@ -277,13 +187,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         |b| progress.set_position(b),
         |replay, record, frame| {
             if let Some(out) = annotated.as_mut() {
-                out.copy_record(record)?;
-                if let LogRecord::Channel(c) = record {
-                    annotation.saw_channel(&c.topic);
-                }
-                if let Some(frame) = frame {
-                    annotation.frame(out, replay, frame)?;
-                }
+                annotation.record(out, replay, record, frame)?;
             }
             if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
                 writeln!(w, "{}", csv_row(qmap, frame)).context("writing CSV")?;

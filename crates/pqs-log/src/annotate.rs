@@ -1,0 +1,129 @@
+//! The annotated log of `pqs replay -o`: every input record copied unchanged, and per frame what
+//! a live node publishes (`/pqs/region`, `/pqs/belief`, `/pqs/pose`), the running accuracy
+//! (`/pqs/accuracy`), the map's markers once, the belief's markers when they change visibly and
+//! the true path (unless the input has it).
+
+use std::io::{Seek, Write};
+
+use pqs_ros::markers::{BeliefMarkers, PathMarkers, map_markers};
+use pqs_ros::published::{belief_label, belief_message, belief_pose, region_message};
+use pqs_ros::topics::*;
+
+use crate::background::BackgroundWriter;
+use crate::error::LogError;
+use crate::reader::LogRecord;
+use crate::replay::{Frame, Replay};
+
+/// Writes an annotated log through a [`BackgroundWriter`], remembering what it has written beyond
+/// the input: the map's markers (once), the belief's markers (changes only) and the true path
+/// (unless the input has it).
+#[derive(Default)]
+pub struct Annotator {
+    map_written: bool,
+    belief: Option<BeliefMarkers>,
+    /// `/pqs/belief`'s label (the mapped regions' ids), composed once.
+    belief_label: Option<String>,
+    path: PathMarkers,
+    input_has_path: bool,
+    last_time_ns: u64,
+    /// This run's frames with a known truth, and those answered exactly.
+    scored: u64,
+    correct: u64,
+}
+
+impl Annotator {
+    /// Nothing written yet.
+    pub fn new() -> Annotator {
+        Annotator::default()
+    }
+
+    /// Copies `record` to `out` and, when it completed `frame`, writes the frame's annotations.
+    pub fn record<W: Write + Seek + Send + 'static>(
+        &mut self,
+        out: &mut BackgroundWriter<W>,
+        replay: &Replay,
+        record: &LogRecord<'_>,
+        frame: Option<&Frame>,
+    ) -> Result<(), LogError> {
+        out.copy_record(record)?;
+        if let LogRecord::Channel(c) = record {
+            self.saw_channel(&c.topic);
+        }
+        match frame {
+            Some(frame) => self.frame(out, replay, frame),
+            None => Ok(()),
+        }
+    }
+
+    /// Notes what the input already carries.
+    pub fn saw_channel(&mut self, topic: &str) {
+        if topic == GROUND_TRUTH_PATH {
+            self.input_has_path = true;
+        }
+    }
+
+    /// Writes `/pqs/region`, `/pqs/belief`, `/pqs/pose` and the markers for one frame.
+    pub fn frame<W: Write + Seek + Send + 'static>(
+        &mut self,
+        out: &mut BackgroundWriter<W>,
+        replay: &Replay,
+        frame: &Frame,
+    ) -> Result<(), LogError> {
+        let (Some(qmap), Some(belief)) = (replay.qmap(), replay.belief(replay.modes().len() - 1))
+        else {
+            return Ok(());
+        };
+        let t = frame.time_ns;
+        self.last_time_ns = t;
+        let best = frame.outputs.last().copied().unwrap_or(0);
+        let ch_region = out.channel(REGION, STRING_TYPE);
+        let ch_belief = out.channel(BELIEF, FLOAT_ARRAY_TYPE);
+        let ch_pose = out.channel(POSE, POSE_COV_TYPE);
+        let ch_map = out.channel(MAP_MARKERS, MARKER_ARRAY_TYPE);
+        let ch_belief_markers = out.channel(BELIEF_MARKERS, MARKER_ARRAY_TYPE);
+        if !self.map_written {
+            self.map_written = true;
+            out.write(ch_map, t, &map_markers(qmap, t).array)?;
+        }
+        out.write(ch_region, t, &region_message(qmap, best))?;
+        let label = self.belief_label.get_or_insert_with(|| belief_label(qmap));
+        out.write(ch_belief, t, &belief_message(label, belief))?;
+        out.write(ch_pose, t, &belief_pose(qmap, belief, t))?;
+        let markers = self.belief.get_or_insert_with(|| BeliefMarkers::new(qmap));
+        if let Some(m) = markers.update(belief, best, t) {
+            out.write(ch_belief_markers, t, &m)?;
+        }
+        if frame.new_run {
+            (self.scored, self.correct) = (0, 0);
+        }
+        if let Some(truth) = frame.truth {
+            self.scored += 1;
+            self.correct += u64::from(truth == best);
+            let ch = out.channel(ACCURACY, FLOAT64_TYPE);
+            let data = self.correct as f64 / self.scored as f64;
+            out.write(ch, t, &pqs_ros::msgs::Float64Msg { data })?;
+        }
+        if !self.input_has_path
+            && let Some([x, y]) = frame.truth_position
+            && let Some(segment) = self.path.push(t, nalgebra::Point2::new(x, y))
+        {
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
+            out.write(ch, t, &segment)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the path's last segment.
+    pub fn finish<W: Write + Seek + Send + 'static>(
+        &mut self,
+        out: &mut BackgroundWriter<W>,
+    ) -> Result<(), LogError> {
+        if !self.input_has_path
+            && let Some(segment) = self.path.flush(self.last_time_ns)
+        {
+            let ch = out.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE);
+            out.write(ch, self.last_time_ns, &segment)?;
+        }
+        Ok(())
+    }
+}
