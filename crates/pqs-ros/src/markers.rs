@@ -220,8 +220,8 @@ fn closed_loop(lp: &[Point2<f64>], z: f64) -> Vec<Point> {
 
 /// A region's loops as the markers draw them, `cell` (m) the map's cell size: the traced cell
 /// staircase straightened to within one cell, each chord keeping the area under it to a
-/// quarter of a cell. A third to a half fewer vertices on the shipped maps (three boxes 3,860
-/// to 2,167), the fills' area still within 0.01 % of the regions'.
+/// quarter of a cell: 27–44 % fewer vertices on the shipped maps (three boxes 3,860 to 2,167,
+/// `warehouse_24` 16,546 to 11,807), the fills' area still within 0.01 % of the regions'.
 pub fn drawn_loops(region: &Region, cell: f64) -> Vec<Vec<Point2<f64>>> {
     region
         .loops
