@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::error::LogError;
 use crate::reader::{ChannelInfo, LogRecord};
-use crate::writer::LogWriter;
+use crate::writer::{LogWriter, channel_id};
 
 /// A batch is handed over once it holds this many bytes of messages…
 const BATCH_BYTES: usize = 1 << 20;
@@ -100,11 +100,7 @@ impl<W: Write + Seek + Send + 'static> BackgroundWriter<W> {
 
     /// The channel for `topic` of ROS type `type_name` (`pkg/msg/Type`), added on first use.
     pub fn channel(&mut self, topic: &str, type_name: &str) -> u16 {
-        if let Some(&(_, _, id)) = self
-            .channels
-            .iter()
-            .find(|(t, ty, _)| t == topic && ty == type_name)
-        {
+        if let Some(id) = channel_id(&self.channels, topic, type_name) {
             return id;
         }
         let id = self.new_id();

@@ -25,6 +25,19 @@ pub struct LogWriter<W: Write + Seek> {
     copied: HashMap<u16, u16>,
 }
 
+/// The id of channel `topic` of type `type_name` among `(topic, type, id)` entries: a handful,
+/// searched without allocating a key.
+pub(crate) fn channel_id(
+    channels: &[(String, String, u16)],
+    topic: &str,
+    type_name: &str,
+) -> Option<u16> {
+    channels
+        .iter()
+        .find(|(t, ty, _)| t == topic && ty == type_name)
+        .map(|&(_, _, id)| id)
+}
+
 fn write_error(e: mcap::McapError) -> LogError {
     LogError::Write(e)
 }
@@ -69,10 +82,7 @@ impl<W: Write + Seek> LogWriter<W> {
     }
 
     fn existing(&self, topic: &str, type_name: &str) -> Option<u16> {
-        self.channels
-            .iter()
-            .find(|(t, ty, _)| t == topic && ty == type_name)
-            .map(|&(_, _, id)| id)
+        channel_id(&self.channels, topic, type_name)
     }
 
     /// The channel for `topic` with an explicit schema text (another layout of the type).

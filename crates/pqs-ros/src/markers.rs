@@ -240,15 +240,7 @@ fn cell_size(qmap: &QualitativeMap) -> f64 {
 /// The area inside `loops` as triangles (the outer loop, the one of largest area, less its
 /// holes), by ear clipping. The triangles' area equals the loops' signed area up to rounding.
 pub fn region_triangles(loops: &[Vec<Point2<f64>>]) -> Vec<[Point2<f64>; 3]> {
-    let Some(outer) = loops
-        .iter()
-        .max_by(|a, b| {
-            roc_core::raster::signed_area(a).total_cmp(&roc_core::raster::signed_area(b))
-        })
-        .map(Vec::as_slice)
-    else {
-        return Vec::new();
-    };
+    let outer = roc_core::raster::outer_loop(loops);
     if outer.len() < 3 || !drawable(outer) {
         return Vec::new();
     }

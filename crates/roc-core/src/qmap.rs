@@ -81,10 +81,7 @@ pub struct Region {
 impl Region {
     /// The outer boundary (the loop of largest area), counter-clockwise.
     pub fn outline(&self) -> &[Point2<f64>] {
-        self.loops
-            .iter()
-            .max_by(|a, b| crate::raster::signed_area(a).total_cmp(&crate::raster::signed_area(b)))
-            .map_or(&[], |v| v.as_slice())
+        crate::raster::outer_loop(&self.loops)
     }
 
     /// The rule's predicates (see [`predicates_of`]): what PP checks. With full relations

@@ -337,6 +337,14 @@ fn dp(p: &[Point2<f64>], a: usize, b: usize, bounds: Bounds, keep: &mut [bool]) 
     }
 }
 
+/// The outer loop of a region's boundary loops: the one of largest signed area (empty if none).
+pub fn outer_loop(loops: &[Vec<Point2<f64>>]) -> &[Point2<f64>] {
+    loops
+        .iter()
+        .max_by(|a, b| signed_area(a).total_cmp(&signed_area(b)))
+        .map_or(&[], |v| v.as_slice())
+}
+
 /// Signed area of a closed polygon, m² (positive when counter-clockwise).
 pub fn signed_area(points: &[Point2<f64>]) -> f64 {
     let n = points.len();
