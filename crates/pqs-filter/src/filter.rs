@@ -459,12 +459,8 @@ impl Filter {
         if n <= DENSE_PREDICT_MAX && self.options.motion == MotionModel::Nominal {
             let stride = self.dense_stride;
             self.dense_transitions.resize(n * stride, 0.0);
-            let mut e = vec![0.0; n];
             for (i, row) in self.dense_transitions.chunks_exact_mut(stride).enumerate() {
-                e.fill(0.0);
-                e[i] = 1.0;
-                self.transitions
-                    .predict_with(&e, &self.leave, &mut self.masses, &mut row[..n]);
+                self.transitions.row(i, &self.leave, &mut row[..n]);
             }
         }
     }

@@ -97,8 +97,9 @@ impl ImageModel {
 /// P(S' | S) from the map: a region is left at a rate proportional to its perimeter over its
 /// area per metre travelled (the larger the region, the likelier to stay); leaving mass goes
 /// to neighbours in proportion to the shared boundary, and a share `second_ring` of it on to
-/// their neighbours (graceful decay to farther regions). Rows sum to 1 by construction. A step
-/// costs O(N · degree²) at most, O(N · degree) for the first ring.
+/// their neighbours (graceful decay to farther regions), never straight back. Rows sum to 1 by
+/// construction. A step costs O(N · degree): the second ring is passed on through the first
+/// ring, not summed over its O(N · degree²) entries.
 #[derive(Debug, Clone)]
 pub struct TransitionModel {
     /// Per region: leaving rate per metre travelled, 1/m.
@@ -107,8 +108,8 @@ pub struct TransitionModel {
     row_start: Vec<u32>,
     cols: Vec<u32>,
     shares: Vec<f64>,
-    /// The same entries gathered by destination, for [`TransitionModel::predict_with`].
-    gather: Gather,
+    /// The same step factored through the first ring, for [`TransitionModel::predict_with`].
+    rings: TwoRings,
 }
 
 impl TransitionModel {
@@ -133,10 +134,9 @@ impl TransitionModel {
                 for &(j, l) in first {
                     let p = l / total;
                     *acc.entry(j).or_default() += (1.0 - second_ring) * p;
-                    let second = &graph.neighbours[j];
-                    let t2: f64 = second.iter().filter(|(k, _)| *k != i).map(|(_, l)| l).sum();
+                    let t2 = onward_boundary(graph, j, i);
                     if t2 > 0.0 {
-                        for &(k, l2) in second.iter().filter(|(k, _)| *k != i) {
+                        for &(k, l2) in graph.neighbours[j].iter().filter(|(k, _)| *k != i) {
                             *acc.entry(k).or_default() += second_ring * p * l2 / t2;
                         }
                     } else {
@@ -150,13 +150,12 @@ impl TransitionModel {
             }
             row_start.push(cols.len() as u32);
         }
-        let gather = Gather::new(n, &row_start, &cols, &shares);
         TransitionModel {
             rate,
             row_start,
             cols,
             shares,
-            gather,
+            rings: TwoRings::new(graph, second_ring),
         }
     }
 
@@ -203,9 +202,8 @@ impl TransitionModel {
 
     /// Prediction with the factors of [`TransitionModel::step_factors`] (cached by the filter
     /// while the step length does not change); `masses` is scratch space reused between calls.
-    /// Every region's inflow is summed over its sources in ascending order with its own
-    /// staying mass at its place, as scattering row by row adds it, so the result is the same
-    /// bit for bit; four regions are summed at once so their additions overlap.
+    /// Equal to [`TransitionModel::row`]'s rows scattered, up to rounding (the second ring's
+    /// mass is summed per first-ring region, then passed on).
     pub fn predict_with(
         &self,
         belief: &[f64],
@@ -214,25 +212,39 @@ impl TransitionModel {
         out: &mut [f64],
     ) {
         let n = self.rate.len();
-        // Moving masses, then staying masses, then the padding's 0.
+        let r = &self.rings;
+        // [moving m | 0 | staying | C, filled below | 0]: see [`TwoRings`].
         masses.clear();
         masses.extend(factors[..n].iter().zip(belief).map(|(l, b)| l * b));
-        masses.extend(factors[n..2 * n].iter().zip(belief).map(|(s, b)| s * b));
         masses.push(0.0);
-        let g = &self.gather;
-        for (lanes, range) in g.destinations.iter().zip(g.starts.windows(2)) {
-            let mut acc = [0.0f64; LANES];
-            let (s, e) = (range[0] as usize, range[1] as usize);
-            for (from, w) in g.sources[s..e].iter().zip(&g.weights[s..e]) {
-                for l in 0..LANES {
-                    acc[l] += masses[from[l] as usize] * w[l];
-                }
-            }
-            for (&j, a) in lanes.iter().zip(acc) {
-                if let Some(o) = out.get_mut(j as usize) {
-                    *o = a;
-                }
-            }
+        // Staying, less what the second ring would bring straight back.
+        let staying = factors[n..2 * n].iter().zip(&factors[..n]).zip(&r.back);
+        masses.extend(staying.zip(belief).map(|(((s, l), c), b)| (s - c * l) * b));
+        masses.resize(3 * n + 2, 0.0);
+        let (moving, rest) = masses.split_at_mut(2 * n + 1);
+        let onward = &mut rest[..n];
+        // A_k: the second-ring mass region k passes on, from every neighbour.
+        r.forward.gather_into(&moving[..=n], onward);
+        // C_k: k's own first-ring mass and A_k, per metre of boundary.
+        for ((o, &m), &d) in onward.iter_mut().zip(&moving[..n]).zip(&r.direct) {
+            *o += m * d;
+        }
+        r.spread.gather_into(masses, out);
+        // The back-flow j → k → j the second ring never takes was added, then taken off the
+        // staying mass: never below 0, whatever the rounding.
+        out.iter_mut().for_each(|o| *o = o.max(0.0));
+    }
+
+    /// Row `i` of the transition matrix for the factors of [`TransitionModel::step_factors`],
+    /// written into `row` (N entries): exactly the staying probability and leaving probability
+    /// × share of the CSR entries (small maps keep these rows as a dense matrix).
+    pub fn row(&self, i: usize, factors: &[f64], row: &mut [f64]) {
+        let n = self.rate.len();
+        row.fill(0.0);
+        row[i] = factors[n + i];
+        let (s, e) = (self.row_start[i] as usize, self.row_start[i + 1] as usize);
+        for k in s..e {
+            row[self.cols[k] as usize] = factors[i] * self.shares[k];
         }
     }
 
@@ -252,28 +264,110 @@ impl TransitionModel {
         out
     }
 
-    /// The transition matrix as dense rows (tests and the NumPy benchmark).
+    /// The transition matrix as dense rows (tests, the learned model's prior and the NumPy
+    /// benchmark).
     pub fn dense(&self, distance: f64) -> Vec<Vec<f64>> {
         let n = self.len();
+        let mut factors = Vec::new();
+        self.step_factors(distance, &mut factors);
         (0..n)
             .map(|i| {
-                let mut e = vec![0.0; n];
-                e[i] = 1.0;
-                let mut out = vec![0.0; n];
-                self.predict(&e, distance, &mut out);
-                out
+                let mut row = vec![0.0; n];
+                self.row(i, &factors, &mut row);
+                row
             })
             .collect()
     }
 }
 
-/// Regions summed together by [`TransitionModel::predict_with`].
+/// The shared boundary of region `k` with its neighbours other than `from`, m: where the
+/// second ring spreads what reached `k` from `from`.
+fn onward_boundary(graph: &RegionGraph, k: usize, from: usize) -> f64 {
+    graph.neighbours[k]
+        .iter()
+        .filter(|(j, _)| *j != from)
+        .map(|(_, l)| l)
+        .sum()
+}
+
+/// The prediction in two gathers over the first ring. With `m_i` region i's moving mass,
+/// `L_i` its boundary, `l_ik` a shared boundary, `σ` the second-ring share and
+/// `q_ik = σ·l_ik / (L_i · Σ_{j≠i} l_kj)`:
+/// - `A_k = Σ_i m_i·q_ik`, the second-ring mass reaching k (the forward gather);
+/// - `C_k = (1 − σ)·m_k / L_k + A_k`, what k passes on per metre of boundary;
+/// - `out_j = (s_j − λ_j·Σ_k l_kj·q_jk)·b_j + Σ_k l_kj·C_k` (the spread gather; `s_j`, `λ_j`
+///   the probabilities of staying and leaving), the subtracted term the mass that would come
+///   straight back; where k has no neighbour but i, the second-ring share stays in k, an entry
+///   of its own.
+///
+/// About 2·E + N entries (E directed edges) instead of the E + ring-two entries of the
+/// transition matrix: 4,600 instead of 7,300 on `warehouse_24`.
+#[derive(Debug, Clone, Default)]
+struct TwoRings {
+    /// `(1 − σ) / L_k` per region (0 for isolated regions).
+    direct: Vec<f64>,
+    /// `Σ_k l_kj·q_jk` per region j: the share of its moving mass that would come back.
+    back: Vec<f64>,
+    /// By destination k: `(i, q_ik)` over moving masses.
+    forward: Gather,
+    /// By destination j, over `[moving | 0 | staying | C | 0]`: any second ring staying in j,
+    /// its staying mass `N + 1 + j` and `(2N + 1 + k, l_kj)`.
+    spread: Gather,
+}
+
+impl TwoRings {
+    fn new(graph: &RegionGraph, second_ring: f64) -> TwoRings {
+        let n = graph.len();
+        let boundary: Vec<f64> = (0..n).map(|i| graph.perimeter(i)).collect();
+        let mut forward: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        let mut spread: Vec<Vec<(u32, f64)>> =
+            (0..n).map(|j| vec![((n + 1 + j) as u32, 1.0)]).collect();
+        let mut back = vec![0.0; n];
+        for i in 0..n {
+            if boundary[i] <= 0.0 {
+                continue;
+            }
+            for &(k, l) in &graph.neighbours[i] {
+                let p = l / boundary[i];
+                // i's first-ring and passed-on mass reach k's neighbours through C_i.
+                spread[k].push(((2 * n + 1 + i) as u32, l));
+                let t2 = onward_boundary(graph, k, i);
+                if t2 > 0.0 {
+                    let q = second_ring * p / t2;
+                    forward[k].push((i as u32, q));
+                    back[i] += l * q;
+                } else {
+                    spread[k].push((i as u32, second_ring * p));
+                }
+            }
+        }
+        spread.iter_mut().for_each(|e| e.sort_by_key(|&(m, _)| m));
+        forward.iter_mut().for_each(|e| e.sort_by_key(|&(m, _)| m));
+        let direct = boundary
+            .iter()
+            .map(|&b| {
+                if b > 0.0 {
+                    (1.0 - second_ring) / b
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        TwoRings {
+            direct,
+            back,
+            forward: Gather::new(&forward, n as u32),
+            spread: Gather::new(&spread, n as u32),
+        }
+    }
+}
+
+/// Regions summed together by [`Gather::gather_into`].
 const LANES: usize = 4;
 
-/// The transition entries by destination, in groups of [`LANES`] destinations of similar
-/// inflow count, padded to the longest: entry k of a group holds, per lane, the index of the
-/// mass it moves (source i's moving mass is i, region j's own staying mass N + j, padding
-/// 2N, which adds an exact 0) and its share of it.
+/// Weighted sums by destination, in groups of [`LANES`] destinations of similar entry count,
+/// padded to the longest: entry k of a group holds, per lane, the index of the mass it takes
+/// (padding: an index holding 0) and its weight.
 #[derive(Debug, Clone, Default)]
 struct Gather {
     /// Per group, the destination of each lane (`u32::MAX` for an empty lane).
@@ -285,27 +379,15 @@ struct Gather {
 }
 
 impl Gather {
-    fn new(n: usize, row_start: &[u32], cols: &[u32], shares: &[f64]) -> Gather {
-        // Per destination, (source region, mass index, weight) in ascending source order, its
-        // own staying mass at its place.
-        let mut inflow: Vec<Vec<(u32, u32, f64)>> = (0..n)
-            .map(|j| vec![(j as u32, (n + j) as u32, 1.0)])
-            .collect();
-        for i in 0..n {
-            for k in row_start[i] as usize..row_start[i + 1] as usize {
-                inflow[cols[k] as usize].push((i as u32, i as u32, shares[k]));
-            }
-        }
-        inflow
-            .iter_mut()
-            .for_each(|e| e.sort_by_key(|&(i, _, _)| i));
-        let mut order: Vec<usize> = (0..n).collect();
+    /// From per-destination `(mass index, weight)` lists, summed in their order; `padding` is
+    /// the index of a mass that is always 0.
+    fn new(inflow: &[Vec<(u32, f64)>], padding: u32) -> Gather {
+        let mut order: Vec<usize> = (0..inflow.len()).collect();
         order.sort_by_key(|&j| std::cmp::Reverse(inflow[j].len()));
         let mut g = Gather {
             starts: vec![0],
             ..Gather::default()
         };
-        let padding = (0, (2 * n) as u32, 0.0);
         for chunk in order.chunks(LANES) {
             let mut lanes = [u32::MAX; LANES];
             for (l, &j) in chunk.iter().enumerate() {
@@ -318,16 +400,35 @@ impl Gather {
                         .get(l)
                         .and_then(|&j| inflow[j].get(k))
                         .copied()
-                        .unwrap_or(padding)
+                        .unwrap_or((padding, 0.0))
                 };
-                let e: [(u32, u32, f64); LANES] = std::array::from_fn(entry);
-                g.sources.push(e.map(|x| x.1));
-                g.weights.push(e.map(|x| x.2));
+                let e: [(u32, f64); LANES] = std::array::from_fn(entry);
+                g.sources.push(e.map(|x| x.0));
+                g.weights.push(e.map(|x| x.1));
             }
             g.destinations.push(lanes);
             g.starts.push(g.sources.len() as u32);
         }
         g
+    }
+
+    /// `out[j] = Σ masses[index] · weight` over destination j's entries; four destinations
+    /// at once, so their additions overlap.
+    fn gather_into(&self, masses: &[f64], out: &mut [f64]) {
+        for (lanes, range) in self.destinations.iter().zip(self.starts.windows(2)) {
+            let mut acc = [0.0f64; LANES];
+            let (s, e) = (range[0] as usize, range[1] as usize);
+            for (from, w) in self.sources[s..e].iter().zip(&self.weights[s..e]) {
+                for l in 0..LANES {
+                    acc[l] += masses[from[l] as usize] * w[l];
+                }
+            }
+            for (&j, a) in lanes.iter().zip(acc) {
+                if let Some(o) = out.get_mut(j as usize) {
+                    *o = a;
+                }
+            }
+        }
     }
 }
 
@@ -471,13 +572,9 @@ mod tests {
         out
     }
 
-    #[test]
-    fn gathered_prediction_equals_the_row_scatter_bit_for_bit() {
-        let graph = RegionGraph::lattice(12, 0.7, 3);
-        let t = TransitionModel::new(&graph, 0.1);
-        let n = t.len();
-        // Uneven beliefs with exact zeros, as after evidence updates.
-        let belief: Vec<f64> = (0..n)
+    /// Uneven beliefs with exact zeros, as after evidence updates.
+    fn uneven(n: usize) -> Vec<f64> {
+        (0..n)
             .map(|i| {
                 if i % 7 == 3 {
                     0.0
@@ -485,14 +582,94 @@ mod tests {
                     ((i * 37 % 101) as f64 + 0.5) / 5e3
                 }
             })
-            .collect();
-        let mut factors = Vec::new();
-        t.step_factors(0.37, &mut factors);
-        let mut out = vec![f64::NAN; n];
-        t.predict_with(&belief, &factors, &mut Vec::new(), &mut out);
-        let want = scattered(&t, &belief, &factors[..n]);
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&out), bits(&want));
+            .collect()
+    }
+
+    #[test]
+    fn two_ring_prediction_equals_the_row_scatter() {
+        // A lattice, and a chain, whose end regions pass no second ring on.
+        for (graph, second_ring) in [
+            (RegionGraph::lattice(12, 0.7, 3), 0.1),
+            (RegionGraph::lattice(5, 1.3, 11), 0.6),
+            (chain(), 0.2),
+            (chain(), 0.0),
+        ] {
+            let t = TransitionModel::new(&graph, second_ring);
+            let n = t.len();
+            let belief = uneven(n);
+            for step in [0.01, 0.37, 4.0] {
+                let mut factors = Vec::new();
+                t.step_factors(step, &mut factors);
+                let mut out = vec![f64::NAN; n];
+                t.predict_with(&belief, &factors, &mut Vec::new(), &mut out);
+                let want = scattered(&t, &belief, &factors[..n]);
+                for (j, (o, w)) in out.iter().zip(&want).enumerate() {
+                    assert!(
+                        (o - w).abs() <= 1e-14 * w.abs().max(1e-3),
+                        "region {j} of {n}, step {step}: {o} against {w}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A graph of `n` regions from `(a, b, boundary)` links (self-links and repeats dropped).
+    fn graph_of(n: usize, links: &[(usize, usize, f64)]) -> RegionGraph {
+        let mut neighbours = vec![Vec::<(usize, f64)>::new(); n];
+        for &(a, b, l) in links {
+            let (a, b) = (a % n, b % n);
+            if a != b && !neighbours[a].iter().any(|&(k, _)| k == b) {
+                neighbours[a].push((b, l));
+                neighbours[b].push((a, l));
+            }
+        }
+        RegionGraph {
+            areas: (0..n).map(|i| 0.5 + i as f64 % 3.0).collect(),
+            neighbours,
+        }
+    }
+
+    proptest::proptest! {
+        /// On any graph (leaves, isolated regions, boundaries 10⁴ apart, where passing the
+        /// second ring on subtracts large back-flows) the two gathers give the matrix's
+        /// product and keep the mass.
+        #[test]
+        fn two_rings_give_the_matrix_product_on_any_graph(
+            n in 1usize..30,
+            links in proptest::collection::vec((0usize..30, 0usize..30, 1e-3f64..10.0), 0..80),
+            second_ring in 0.0f64..0.99,
+            step in 0.0f64..20.0,
+            raw in proptest::collection::vec(0.0f64..1.0, 30),
+        ) {
+            let t = TransitionModel::new(&graph_of(n, &links), second_ring);
+            let belief: Vec<f64> = raw[..n].iter().map(|&b| if b < 0.2 { 0.0 } else { b }).collect();
+            let mut factors = Vec::new();
+            t.step_factors(step, &mut factors);
+            let mut out = vec![f64::NAN; n];
+            t.predict_with(&belief, &factors, &mut Vec::new(), &mut out);
+            let want = scattered(&t, &belief, &factors[..n]);
+            let mass: f64 = belief.iter().sum();
+            for (o, w) in out.iter().zip(&want) {
+                proptest::prop_assert!(*o >= 0.0 && (o - w).abs() <= 1e-10 * mass.max(1e-300));
+            }
+            proptest::prop_assert!((out.iter().sum::<f64>() - mass).abs() <= 1e-10 * mass);
+        }
+    }
+
+    #[test]
+    fn dense_rows_are_the_csr_entries_bit_for_bit() {
+        let t = TransitionModel::new(&RegionGraph::lattice(6, 0.7, 3), 0.1);
+        let n = t.len();
+        let mut want = vec![vec![0.0; n]; n];
+        for (i, j, p) in t.triplets(0.37) {
+            want[i][j] = p;
+        }
+        let bits = |m: &[Vec<f64>]| {
+            m.iter()
+                .flat_map(|r| r.iter().map(|x| x.to_bits()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&t.dense(0.37)), bits(&want));
     }
 
     #[test]
