@@ -242,6 +242,31 @@ mod tests {
         assert!((got - theta).abs() < 1e-12 && (shift - t).norm() < 1e-12);
     }
 
+    /// `room_6` with every box's sides scaled by `factor`.
+    fn room_scaled(factor: f64) -> Map {
+        let text = include_str!("../../../maps/room_6.toml");
+        let mut spec: roc_core::spec::MapSpec = toml::from_str(text).expect("spec");
+        for l in &mut spec.landmark {
+            let l = l.get_mut();
+            l.size = l.size.map(|s| s.map(|x| x * factor));
+        }
+        Map::from_toml(&toml::to_string(&spec).expect("toml")).expect("map")
+    }
+
+    /// What the 90 % agreement target asks of a learner: on `room_6`, boxes 1 % too large or
+    /// small already cost 7 points, 2 % too small 13 (README, "Learn the map").
+    #[test]
+    fn agreement_drops_below_ninety_percent_with_boxes_two_percent_small() {
+        let truth = room_scaled(1.0);
+        let agreement = |f: f64| compare(&room_scaled(f), &truth, 4000, 0x5eed).expect("compare");
+        let (small, large, smaller) = (agreement(0.99), agreement(1.01), agreement(0.98));
+        for c in [&small, &large] {
+            assert!((0.90..0.95).contains(&c.signature_agreement), "{c:?}");
+        }
+        assert!(smaller.signature_agreement < 0.90, "{smaller:?}");
+        assert!(small.center_rms < 1e-9 && (small.size_error_max - 0.01).abs() < 1e-9);
+    }
+
     #[test]
     fn a_map_against_itself_agrees_everywhere() {
         let map = Map::from_toml(roc_core::THREE_BOXES_TOML).expect("map");
