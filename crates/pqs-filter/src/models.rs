@@ -231,8 +231,9 @@ impl TransitionModel {
         }
         r.spread.gather_into(masses, out);
         // The back-flow j → k → j the second ring never takes was added, then taken off the
-        // staying mass: never below 0, whatever the rounding.
-        out.iter_mut().for_each(|o| *o = o.max(0.0));
+        // staying mass: never below 0, whatever the rounding (a NaN stays one, for the
+        // filter's reset).
+        out.iter_mut().filter(|o| **o < 0.0).for_each(|o| *o = 0.0);
     }
 
     /// Row `i` of the transition matrix for the factors of [`TransitionModel::step_factors`],
@@ -654,6 +655,14 @@ mod tests {
             }
             proptest::prop_assert!((out.iter().sum::<f64>() - mass).abs() <= 1e-10 * mass);
         }
+    }
+
+    #[test]
+    fn a_nan_in_the_belief_reaches_the_prediction_for_the_filter_to_reset() {
+        let t = TransitionModel::new(&chain(), 0.2);
+        let mut out = [0.0; 3];
+        t.predict(&[f64::NAN, 0.5, 0.5], 0.5, &mut out);
+        assert!(out.iter().any(|o| o.is_nan()), "{out:?}");
     }
 
     #[test]
