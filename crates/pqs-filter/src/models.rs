@@ -221,11 +221,12 @@ impl TransitionModel {
         let staying = factors[n..2 * n].iter().zip(&factors[..n]).zip(&r.back);
         masses.extend(staying.zip(belief).map(|(((s, l), c), b)| (s - c * l) * b));
         masses.resize((3 * n + 2).next_power_of_two(), 0.0);
-        let (moving, rest) = masses.split_at_mut(2 * n + 1);
+        let (moving_staying, rest) = masses.split_at_mut(2 * n + 1);
         let onward = &mut rest[..n];
-        // A_k: the second-ring mass region k passes on, from every neighbour.
-        r.forward
-            .gather_into(&moving[..(n + 1).next_power_of_two()], onward);
+        // A_k: the second-ring mass region k passes on, from every neighbour. Its indices are
+        // at most N, and the next power of two above N is at most 2N + 1.
+        let moving = &moving_staying[..(n + 1).next_power_of_two()];
+        r.forward.gather_into(moving, onward);
         // C_k: k's own first-ring mass and A_k, per metre of boundary.
         for ((o, &m), &d) in onward.iter_mut().zip(&moving[..n]).zip(&r.direct) {
             *o += m * d;
