@@ -194,6 +194,52 @@ struct BottomRow {
     cy: f64,
     /// σ of the row, px.
     sigma: f64,
+    /// The bearing spans `[right, left]` (rad, positive left) where the bottom row is seen,
+    /// when the image border or a nearer box cuts it; `None` when the whole box is seen.
+    visible: Option<Vec<[f64; 2]>>,
+}
+
+/// The smallest forward distance (x) of the box `corners` (as [`corners_seen`] gives them)
+/// within the bearing spans, or `None` when no part of it lies in any: the floor row
+/// nearest the camera that those columns show.
+fn nearest_in_spans<T: Numeric>(corners: &[[T; 2]; 4], spans: &[[f64; 2]]) -> Option<T> {
+    // Counter-clockwise.
+    let polygon = [corners[0], corners[1], corners[3], corners[2]];
+    let mut nearest: Option<T> = None;
+    for &[right, left] in spans {
+        // Keep what is left of the ray at `right` and right of the ray at `left`.
+        let (sr, cr) = right.sin_cos();
+        let (sl, cl) = left.sin_cos();
+        let clipped = clip(&polygon, |p: &[T; 2]| {
+            p[1] * T::from(cr) - p[0] * T::from(sr)
+        });
+        let clipped = clip(&clipped, |p: &[T; 2]| {
+            p[0] * T::from(sl) - p[1] * T::from(cl)
+        });
+        for p in clipped {
+            nearest = Some(nearest.map_or(p[0], |n| n.min(p[0])));
+        }
+    }
+    nearest
+}
+
+/// The part of the convex `polygon` where `side(p) ≥ 0` (a linear function), by
+/// Sutherland–Hodgman.
+fn clip<T: Numeric>(polygon: &[[T; 2]], side: impl Fn(&[T; 2]) -> T) -> Vec<[T; 2]> {
+    let zero = T::from(0.0);
+    let mut out = Vec::with_capacity(polygon.len() + 1);
+    for (i, a) in polygon.iter().enumerate() {
+        let b = &polygon[(i + 1) % polygon.len()];
+        let (fa, fb) = (side(a), side(b));
+        if fa >= zero {
+            out.push(*a);
+        }
+        if (fa >= zero) != (fb >= zero) {
+            let t = fa / (fa - fb);
+            out.push([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]);
+        }
+    }
+    out
 }
 
 #[factrs::mark]
@@ -205,10 +251,19 @@ impl Residual1 for BottomRow {
 
     /// Predicted minus observed bottom row of the box `(width, depth, yaw)`, in σ.
     fn residual1<T: Numeric>(&self, v: VectorVar3<T>) -> VectorX<T> {
-        let near = corners_seen(&v, self.center, self.camera_yaw)
-            .into_iter()
-            .fold(T::from(f64::INFINITY), |near, [x, _]| near.min(x))
-            .max(T::from(0.1));
+        let corners = corners_seen(&v, self.center, self.camera_yaw);
+        let nearest = || {
+            corners
+                .iter()
+                .fold(T::from(f64::INFINITY), |near, &[x, _]| near.min(x))
+        };
+        // A box that leaves the columns where its bottom was seen is wrong, not free of the
+        // row: it is held to its nearest corner then.
+        let near = match &self.visible {
+            None => nearest(),
+            Some(spans) => nearest_in_spans(&corners, spans).unwrap_or_else(nearest),
+        };
+        let near = near.max(T::from(0.1));
         let row = T::from(self.cy) + T::from(self.fy_mount) / near;
         VectorX::from_vec(vec![(row - T::from(self.row)) / T::from(self.sigma)])
     }
@@ -315,9 +370,19 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
             continue;
         }
         let k = sensor.intrinsics;
-        if left.is_some()
-            && right.is_some()
-            && !v.hidden.bottom
+        // Where a nearer box or the image border cuts the landmark, its bottom row is still
+        // its nearest floor point within the columns that show it: a landmark seen behind
+        // another (a sofa behind a table) keeps this measure of its depth.
+        let whole = left.is_some() && right.is_some() && !v.hidden.bottom;
+        let visible = (!whole).then(|| {
+            v.hidden
+                .bottom_visible(v.bbox[0], v.bbox[2])
+                .iter()
+                .map(|&[c0, c1]| [k.column_angle(c1), k.column_angle(c0)])
+                .collect::<Vec<[f64; 2]>>()
+        });
+        let visible = visible.filter(|s| !s.is_empty());
+        if (whole || visible.is_some())
             && local[0] >= BOTTOM_MIN_DEPTH
             && v.bbox[3] < f64::from(k.height) - BORDER_PX
         {
@@ -329,6 +394,7 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
                 fy_mount,
                 cy: k.cy,
                 sigma: BOTTOM_SIGMA_PX.hypot(fy_mount / local[0].powi(2) * POSITION_SIGMA),
+                visible,
             });
         }
         residuals.push(EdgeBearings {
@@ -341,46 +407,64 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     let side0 = median(half_widths.iter().map(|h| h.2).collect())
         .map_or(0.5, |h| (2.0 * h).clamp(0.2, 3.0));
     let start = support_fit(&half_widths).unwrap_or([side0, side0, 0.0]);
-    let mut best: Option<(f64, [f64; 3])> = None;
-    // Levenberg–Marquardt on the exact edge bearings from four yaws a quarter of a right angle
-    // apart (the support fit cannot tell a box from its mirror image about the ray), keeping
-    // the lowest error.
-    for turn in 0..4 {
-        if residuals.is_empty() {
-            break;
-        }
-        let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
+    // Levenberg–Marquardt on the exact edge bearings and bottom rows from `x0`, with or
+    // without the bottom rows of views the image border or a nearer box cuts: (error,
+    // solution).
+    let solve = |x0: [f64; 3], with_partial: bool| -> Option<(f64, [f64; 3])> {
         let mut graph = Graph::new();
         for r in &residuals {
             graph.add_factor(fac![r.clone(), S(0), 1.0 as std, Cauchy::new(2.0)]);
         }
         // Occluded bottoms look too high (too far): the robust loss lets them go.
-        for b in &bottoms {
+        for b in bottoms
+            .iter()
+            .filter(|b| with_partial || b.visible.is_none())
+        {
             graph.add_factor(fac![b.clone(), S(0), 1.0 as std, Cauchy::new(2.0)]);
         }
         // A prior on the sides from the support fit keeps the system positive definite when
         // the views leave a direction unconstrained (all from one side), and the sides from
         // collapsing: σ 0.2 m on the sides; none to speak of on the yaw (10 rad).
         graph.add_factor(fac![
-            PriorResidual::new(VectorVar3::new(start[0], start[1], yaw0)),
+            PriorResidual::new(VectorVar3::new(start[0], start[1], x0[2])),
             S(0),
             crate::footprint_fit::prior_noise()
         ]);
         let mut values = Values::new();
-        values.insert(S(0), VectorVar3::new(start[0], start[1], yaw0));
+        values.insert(S(0), VectorVar3::new(x0[0], x0[1], x0[2]));
         let mut opt = LevenMarquardt::new(crate::slam::iterations(40), graph);
         let solved = match opt.optimize(values) {
             Ok(v) => v,
             Err(factrs::optimizers::OptError::MaxIterations(v)) => v,
-            Err(_) => continue,
+            Err(_) => return None,
         };
         let error = opt.error(&solved);
-        if let Some(s) = solved.get(S(0)) {
-            let x = [s.0[0], s.0[1], s.0[2]];
-            if x.iter().all(|v| v.is_finite()) && best.is_none_or(|(e, _)| error < e) {
-                best = Some((error, x));
-            }
+        let s = solved.get(S(0))?;
+        let x = [s.0[0], s.0[1], s.0[2]];
+        x.iter().all(|v| v.is_finite()).then_some((error, x))
+    };
+    let mut best: Option<(f64, [f64; 3])> = None;
+    // From four yaws a quarter of a right angle apart (the support fit cannot tell a box from
+    // its mirror image about the ray), keeping the lowest error.
+    for turn in 0..4 {
+        if residuals.is_empty() {
+            break;
         }
+        let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
+        if let Some((error, x)) = solve([start[0], start[1], yaw0], false)
+            && best.is_none_or(|(e, _)| error < e)
+        {
+            best = Some((error, x));
+        }
+    }
+    // The bottom rows of partly hidden views refine that fit. In the search from the four
+    // yaws they do worse: the nearest point within a few columns jumps from corner to corner
+    // as the box turns. On 60-s logs of `three_boxes` (seed 4) and `room_6` (seed 3) the
+    // largest size error was 24 % and 27 % that way, 13 % and 4 % as a refinement.
+    if let Some((_, x)) = best
+        && bottoms.iter().any(|b| b.visible.is_some())
+    {
+        best = solve(x, true).or(best);
     }
     let best = best.or(Some((0.0, start)));
     let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
@@ -524,5 +608,52 @@ mod tests {
     #[test]
     fn support_fit_needs_three_views() {
         assert_eq!(support_fit(&views([1.0, 0.4], 0.5, 2, 0)), None);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// The clipped nearest point against points sampled over the box: none of those in
+        /// the spans is nearer, and one of those within a grid step of the spans is as near.
+        #[test]
+        fn the_nearest_point_in_the_spans_is_that_of_the_box_points_they_show(
+            x in 2.5f64..6.0,
+            y in -2.0f64..2.0,
+            w in 0.1f64..2.0,
+            d in 0.1f64..2.0,
+            yaw in -3.2f64..3.2,
+            a in -0.5f64..0.5,
+            width in 0.02f64..0.5,
+        ) {
+            let corners = corners_seen(&VectorVar3::new(w, d, yaw), [x, y], 0.0);
+            let exact = nearest_in_spans(&corners, &[[a, a + width]]);
+            let (s, c) = yaw.sin_cos();
+            let steps = 200;
+            let step = w.hypot(d) / steps as f64;
+            // Every point of the box is over 1 m away: a grid step subtends under `step` rad.
+            let margin = 1.5 * step;
+            let (mut inside, mut near_inside): (Option<f64>, Option<f64>) = (None, None);
+            for i in 0..=steps {
+                for j in 0..=steps {
+                    let (u, v) = (i as f64 / steps as f64 - 0.5, j as f64 / steps as f64 - 0.5);
+                    let (px, py) = (x + c * u * w - s * v * d, y + s * u * w + c * v * d);
+                    let bearing = py.atan2(px);
+                    if bearing >= a && bearing <= a + width {
+                        inside = Some(inside.map_or(px, |n| n.min(px)));
+                    }
+                    if bearing >= a - margin && bearing <= a + width + margin {
+                        near_inside = Some(near_inside.map_or(px, |n| n.min(px)));
+                    }
+                }
+            }
+            if let (Some(e), Some(p)) = (exact, inside) {
+                proptest::prop_assert!(e <= p + 1e-9, "{e} {p}");
+            }
+            match (exact, near_inside) {
+                (Some(e), Some(p)) => proptest::prop_assert!(p <= e + step + 1e-9, "{e} {p}"),
+                (Some(e), None) => proptest::prop_assert!(false, "{e} and no sample"),
+                (None, _) => proptest::prop_assert!(inside.is_none(), "{inside:?}"),
+            }
+        }
     }
 }

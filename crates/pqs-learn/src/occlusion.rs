@@ -6,14 +6,68 @@
 use crate::input::Sighting;
 
 /// The parts of a box a nearer detection may hide.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(crate) struct Hidden {
     /// The left edge.
     pub left: bool,
     /// The right edge.
     pub right: bool,
-    /// The bottom row (where the footprint meets the floor nearest the camera).
+    /// The bottom row (where the footprint meets the floor nearest the camera), somewhere.
     pub bottom: bool,
+    /// The columns (px, left and right) of the nearer boxes that may hide the bottom row,
+    /// disjoint and in order; past [`MAX_COVERS`] occluders the last spans the rest (hiding
+    /// more, never less). Without [`SLACK_PX`]: the row beside an occluder is where the
+    /// footprint's hidden nearest point comes closest, and a wider cover would predict it
+    /// farther than it is seen (a bias, where the slack's noise averages out).
+    pub bottom_covers: [Option<[f64; 2]>; MAX_COVERS],
+}
+
+/// Column spans kept per box in [`Hidden::bottom_covers`].
+pub(crate) const MAX_COVERS: usize = 3;
+
+impl Hidden {
+    /// The column spans (px) of `[u0, u1]` where the bottom row is seen: outside every
+    /// cover.
+    pub(crate) fn bottom_visible(&self, u0: f64, u1: f64) -> Vec<[f64; 2]> {
+        let mut out = Vec::with_capacity(MAX_COVERS + 1);
+        let mut from = u0;
+        for &[c0, c1] in self.bottom_covers.iter().flatten() {
+            if c0 > from {
+                out.push([from, c0.min(u1)]);
+            }
+            from = from.max(c1);
+            if from >= u1 {
+                break;
+            }
+        }
+        if from < u1 {
+            out.push([from, u1]);
+        }
+        out.retain(|[a, b]| b > a);
+        out
+    }
+}
+
+/// `spans` merged where they overlap, in order, at most [`MAX_COVERS`] (the last one
+/// stretched over the rest).
+fn merged_covers(mut spans: Vec<[f64; 2]>) -> [Option<[f64; 2]>; MAX_COVERS] {
+    spans.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let mut merged: Vec<[f64; 2]> = Vec::with_capacity(spans.len());
+    for s in spans {
+        match merged.last_mut() {
+            Some(last) if s[0] <= last[1] => last[1] = last[1].max(s[1]),
+            _ => merged.push(s),
+        }
+    }
+    if merged.len() > MAX_COVERS {
+        let end = merged
+            .iter()
+            .map(|s| s[1])
+            .fold(f64::NEG_INFINITY, f64::max);
+        merged.truncate(MAX_COVERS);
+        merged[MAX_COVERS - 1][1] = end;
+    }
+    std::array::from_fn(|i| merged.get(i).copied())
 }
 
 /// Slack around an occluder's box, px: edge noise of both boxes, and the motion of the image
@@ -32,6 +86,7 @@ pub(crate) fn hidden_parts<'a>(
     let depth = |s: &Sighting| s.center_optical.map(|c| c[2]);
     let [u0, _, u1, bottom] = me.bbox;
     let mut hidden = Hidden::default();
+    let mut spans = Vec::new();
     for other in others {
         let nearer = match (depth(other), depth(me)) {
             (Some(a), Some(b)) => a < b,
@@ -44,8 +99,12 @@ pub(crate) fn hidden_parts<'a>(
         let covers = |u: f64| p0 - SLACK_PX <= u && u <= p1 + SLACK_PX;
         hidden.left |= covers(u0);
         hidden.right |= covers(u1);
-        hidden.bottom |= p0 < u1 + SLACK_PX && p1 > u0 - SLACK_PX && top < bottom + SLACK_PX;
+        if p0 < u1 + SLACK_PX && p1 > u0 - SLACK_PX && top < bottom + SLACK_PX {
+            hidden.bottom = true;
+            spans.push([p0, p1]);
+        }
     }
+    hidden.bottom_covers = merged_covers(spans);
     hidden
 }
 
@@ -74,9 +133,12 @@ mod tests {
             Hidden {
                 left: true,
                 right: false,
-                bottom: true
+                bottom: true,
+                bottom_covers: [Some([150.0, 240.0]), None, None],
             }
         );
+        // The bottom row stays in view right of the occluder.
+        assert_eq!(far.bottom_visible(200.0, 300.0), vec![[240.0, 300.0]]);
         // The nearer one is hidden by nothing.
         assert_eq!(hidden_parts(&frame[1], &frame), Hidden::default());
     }
@@ -95,8 +157,36 @@ mod tests {
             Hidden {
                 left: false,
                 right: true,
-                bottom: true
+                bottom: true,
+                bottom_covers: [Some([290.0, 350.0]), None, None],
             }
         );
+    }
+
+    #[test]
+    fn covers_merge_where_they_overlap_and_the_rest_joins_the_last() {
+        let covers = merged_covers(vec![[50.0, 60.0], [10.0, 20.0], [15.0, 30.0], [70.0, 80.0]]);
+        assert_eq!(
+            covers,
+            [Some([10.0, 30.0]), Some([50.0, 60.0]), Some([70.0, 80.0])]
+        );
+        let many: Vec<[f64; 2]> = (0..6)
+            .map(|i| [i as f64 * 10.0, i as f64 * 10.0 + 2.0])
+            .collect();
+        assert_eq!(
+            merged_covers(many),
+            [Some([0.0, 2.0]), Some([10.0, 12.0]), Some([20.0, 52.0])]
+        );
+        let hidden = Hidden {
+            bottom: true,
+            bottom_covers: covers,
+            ..Hidden::default()
+        };
+        assert_eq!(
+            hidden.bottom_visible(0.0, 100.0),
+            vec![[0.0, 10.0], [30.0, 50.0], [60.0, 70.0], [80.0, 100.0]]
+        );
+        assert_eq!(hidden.bottom_visible(12.0, 28.0), Vec::<[f64; 2]>::new());
+        assert_eq!(hidden.bottom_visible(25.0, 55.0), vec![[30.0, 50.0]]);
     }
 }

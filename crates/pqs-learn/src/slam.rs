@@ -102,8 +102,8 @@ pub struct LearnedLandmark {
 
 /// A landmark seen whole in fewer detections than this, or from an arc of directions narrower
 /// than [`NARROW_WHOLE_ARC`], has a footprint its views barely constrain. On simulated 60-s
-/// logs (`three_boxes` and `room_6`, seeds 1–6), the 4 landmarks learned with a size error
-/// over 20 % were all below one of the two, and 3 of the 49 others.
+/// logs (`three_boxes` and `room_6`, seeds 1–6), the one landmark learned with a size error
+/// over 20 % was below one of the two, and 6 of the 52 others.
 pub const FEW_WHOLE_VIEWS: usize = 20;
 /// See [`FEW_WHOLE_VIEWS`], rad (20°).
 pub const NARROW_WHOLE_ARC: f64 = 20.0 * std::f64::consts::PI / 180.0;

@@ -236,12 +236,16 @@ fn a_landmark_no_box_fits_is_learned_as_its_polygon_and_boxes_stay_boxes() {
 fn a_box_seen_from_one_side_gets_its_depth_from_its_bottom_row() {
     // A sixth of a lap: each box is seen from an arc of some 40-60 degrees, where the edges
     // alone leave the extent along the rays nearly free.
-    let map = three_boxes();
-    let rec = recording(&map, 0.17, true);
-    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
-    let text = to_toml(&learned, &rec, "one-side", &MapFileOptions::default()).expect("toml");
-    let c = compare(&Map::from_toml(&text).expect("loads"), &map, 500, 3).expect("compare");
+    let c = learned_over_a_sixth_of_a_lap(&three_boxes());
     assert!(c.size_error_max < 0.05, "{:?}", c.landmarks);
+}
+
+/// The map learned from a sixth of a lap of [`recording`], compared with `map`.
+fn learned_over_a_sixth_of_a_lap(map: &Map) -> crate::Comparison {
+    let rec = recording(map, 0.17, true);
+    let learned = learn(&rec, &LearnOptions::default()).expect("learns");
+    let text = to_toml(&learned, &rec, "sixth", &MapFileOptions::default()).expect("toml");
+    compare(&Map::from_toml(&text).expect("loads"), map, 500, 3).expect("compare")
 }
 
 #[test]
@@ -265,4 +269,25 @@ fn a_landmark_seen_whole_from_one_direction_only_is_flagged_and_one_seen_all_rou
         "{:?}",
         glimpse.landmarks
     );
+}
+
+/// A sofa (0.6 m deep, 1.6 m wide) with a low table in front of it, both facing the middle of
+/// the robot's arc.
+fn sofa_behind_a_table() -> Map {
+    let head = &THREE_BOXES_TOML[..THREE_BOXES_TOML.find("[[landmark]]").expect("landmarks")];
+    let toml = format!(
+        "{head}[[landmark]]\nid = \"sofa\"\ncenter = [1.5, 1.2]\nsize = [0.6, 1.6]\nyaw_deg = 30.0\n\
+         height = 0.8\n\n[[landmark]]\nid = \"table\"\ncenter = [2.626, 1.85]\n\
+         size = [0.5, 1.0]\nyaw_deg = 30.0\nheight = 0.4\n"
+    );
+    Map::from_toml(&toml).expect("sofa map")
+}
+
+#[test]
+fn a_landmark_seen_behind_a_nearer_one_gets_its_depth_from_the_bottom_row_beside_it() {
+    // A sixth of a lap centred on the way the sofa faces: the table hides the middle of the
+    // sofa's bottom row and often its edges, so the columns beside the table measure its
+    // depth (without them: 6.5 % here, and 65 % on a 60-s log of `room_6`, seed 6).
+    let c = learned_over_a_sixth_of_a_lap(&sofa_behind_a_table());
+    assert!(c.size_error_max < 0.05, "{:?}", c.landmarks);
 }
