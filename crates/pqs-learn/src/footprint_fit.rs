@@ -57,7 +57,13 @@ pub(crate) struct Fit {
     pub whole_views: usize,
     /// The arc of directions those views span, rad.
     pub whole_arc: f64,
+    /// Another start of the refinement reaches a box with a lower error and a corner
+    /// [`ANOTHER_BOX_M`] or more from the fitted one's (see [`fit`]).
+    pub fits_two_ways: bool,
 }
+
+/// Boxes whose corners are all this close (m) are the same fit.
+const ANOTHER_BOX_M: f64 = 0.05;
 
 /// The smallest arc holding every direction of `angles` (rad): 2π less the largest gap
 /// between neighbours; 0 for fewer than two.
@@ -443,28 +449,38 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         let x = [s.0[0], s.0[1], s.0[2]];
         x.iter().all(|v| v.is_finite()).then_some((error, x))
     };
-    let mut best: Option<(f64, [f64; 3])> = None;
     // From four yaws a quarter of a right angle apart (the support fit cannot tell a box from
-    // its mirror image about the ray), keeping the lowest error.
-    for turn in 0..4 {
-        if residuals.is_empty() {
-            break;
-        }
-        let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
-        if let Some((error, x)) = solve([start[0], start[1], yaw0], false)
-            && best.is_none_or(|(e, _)| error < e)
-        {
-            best = Some((error, x));
-        }
-    }
+    // its mirror image about the ray), keeping the lowest error (the first of equals).
+    let searched: Vec<(f64, [f64; 3])> = (0..4)
+        .filter(|_| !residuals.is_empty())
+        .filter_map(|turn| {
+            let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
+            solve([start[0], start[1], yaw0], false)
+        })
+        .collect();
+    let mut best = searched.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0));
     // The bottom rows of partly hidden views refine that fit. In the search from the four
     // yaws they do worse: the nearest point within a few columns jumps from corner to corner
     // as the box turns. On 60-s logs of `three_boxes` (seed 4) and `room_6` (seed 3) the
     // largest size error was 24 % and 27 % that way, 13 % and 4 % as a refinement.
+    // Refined from the other starts, a box the objective prefers but the search did not
+    // (a sofa of `room_6`, 60 s, seed 10, fitted 32° off) means the fit is ambiguous: said,
+    // not taken, since taking it turned a 0.4 m box of `three_boxes` (seed 4) 24 % off.
+    let mut fits_two_ways = false;
     if let Some((_, x)) = best
         && bottoms.iter().any(|b| b.visible.is_some())
     {
         best = solve(x, true).or(best);
+        if let Some((error, x)) = best {
+            let corners = box_corners(center, [x[0], x[1]], x[2]);
+            fits_two_ways = searched.iter().any(|&(_, other)| {
+                solve(other, true).is_some_and(|(e, y)| {
+                    e < error
+                        && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
+                            >= ANOTHER_BOX_M
+                })
+            });
+        }
     }
     let best = best.or(Some((0.0, start)));
     let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
@@ -495,6 +511,7 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     Fit {
         whole_views: whole.len(),
         whole_arc: arc_spanned(whole),
+        fits_two_ways,
         size: [w, d],
         yaw,
         polygon,
@@ -521,6 +538,21 @@ fn polygon_where_no_box_fits(
     (visual_hull::rectangularity(&hull) < BOX_RECTANGULARITY
         && cost(corners) > BOX_COST_RATIO * (cost(&hull) + floor))
         .then_some(hull)
+}
+
+/// The largest distance (m) from a corner of `a` to the nearest corner of `b`, both ways: 0
+/// for the same box, whichever way round its sides are named.
+fn farthest_corner(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let one_way = |a: &[[f64; 2]], b: &[[f64; 2]]| {
+        a.iter()
+            .map(|p| {
+                b.iter()
+                    .map(|q| (p[0] - q[0]).hypot(p[1] - q[1]))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    one_way(a, b).max(one_way(b, a))
 }
 
 /// The corners of a box (map frame, m), counter-clockwise.
@@ -603,6 +635,19 @@ mod tests {
         assert!((w - 1.0).abs() < 0.03 && (d - 0.4).abs() < 0.03, "{w} {d}");
         let turned = (yaw - 0.5).rem_euclid(std::f64::consts::PI);
         assert!(turned.min(std::f64::consts::PI - turned) < 0.04, "{yaw}");
+    }
+
+    #[test]
+    fn a_box_named_the_other_way_round_is_the_same_fit_and_a_turned_one_is_not() {
+        let c = [2.0, -1.0];
+        let a = box_corners(c, [1.6, 0.6], 0.3);
+        let same = box_corners(c, [0.6, 1.6], 0.3 + std::f64::consts::FRAC_PI_2);
+        let flipped = box_corners(c, [1.6, 0.6], 0.3 + std::f64::consts::PI);
+        assert!(farthest_corner(&a, &same) < 1e-9);
+        assert!(farthest_corner(&a, &flipped) < 1e-9);
+        let turned = box_corners(c, [1.6, 0.6], 0.3 + 32f64.to_radians());
+        assert!(farthest_corner(&a, &turned) > ANOTHER_BOX_M);
+        assert!(farthest_corner(&a, &box_corners(c, [1.6, 0.62], 0.3)) < ANOTHER_BOX_M);
     }
 
     #[test]

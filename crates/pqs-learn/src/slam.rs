@@ -98,6 +98,9 @@ pub struct LearnedLandmark {
     pub whole_views: usize,
     /// The arc of directions (rad) from which those detections saw it.
     pub whole_arc: f64,
+    /// Its footprint fits another way too: refined from another start, a box 5 cm or more
+    /// away at some corner explains its views better, so its yaw or extent may be off.
+    pub fits_two_ways: bool,
 }
 
 /// A landmark seen whole in fewer detections than this, or from an arc of directions narrower
@@ -467,6 +470,7 @@ pub fn learn(recording: &Recording, options: &LearnOptions) -> Result<LearnedMap
             sightings: raw.len(),
             whole_views: fit.whole_views,
             whole_arc: fit.whole_arc,
+            fits_two_ways: fit.fits_two_ways,
         });
     }
     if landmarks.len() < 2 {

@@ -310,7 +310,8 @@ pub struct LearnOutcome {
 impl LearnOutcome {
     /// What a user of the learned map should be told, one sentence each: landmarks left out
     /// and why, landmarks whose footprint the views leave open
-    /// ([`pqs_learn::LearnedLandmark::extent_uncertain`]), intrinsics assumed. `min_keyframes`
+    /// ([`pqs_learn::LearnedLandmark::extent_uncertain`]) or fit two ways
+    /// ([`pqs_learn::LearnedLandmark::fits_two_ways`]), intrinsics assumed. `min_keyframes`
     /// is the learner's threshold, named in the message.
     pub fn warnings(&self, min_keyframes: usize) -> Vec<String> {
         use pqs_learn::LeftOut;
@@ -335,6 +336,18 @@ impl LearnOutcome {
                 l.whole_arc.to_degrees()
             )
         }));
+        out.extend(
+            self.learned
+                .landmarks
+                .iter()
+                .filter(|l| l.fits_two_ways && !l.extent_uncertain())
+                .map(|l| {
+                    format!(
+                        "landmark {:?}: its views fit two footprints, and the one written may be turned or sized wrong (drive past it from other sides)",
+                        l.id
+                    )
+                }),
+        );
         if !self.summary.camera_info {
             out.push(
                 "the log has no camera info: the default Kinect intrinsics were assumed".into(),

@@ -110,7 +110,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 "polygon": l.polygon,
                 "height": l.height, "keyframes": l.keyframes, "sightings": l.sightings,
                 "whole_views": l.whole_views, "whole_arc_deg": l.whole_arc.to_degrees(),
-                "extent_uncertain": l.extent_uncertain(),
+                "extent_uncertain": l.extent_uncertain(), "fits_two_ways": l.fits_two_ways,
             })).collect::<Vec<_>>(),
             "left_out": learned.left_out.iter().map(|l| match l {
                 LeftOut::TooFewViews { id, keyframes } => serde_json::json!({"id": id, "reason": "too_few_views", "keyframes": keyframes}),
