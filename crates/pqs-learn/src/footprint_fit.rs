@@ -209,7 +209,7 @@ struct BottomRow {
 /// within the bearing spans, or `None` when no part of it lies in any: the floor row
 /// nearest the camera that those columns show.
 fn nearest_in_spans<T: Numeric>(corners: &[[T; 2]; 4], spans: &[[f64; 2]]) -> Option<T> {
-    // Counter-clockwise.
+    // In order round the box (clipping a convex polygon needs no orientation).
     let polygon = [corners[0], corners[1], corners[3], corners[2]];
     let mut nearest: Option<T> = None;
     for &[right, left] in spans {
@@ -470,10 +470,11 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     if let Some((_, x)) = best
         && bottoms.iter().any(|b| b.visible.is_some())
     {
-        best = solve(x, true).or(best);
-        if let Some((error, x)) = best {
-            let corners = box_corners(center, [x[0], x[1]], x[2]);
-            fits_two_ways = searched.iter().any(|&(_, other)| {
+        let refined = solve(x, true);
+        // Errors of the same objective only: with the refinement failed, none to compare.
+        if let Some((error, y)) = refined {
+            let corners = box_corners(center, [y[0], y[1]], y[2]);
+            fits_two_ways = searched.iter().filter(|s| s.1 != x).any(|&(_, other)| {
                 solve(other, true).is_some_and(|(e, y)| {
                     e < error
                         && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
@@ -481,6 +482,7 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
                 })
             });
         }
+        best = refined.or(best);
     }
     let best = best.or(Some((0.0, start)));
     let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
