@@ -379,7 +379,7 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         // Where a nearer box or the image border cuts the landmark, its bottom row is still
         // its nearest floor point within the columns that show it: a landmark seen behind
         // another (a sofa behind a table) keeps this measure of its depth.
-        let whole = left.is_some() && right.is_some() && !v.hidden.bottom;
+        let whole = left.is_some() && right.is_some() && !v.hidden.bottom();
         let visible = (!whole).then(|| {
             v.hidden
                 .bottom_visible(v.bbox[0], v.bbox[2])
@@ -451,8 +451,8 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     };
     // From four yaws a quarter of a right angle apart (the support fit cannot tell a box from
     // its mirror image about the ray), keeping the lowest error (the first of equals).
-    let searched: Vec<(f64, [f64; 3])> = (0..4)
-        .filter(|_| !residuals.is_empty())
+    let turns = if residuals.is_empty() { 0 } else { 4 };
+    let searched: Vec<(f64, [f64; 3])> = (0..turns)
         .filter_map(|turn| {
             let yaw0 = start[2] + f64::from(turn) * std::f64::consts::FRAC_PI_8;
             solve([start[0], start[1], yaw0], false)

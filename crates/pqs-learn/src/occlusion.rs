@@ -12,8 +12,6 @@ pub(crate) struct Hidden {
     pub left: bool,
     /// The right edge.
     pub right: bool,
-    /// The bottom row (where the footprint meets the floor nearest the camera), somewhere.
-    pub bottom: bool,
     /// The columns (px, left and right) of the nearer boxes that may hide the bottom row,
     /// disjoint and in order; past [`MAX_COVERS`] occluders the last spans the rest (hiding
     /// more, never less). Without [`SLACK_PX`]: the row beside an occluder is where the
@@ -26,6 +24,12 @@ pub(crate) struct Hidden {
 pub(crate) const MAX_COVERS: usize = 3;
 
 impl Hidden {
+    /// Whether a nearer box may hide the bottom row (where the footprint meets the floor
+    /// nearest the camera) somewhere.
+    pub(crate) fn bottom(&self) -> bool {
+        self.bottom_covers[0].is_some()
+    }
+
     /// The column spans (px) of `[u0, u1]` where the bottom row is seen: outside every
     /// cover.
     pub(crate) fn bottom_visible(&self, u0: f64, u1: f64) -> Vec<[f64; 2]> {
@@ -100,7 +104,6 @@ pub(crate) fn hidden_parts<'a>(
         hidden.left |= covers(u0);
         hidden.right |= covers(u1);
         if p0 < u1 + SLACK_PX && p1 > u0 - SLACK_PX && top < bottom + SLACK_PX {
-            hidden.bottom = true;
             spans.push([p0, p1]);
         }
     }
@@ -133,7 +136,6 @@ mod tests {
             Hidden {
                 left: true,
                 right: false,
-                bottom: true,
                 bottom_covers: [Some([150.0, 240.0]), None, None],
             }
         );
@@ -157,7 +159,6 @@ mod tests {
             Hidden {
                 left: false,
                 right: true,
-                bottom: true,
                 bottom_covers: [Some([290.0, 350.0]), None, None],
             }
         );
@@ -178,7 +179,6 @@ mod tests {
             [Some([0.0, 2.0]), Some([10.0, 12.0]), Some([20.0, 52.0])]
         );
         let hidden = Hidden {
-            bottom: true,
             bottom_covers: covers,
             ..Hidden::default()
         };
