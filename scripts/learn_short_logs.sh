@@ -2,7 +2,8 @@
 # `pqs map learn` against issue 16's targets on short and full-lap logs: for each map, duration
 # and seed, simulate, learn with `--truth`, and replay the log on the true map and on the
 # learned one (`--truth-map`). Prints per log the centre RMS (m), the largest size error (%),
-# the signature agreement (%), the landmarks the learner warns about (seen whole too little),
+# the signature agreement (%), the landmarks the learner warns about (seen whole too little,
+# left out, or fitting two footprints),
 # and the best mode's exact accuracy (%) on both maps. Override MAPS, DURATIONS or SEEDS, and
 # PQS to measure another build of the binary.
 set -euo pipefail
@@ -30,9 +31,10 @@ for map in $maps; do
       agreement=$(grep -o "same signature at [0-9.]*" <<< "$learned" | awk '{print $4}')
       warned=$( (grep -o 'warning: landmark "[^"]*" was seen whole' <<< "$learned" || true) | cut -d'"' -f2 | tr '\n' ' ')
       left_out=$( (grep -o 'warning: landmark "[^"]*" left out' <<< "$learned" || true) | cut -d'"' -f2 | sed 's/$/ (left out)/' | tr '\n' ' ')
+      two_ways=$( (grep -o 'warning: landmark "[^"]*": its views fit two footprints' <<< "$learned" || true) | cut -d'"' -f2 | sed 's/$/ (fits two ways)/' | tr '\n' ' ')
       on_true=$($pqs replay "$log" --map "maps/$map.toml" 2>/dev/null | best)
       on_learned=$($pqs replay "$log" --map "$work/learned.toml" --truth-map "maps/$map.toml" 2>/dev/null | best)
-      echo "$map | $duration | $seed | $rms | $size | $agreement | ${warned}${left_out:-} | $on_true | $on_learned"
+      echo "$map | $duration | $seed | $rms | $size | $agreement | ${warned}${left_out:-}${two_ways:-} | $on_true | $on_learned"
     done
   done
 done

@@ -86,10 +86,15 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// Simulates `seconds` of driving on the three-box map with `seed` into `dir/sim-<seed>.mcap`.
 pub fn simulate_log(dir: &Path, seconds: &str, seed: &str) -> PathBuf {
+    simulate_map_log(dir, "maps/three_boxes.toml", seconds, seed)
+}
+
+/// [`simulate_log`] on the map file `map` (a path from the repository's root).
+pub fn simulate_map_log(dir: &Path, map: &str, seconds: &str, seed: &str) -> PathBuf {
     let log = dir.join(format!("sim-{seed}.mcap"));
     let o = pqs(&[
         "simulate",
-        "maps/three_boxes.toml",
+        map,
         "-o",
         log.to_str().expect("utf-8 path"),
         "--duration",

@@ -1,7 +1,7 @@
 //! `pqs map …` and `pqs demo` through the built binary (`pqs map learn`: a simulated log
 //! learned back into a map, compared with the true one, drawn, and replayed on).
 
-use pqs_tests::{json, pqs, simulate_log, stderr, stdout, temp_dir};
+use pqs_tests::{json, pqs, simulate_log, simulate_map_log, stderr, stdout, temp_dir};
 use serde_json::Value;
 
 const THREE: &str = "maps/three_boxes.toml";
@@ -326,6 +326,36 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
         stderr(&o).contains(&format!("warning: landmark \"{id}\" left out")),
         "{}",
         stderr(&o)
+    );
+}
+
+/// A minute of `room_6` (seed 10) fitted the sofa `o` 32° off its wall from the best start of
+/// the footprint search alone, and keyframes of a few detections pulled its centre as hard as
+/// ones of thirty: 12.0 % size error and 65.7 % signature agreement (now 2.2 % and 83.1 %).
+#[test]
+fn a_sofa_seen_from_one_side_for_a_minute_is_not_learned_turned() {
+    let dir = temp_dir("learn-sofa");
+    let log = simulate_map_log(&dir, "maps/room_6.toml", "60", "10");
+    let out = dir.join("learned.toml");
+    let j = json(&pqs(&[
+        "map",
+        "learn",
+        log.to_str().expect("utf-8"),
+        "-o",
+        out.to_str().expect("utf-8"),
+        "--truth",
+        "maps/room_6.toml",
+        "--json",
+    ]));
+    let c = &j["comparison"];
+    let sofa = c["landmarks"]
+        .as_array()
+        .and_then(|ls| ls.iter().find(|l| l["id"] == "o"))
+        .expect("the sofa compared");
+    assert!(sofa["size_error"].as_f64().is_some_and(|e| e < 0.1), "{c}");
+    assert!(
+        c["signature_agreement"].as_f64().is_some_and(|a| a > 0.8),
+        "{c}"
     );
 }
 

@@ -57,13 +57,18 @@ pub(crate) struct Fit {
     pub whole_views: usize,
     /// The arc of directions those views span, rad.
     pub whole_arc: f64,
-    /// Another start of the refinement reaches a box with a lower error and a corner
-    /// [`ANOTHER_BOX_M`] or more from the fitted one's (see [`fit`]).
+    /// Another start of the refinement reaches a box with an error within
+    /// [`AMBIGUOUS_ERROR`] of the fitted one's and a corner [`ANOTHER_BOX_M`] or more from it.
     pub fits_two_ways: bool,
 }
 
 /// Boxes whose corners are all this close (m) are the same fit.
 const ANOTHER_BOX_M: f64 = 0.05;
+/// Another box explains the views about as well when its refined error (half the sum of the
+/// robust losses) is within this of the fitted one's: a likelihood ratio under e³ ≈ 20. On the
+/// 24 60-s logs of seeds 1–12 the gaps were 0.2–4.5 for seven landmarks seen from arcs of
+/// 9–73° (the two largest size errors, 15 %, among them) and 9.6 or more for the rest.
+const AMBIGUOUS_ERROR: f64 = 3.0;
 
 /// The smallest arc holding every direction of `angles` (rad): 2π less the largest gap
 /// between neighbours; 0 for fewer than two.
@@ -459,30 +464,30 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         })
         .collect();
     let mut best = searched.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0));
-    // The bottom rows of partly hidden views refine that fit. In the search from the four
-    // yaws they do worse: the nearest point within a few columns jumps from corner to corner
-    // as the box turns. On 60-s logs of `three_boxes` (seed 4) and `room_6` (seed 3) the
-    // largest size error was 24 % and 27 % that way, 13 % and 4 % as a refinement.
-    // Refined from the other starts, a box the objective prefers but the search did not
-    // (a sofa of `room_6`, 60 s, seed 10, fitted 32° off) means the fit is ambiguous: said,
-    // not taken, since taking it turned a 0.4 m box of `three_boxes` (seed 4) 24 % off.
+    // The bottom rows of partly hidden views refine the search's fits, and the lowest refined
+    // error wins. In the search itself they do worse: the nearest point within a few columns
+    // jumps from corner to corner as the box turns. On 60-s logs of `three_boxes` (seed 4) and
+    // `room_6` (seed 3) the largest size error was 24 % and 27 % that way, 13 % and 4 % as a
+    // refinement of the best start alone. Refining every start too (measured once the centres
+    // came from keyframes weighed by their detections) keeps those and mends a sofa of
+    // `room_6` (60 s, seed 10) that the best start alone fitted 32° off: 65.7 % signature
+    // agreement → 83.1 % on that log, the other 23 logs of seeds 1–12 within 0.4 point.
     let mut fits_two_ways = false;
-    if let Some((_, x)) = best
-        && bottoms.iter().any(|b| b.visible.is_some())
-    {
-        let refined = solve(x, true);
-        // Errors of the same objective only: with the refinement failed, none to compare.
-        if let Some((error, y)) = refined {
-            let corners = box_corners(center, [y[0], y[1]], y[2]);
-            fits_two_ways = searched.iter().filter(|s| s.1 != x).any(|&(_, other)| {
-                solve(other, true).is_some_and(|(e, y)| {
-                    e < error
-                        && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
-                            >= ANOTHER_BOX_M
-                })
+    if best.is_some() && bottoms.iter().any(|b| b.visible.is_some()) {
+        let mut order = searched.clone();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let refined: Vec<(f64, [f64; 3])> =
+            order.iter().filter_map(|&(_, x)| solve(x, true)).collect();
+        // Errors of the same objective only: with every refinement failed, the search's fit.
+        if let Some(&won) = refined.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
+            let corners = box_corners(center, [won.1[0], won.1[1]], won.1[2]);
+            fits_two_ways = refined.iter().any(|&(e, y)| {
+                e < won.0 + AMBIGUOUS_ERROR
+                    && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
+                        >= ANOTHER_BOX_M
             });
+            best = Some(won);
         }
-        best = refined.or(best);
     }
     let best = best.or(Some((0.0, start)));
     let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
