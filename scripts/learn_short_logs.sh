@@ -17,7 +17,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 maps=${MAPS:-"three_boxes room_6"}
 durations=${DURATIONS:-"60 300"}
-seeds=${SEEDS:-"1 2 3 4 5 6"}
+seeds=${SEEDS:-"1 2 3 4 5 6 7 8 9 10 11 12"}
 best() { awk '$1 == "best" {print $2}'; }
 echo "map | s | seed | centre RMS (m) | largest size error (%) | agreement (%) | warned | best on true map | best on learned map"
 for map in $maps; do

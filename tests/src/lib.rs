@@ -84,14 +84,20 @@ pub fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Simulates `seconds` of driving on the three-box map with `seed` into `dir/sim-<seed>.mcap`.
+/// Simulates `seconds` of driving on the three-box map with `seed` into
+/// `dir/sim-three_boxes-<seed>.mcap`.
 pub fn simulate_log(dir: &Path, seconds: &str, seed: &str) -> PathBuf {
     simulate_map_log(dir, "maps/three_boxes.toml", seconds, seed)
 }
 
-/// [`simulate_log`] on the map file `map` (a path from the repository's root).
+/// [`simulate_log`] on the map file `map` (a path from the repository's root), into
+/// `dir/sim-<map's file stem>-<seed>.mcap`.
 pub fn simulate_map_log(dir: &Path, map: &str, seconds: &str, seed: &str) -> PathBuf {
-    let log = dir.join(format!("sim-{seed}.mcap"));
+    let stem = Path::new(map)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("map");
+    let log = dir.join(format!("sim-{stem}-{seed}.mcap"));
     let o = pqs(&[
         "simulate",
         map,

@@ -331,7 +331,8 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
 
 /// A minute of `room_6` (seed 10) fitted the sofa `o` 32° off its wall from the best start of
 /// the footprint search alone, and keyframes of a few detections pulled its centre as hard as
-/// ones of thirty: 12.0 % size error and 65.7 % signature agreement (now 2.2 % and 83.1 %).
+/// ones of thirty: 31.7° off, 12.0 % size error and 65.7 % signature agreement (now 1.2°,
+/// 2.2 % and 83.2 %).
 #[test]
 fn a_sofa_seen_from_one_side_for_a_minute_is_not_learned_turned() {
     let dir = temp_dir("learn-sofa");
@@ -357,6 +358,20 @@ fn a_sofa_seen_from_one_side_for_a_minute_is_not_learned_turned() {
         c["signature_agreement"].as_f64().is_some_and(|a| a > 0.8),
         "{c}"
     );
+    // Its long side in the true map's frame runs along x, as the file has it (yaw 0).
+    let learned = j["landmarks"]
+        .as_array()
+        .and_then(|ls| ls.iter().find(|l| l["id"] == "o"))
+        .expect("the sofa learned");
+    let number = |v: &Value| v.as_f64().expect("a number");
+    let (size, yaw) = (&learned["size"], number(&learned["yaw_deg"]));
+    let long_side = if number(&size[0]) >= number(&size[1]) {
+        yaw
+    } else {
+        yaw + 90.0
+    };
+    let turned = (long_side + number(&c["alignment"]["theta_deg"])).rem_euclid(180.0);
+    assert!(turned.min(180.0 - turned) < 5.0, "turned {turned} deg: {j}");
 }
 
 #[test]

@@ -57,17 +57,20 @@ pub(crate) struct Fit {
     pub whole_views: usize,
     /// The arc of directions those views span, rad.
     pub whole_arc: f64,
-    /// Another start of the refinement reaches a box with an error within
-    /// [`AMBIGUOUS_ERROR`] of the fitted one's and a corner [`ANOTHER_BOX_M`] or more from it.
+    /// Another start of the search (refined, when partly hidden views refine it) reaches a
+    /// box with an error within [`AMBIGUOUS_ERROR`] of the fitted one's and a corner
+    /// [`ANOTHER_BOX_M`] or more from it.
     pub fits_two_ways: bool,
 }
 
 /// Boxes whose corners are all this close (m) are the same fit.
 const ANOTHER_BOX_M: f64 = 0.05;
-/// Another box explains the views about as well when its refined error (half the sum of the
-/// robust losses) is within this of the fitted one's: a likelihood ratio under e³ ≈ 20. On the
-/// 24 60-s logs of seeds 1–12 the gaps were 0.2–4.5 for seven landmarks seen from arcs of
-/// 9–73° (the two largest size errors, 15 %, among them) and 9.6 or more for the rest.
+/// Another box explains the views about as well when its error (factrs': the sum of the
+/// robust losses, half the squared whitened residual where a residual is an inlier) is within
+/// this of the fitted one's: a likelihood ratio under about e³ ≈ 20 where the residuals are
+/// inliers (less where outliers weigh). On the 24 60-s logs of seeds 1–12 the gaps between the
+/// refined fits were 0.2–4.5 for seven landmarks seen from arcs of 9–73° (the two largest size
+/// errors, 15 %, among them) and 9.6 or more for the rest.
 const AMBIGUOUS_ERROR: f64 = 3.0;
 
 /// The smallest arc holding every direction of `angles` (rad): 2π less the largest gap
@@ -435,9 +438,10 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
         }
         // A prior on the sides from the support fit keeps the system positive definite when
         // the views leave a direction unconstrained (all from one side), and the sides from
-        // collapsing: σ 0.2 m on the sides; none to speak of on the yaw (10 rad).
+        // collapsing: σ 0.2 m on the sides; none to speak of on the yaw (10 rad). The same
+        // prior from every start, so that their errors compare.
         graph.add_factor(fac![
-            PriorResidual::new(VectorVar3::new(start[0], start[1], x0[2])),
+            PriorResidual::new(VectorVar3::new(start[0], start[1], start[2])),
             S(0),
             crate::footprint_fit::prior_noise()
         ]);
@@ -471,26 +475,27 @@ pub(crate) fn fit(center: [f64; 2], views: &[View], sensor: &Sensor, polygons: b
     // refinement of the best start alone. Refining every start too (measured once the centres
     // came from keyframes weighed by their detections) keeps those and mends a sofa of
     // `room_6` (60 s, seed 10) that the best start alone fitted 32° off: 65.7 % signature
-    // agreement → 83.1 % on that log, the other 23 logs of seeds 1–12 within 0.4 point.
+    // agreement → 83.2 % on that log, the other 23 logs of seeds 1–12 within 0.4 point.
+    let candidates: Vec<(f64, [f64; 3])> = if bottoms.iter().any(|b| b.visible.is_some()) {
+        searched
+            .iter()
+            .filter_map(|&(_, x)| solve(x, true))
+            .collect()
+    } else {
+        searched.clone()
+    };
+    // Errors of one objective only: with every refinement failed, the search's fit, unflagged.
     let mut fits_two_ways = false;
-    if best.is_some() && bottoms.iter().any(|b| b.visible.is_some()) {
-        let mut order = searched.clone();
-        order.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let refined: Vec<(f64, [f64; 3])> =
-            order.iter().filter_map(|&(_, x)| solve(x, true)).collect();
-        // Errors of the same objective only: with every refinement failed, the search's fit.
-        if let Some(&won) = refined.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
-            let corners = box_corners(center, [won.1[0], won.1[1]], won.1[2]);
-            fits_two_ways = refined.iter().any(|&(e, y)| {
-                e < won.0 + AMBIGUOUS_ERROR
-                    && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
-                        >= ANOTHER_BOX_M
-            });
-            best = Some(won);
-        }
+    if let Some(&won) = candidates.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
+        let corners = box_corners(center, [won.1[0], won.1[1]], won.1[2]);
+        fits_two_ways = candidates.iter().any(|&(e, y)| {
+            e < won.0 + AMBIGUOUS_ERROR
+                && farthest_corner(&corners, &box_corners(center, [y[0], y[1]], y[2]))
+                    >= ANOTHER_BOX_M
+        });
+        best = Some(won);
     }
-    let best = best.or(Some((0.0, start)));
-    let [w, d, yaw] = best.map_or([side0, side0, 0.0], |(_, x)| x);
+    let [w, d, yaw] = best.map_or(start, |(_, x)| x);
     let (mut w, mut d) = (
         w.abs().clamp(MIN_SIDE, MAX_SIDE),
         d.abs().clamp(MIN_SIDE, MAX_SIDE),

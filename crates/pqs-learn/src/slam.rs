@@ -34,13 +34,16 @@ pub struct LearnOptions {
     /// σ of the odometry's heading drift, rad per √m travelled.
     pub odometry_turn_sigma: f64,
     /// σ of one detection's centre: this (m) plus `depth_sigma_quadratic` · depth²; a
-    /// keyframe's mean of n detections counts with σ/√n.
+    /// keyframe's mean of n detections counts with σ/√n, as if their errors were independent
+    /// (these defaults are several times a Kinect's 0.0028 m⁻¹ · depth², which leaves room for
+    /// the errors a keyframe's detections share).
     pub center_sigma: f64,
     /// Depth noise growing with the square of the depth (Kinect v1: about 0.003 m⁻¹).
     pub depth_sigma_quadratic: f64,
     /// Detections deeper than this are not used, m (depth noise grows as its square).
     pub max_depth: f64,
-    /// Scale of the Cauchy loss on detections, in σ (people and wrong detections).
+    /// Scale of the Cauchy loss on detections, in σ of a keyframe's mean (people and wrong
+    /// detections).
     pub robust_scale: f64,
     /// A landmark whose placed views disagree by more than this at the median moved (a person
     /// the detector named): left out, m.
@@ -106,8 +109,9 @@ pub struct LearnedLandmark {
 
 /// A landmark seen whole in fewer detections than this, or from an arc of directions narrower
 /// than [`NARROW_WHOLE_ARC`], has a footprint its views barely constrain. On simulated 60-s
-/// logs (`three_boxes` and `room_6`, seeds 1–6), the one landmark learned with a size error
-/// over 20 % was below one of the two, and 6 of the 52 others.
+/// logs (`three_boxes` and `room_6`, seeds 1–12), 15 of the 106 landmarks learned were below
+/// one of the two, 2 of the 5 with size errors of 9 % or more among them; on 300-s logs none
+/// of 108.
 pub const FEW_WHOLE_VIEWS: usize = 20;
 /// See [`FEW_WHOLE_VIEWS`], rad (20°).
 pub const NARROW_WHOLE_ARC: f64 = 20.0 * std::f64::consts::PI / 180.0;
