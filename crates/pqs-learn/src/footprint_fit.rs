@@ -113,9 +113,11 @@ pub(crate) const MAX_SIDE: f64 = 10.0;
 /// The hull is written instead of the box when it is not box-like (it fills less than this
 /// share of its smallest enclosing rectangle) and the box explains the tangents worse (its
 /// robust cost over the hull's is above [`BOX_COST_RATIO`]). Measured on simulated 60 and
-/// 300 s logs of the shipped maps and of `scripts/learn_polygons.sh`: the 36 boxes seen from
-/// all round 0.84–0.98 and 0.88–1.04; the 14 hexagons, triangles, octagons and pentagons
-/// 0.55–0.81 and 1.07–1.51. Either test alone lets some box through.
+/// 300 s logs of `three_boxes` and `room_6` (seeds 1–12), two 300-s logs of `warehouse_24` and
+/// the logs of `scripts/learn_polygons.sh`: the 113 boxes seen from all round 0.71–0.99 and
+/// 0.40–1.00; the 14 hexagons, triangles, octagons and pentagons 0.55–0.82 and 1.08–1.63. The
+/// share alone would write three of those boxes (`room_6`, 300 s) as polygons, and an earlier
+/// build's boxes reached a ratio of 1.04.
 const BOX_RECTANGULARITY: f64 = 0.825;
 /// See [`BOX_RECTANGULARITY`].
 const BOX_COST_RATIO: f64 = 1.045;
