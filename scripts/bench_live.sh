@@ -2,8 +2,9 @@
 # Benchmark of `pqs live`: detections at 30 Hz and at 1 kHz for 10 s each, published by
 # `pqs play --bench-rate` next to the node, in a network namespace that holds only lo.
 # Prints per rate: messages lost, publish → region latency (p50/p99), the node's CPU share
-# and memory. Needs root (unshare). Usage: [RATES="30 1000"] [MAP=maps/x.toml]
-# [LIVE_ARGS="--filter pqs"] scripts/bench_live.sh [PQS_BIN] [SECONDS]
+# and memory. Needs root (unshare). REALTIME_PRIORITY=N runs the node and the player under
+# SCHED_FIFO (`--realtime-priority N`). Usage: [RATES="30 1000"] [MAP=maps/x.toml]
+# [LIVE_ARGS="--filter pqs"] [REALTIME_PRIORITY=10] scripts/bench_live.sh [PQS_BIN] [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pqs=${1:-target/release/pqs}
@@ -17,6 +18,7 @@ trap 'rm -rf "$work"' EXIT
 map=${MAP:-maps/three_boxes.toml}
 "$pqs" simulate "$map" -o "$work/sim.mcap" --duration 20 --seed 3 >/dev/null
 tck=$(getconf CLK_TCK)
+realtime=${REALTIME_PRIORITY:+--realtime-priority $REALTIME_PRIORITY}
 for rate in ${RATES:-30 1000}; do
   out="$work/$rate"
   mkdir -p "$out"
@@ -24,14 +26,14 @@ for rate in ${RATES:-30 1000}; do
   peer="pid=\$(cat $out/live.pid)
     cpu() { awk '{print \$14 + \$15}' /proc/\$pid/stat; }
     c0=\$(cpu); t0=\$(date +%s.%N)
-    $pqs play $work/sim.mcap --domain-id $domain --loopback-only --bench-rate $rate \
+    $pqs play $work/sim.mcap --domain-id $domain --loopback-only $realtime --bench-rate $rate \
       --bench-duration $seconds > $out/play.json
     c1=\$(cpu); t1=\$(date +%s.%N)
     rss=\$(awk '/VmRSS/ {print \$2}' /proc/\$pid/status)
     hwm=\$(awk '/VmHWM/ {print \$2}' /proc/\$pid/status)
     echo \"\$c0 \$c1 \$t0 \$t1 \$rss \$hwm\" > $out/node.txt"
   RUST_LOG=${RUST_LOG:-info,rustdds=error,ros2_client=error} timeout -s TERM -k 5 $((seconds + 60)) scripts/netns.sh tests/live/with_node.sh "$out" \
-    "$pqs" live --map "$map" ${LIVE_ARGS:-} --domain-id "$domain" --loopback-only \
+    "$pqs" live --map "$map" ${LIVE_ARGS:-} $realtime --domain-id "$domain" --loopback-only \
     --stats-every 0 :: bash -c "$peer"
   python3 - "$rate" "$out" "$tck" <<'PY'
 import json, sys

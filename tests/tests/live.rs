@@ -109,6 +109,9 @@ fn live_region_matches_replay_frame_for_frame() {
             "--domain-id",
             &domain,
             "--loopback-only",
+            // Under SCHED_FIFO, as on a busy robot (the test runs as root): the same answers.
+            "--realtime-priority",
+            "1",
             "--reliable",
             "--camera-info-topic",
             "/camera/camera_info",
@@ -147,6 +150,10 @@ fn live_region_matches_replay_frame_for_frame() {
     let rc = std::fs::read_to_string(dir.join("live.rc")).unwrap_or_default();
     assert_eq!(rc.trim(), "0", "node exit code; log:\n{node}");
     assert!(node.contains("stopped: 300 frames"), "node log:\n{node}");
+    assert!(
+        node.contains("SCHED_FIFO at priority 1"),
+        "node log:\n{node}"
+    );
 }
 
 #[test]

@@ -128,6 +128,17 @@ pub struct DdsArgs {
     pub loopback_only: bool,
 }
 
+/// Process scheduling of the live commands.
+#[cfg(feature = "live")]
+#[derive(Debug, Args)]
+pub struct SchedulingArgs {
+    /// Run under SCHED_FIFO at this real-time priority (1–99), the DDS threads included, so
+    /// that other work on the machine cannot delay a frame (needs root, CAP_SYS_NICE or an
+    /// rtprio limit); by default the ordinary time-sharing scheduler.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
+    pub realtime_priority: Option<u8>,
+}
+
 /// `pqs live`.
 #[cfg(feature = "live")]
 #[derive(Debug, Args)]
@@ -138,6 +149,9 @@ pub struct LiveArgs {
     #[command(flatten)]
     /// DDS.
     pub dds: DdsArgs,
+    #[command(flatten)]
+    /// Scheduling.
+    pub scheduling: SchedulingArgs,
     /// Node name.
     #[arg(long, default_value = "pqs_localiser")]
     pub node_name: String,
@@ -224,6 +238,9 @@ pub struct PlayArgs {
     #[command(flatten)]
     /// DDS.
     pub dds: DdsArgs,
+    #[command(flatten)]
+    /// Scheduling.
+    pub scheduling: SchedulingArgs,
     /// Node name.
     #[arg(long, default_value = "pqs_play")]
     pub node_name: String,

@@ -10,7 +10,7 @@ use pqs_live::ServiceMapping;
 use pqs_live::node::{self, LiveOptions};
 use roc_core::{DeriveOptions, QualitativeMap};
 
-use crate::cli::{DdsArgs, LiveArgs};
+use crate::cli::{DdsArgs, LiveArgs, SchedulingArgs};
 use pqs_log::files::load_map;
 use pqs_log::files::load_models;
 
@@ -35,6 +35,43 @@ pub fn stop_signals() -> Result<futures::channel::mpsc::UnboundedReceiver<()>> {
     Ok(rx)
 }
 
+/// `--realtime-priority`: SCHED_FIFO for the calling thread, which the threads it starts
+/// afterwards (the DDS stack's) inherit; call it before starting them. Under a busy machine's
+/// time-sharing the node's p99 latency was 5–7 ms, under SCHED_FIFO 1.1–1.7 ms (README, Live).
+pub fn apply_scheduling(scheduling: &SchedulingArgs) -> Result<()> {
+    let Some(priority) = scheduling.realtime_priority else {
+        return Ok(());
+    };
+    realtime(priority).with_context(|| {
+        format!(
+            "--realtime-priority {priority}: cannot run under SCHED_FIFO (it needs root, \
+             CAP_SYS_NICE or an rtprio limit, see `ulimit -r`)"
+        )
+    })?;
+    log::info!("scheduling: SCHED_FIFO at priority {priority}");
+    Ok(())
+}
+
+#[cfg(unix)]
+fn realtime(priority: u8) -> Result<()> {
+    use thread_priority::{
+        RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+        set_thread_priority_and_policy, thread_native_id,
+    };
+    let value = ThreadPriorityValue::try_from(priority).map_err(anyhow::Error::msg)?;
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    )?;
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn realtime(_priority: u8) -> Result<()> {
+    bail!("real-time scheduling is only supported on Unix")
+}
+
 /// The network settings of the DDS flags.
 pub fn network(dds: &DdsArgs) -> Network {
     Network {
@@ -46,6 +83,7 @@ pub fn network(dds: &DdsArgs) -> Network {
 /// Runs `pqs live`.
 pub fn run(args: LiveArgs) -> Result<()> {
     init_logging();
+    apply_scheduling(&args.scheduling)?;
     let mode = args.filter.0;
     if !(args.stats_every.is_finite() && args.stats_every >= 0.0) {
         bail!("--stats-every must be a non-negative number of seconds");

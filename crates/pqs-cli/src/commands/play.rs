@@ -7,13 +7,14 @@ use anyhow::{Context, Result, bail};
 use pqs_live::play::{self, Pace, PlayOptions};
 use pqs_log::files::open_log;
 
-use super::live::{init_logging, network};
+use super::live::{apply_scheduling, init_logging, network};
 use crate::cli::PlayArgs;
 use crate::stdout::outln;
 
 /// Runs `pqs play`.
 pub fn run(args: PlayArgs) -> Result<()> {
     init_logging();
+    apply_scheduling(&args.scheduling)?;
     let pace = match (args.lockstep, args.bench_rate) {
         (true, _) => Pace::Lockstep,
         (false, Some(rate_hz)) => {
