@@ -2,8 +2,9 @@
 # Benchmark of `pqs live`: detections at 30 Hz and at 1 kHz for 10 s each, published by
 # `pqs play --bench-rate` next to the node, in a network namespace that holds only lo.
 # Prints per rate: messages lost, publish → region latency (p50/p99), the node's CPU share
-# and memory. Needs root (unshare). REALTIME_PRIORITY=N runs the node and the player under
-# SCHED_FIFO (`--realtime-priority N`). Usage: [RATES="30 1000"] [MAP=maps/x.toml]
+# and memory. Needs root (unshare). REALTIME_PRIORITY=N runs the node under SCHED_FIFO at N
+# (`--realtime-priority N`) and the player at N − 1 (it spins before each send, and must not
+# hold a core the node waits for). Usage: [RATES="30 1000"] [MAP=maps/x.toml]
 # [LIVE_ARGS="--filter pqs"] [REALTIME_PRIORITY=10] scripts/bench_live.sh [PQS_BIN] [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,6 +20,7 @@ map=${MAP:-maps/three_boxes.toml}
 "$pqs" simulate "$map" -o "$work/sim.mcap" --duration 20 --seed 3 >/dev/null
 tck=$(getconf CLK_TCK)
 realtime=${REALTIME_PRIORITY:+--realtime-priority $REALTIME_PRIORITY}
+player_realtime=${REALTIME_PRIORITY:+--realtime-priority $((REALTIME_PRIORITY > 1 ? REALTIME_PRIORITY - 1 : 1))}
 for rate in ${RATES:-30 1000}; do
   out="$work/$rate"
   mkdir -p "$out"
@@ -26,7 +28,7 @@ for rate in ${RATES:-30 1000}; do
   peer="pid=\$(cat $out/live.pid)
     cpu() { awk '{print \$14 + \$15}' /proc/\$pid/stat; }
     c0=\$(cpu); t0=\$(date +%s.%N)
-    $pqs play $work/sim.mcap --domain-id $domain --loopback-only $realtime --bench-rate $rate \
+    $pqs play $work/sim.mcap --domain-id $domain --loopback-only $player_realtime --bench-rate $rate \
       --bench-duration $seconds > $out/play.json
     c1=\$(cpu); t1=\$(date +%s.%N)
     rss=\$(awk '/VmRSS/ {print \$2}' /proc/\$pid/status)

@@ -23,6 +23,15 @@ fn cannot_run() -> Option<String> {
     (!ip).then(|| "no `ip` command: live DDS tests cannot run".into())
 }
 
+/// Whether this process may run under SCHED_FIFO (root in a container may lack
+/// CAP_SYS_NICE, or its cgroup real-time time).
+fn realtime_allowed() -> bool {
+    Command::new("chrt")
+        .args(["-f", "1", "true"])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 /// A domain id of this run (1–200), from the clock and the process id.
 fn random_domain() -> u16 {
     let nanos = std::time::SystemTime::now()
@@ -98,24 +107,30 @@ fn live_region_matches_replay_frame_for_frame() {
     let domain = random_domain().to_string();
     let csv = dir.join("live.csv");
     let pqs = pqs_bin().to_str().expect("utf-8").to_owned();
+    // Under SCHED_FIFO where allowed, as on a busy robot: the same answers.
+    let realtime = realtime_allowed();
+    if !realtime {
+        eprintln!("no SCHED_FIFO here (chrt -f 1 true failed): the node runs without it");
+    }
+    let mut node_args = vec![
+        "live",
+        "--map",
+        "maps/three_boxes.toml",
+        "--filter",
+        filter,
+        "--domain-id",
+        &domain,
+        "--loopback-only",
+        "--reliable",
+        "--camera-info-topic",
+        "/camera/camera_info",
+    ];
+    if realtime {
+        node_args.extend(["--realtime-priority", "1"]);
+    }
     let o = with_node(
         &dir,
-        &[
-            "live",
-            "--map",
-            "maps/three_boxes.toml",
-            "--filter",
-            filter,
-            "--domain-id",
-            &domain,
-            "--loopback-only",
-            // Under SCHED_FIFO, as on a busy robot (the test runs as root): the same answers.
-            "--realtime-priority",
-            "1",
-            "--reliable",
-            "--camera-info-topic",
-            "/camera/camera_info",
-        ],
+        &node_args,
         &[
             &pqs,
             "play",
@@ -150,8 +165,9 @@ fn live_region_matches_replay_frame_for_frame() {
     let rc = std::fs::read_to_string(dir.join("live.rc")).unwrap_or_default();
     assert_eq!(rc.trim(), "0", "node exit code; log:\n{node}");
     assert!(node.contains("stopped: 300 frames"), "node log:\n{node}");
-    assert!(
+    assert_eq!(
         node.contains("SCHED_FIFO at priority 1"),
+        realtime,
         "node log:\n{node}"
     );
 }

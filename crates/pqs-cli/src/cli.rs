@@ -133,8 +133,9 @@ pub struct DdsArgs {
 #[derive(Debug, Args)]
 pub struct SchedulingArgs {
     /// Run under SCHED_FIFO at this real-time priority (1–99), the DDS threads included, so
-    /// that other work on the machine cannot delay a frame (needs root, CAP_SYS_NICE or an
-    /// rtprio limit); by default the ordinary time-sharing scheduler.
+    /// that ordinary (time-sharing) work on the machine does not delay a frame (needs root,
+    /// CAP_SYS_NICE or an rtprio limit of at least this); by default the time-sharing
+    /// scheduler.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=99))]
     pub realtime_priority: Option<u8>,
 }

@@ -36,8 +36,8 @@ pub fn stop_signals() -> Result<futures::channel::mpsc::UnboundedReceiver<()>> {
 }
 
 /// `--realtime-priority`: SCHED_FIFO for the calling thread, which the threads it starts
-/// afterwards (the DDS stack's) inherit; call it before starting them. Under a busy machine's
-/// time-sharing the node's p99 latency was 5–7 ms, under SCHED_FIFO 1.1–1.7 ms (README, Live).
+/// afterwards (the DDS stack's, the signal handler's) inherit; call it before starting any. Under a busy machine's
+/// time-sharing the node's p99 latency was 5–7 ms, under SCHED_FIFO 1.07–1.70 ms (README, Live).
 pub fn apply_scheduling(scheduling: &SchedulingArgs) -> Result<()> {
     let Some(priority) = scheduling.realtime_priority else {
         return Ok(());
@@ -63,8 +63,12 @@ fn realtime(priority: u8) -> Result<()> {
         thread_native_id(),
         ThreadPriority::Crossplatform(value),
         ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
-    )?;
-    Ok(())
+    )
+    .map_err(|e| match e {
+        // The errno as the system words it ("Operation not permitted").
+        thread_priority::Error::OS(code) => std::io::Error::from_raw_os_error(code).into(),
+        other => anyhow::Error::new(other),
+    })
 }
 
 #[cfg(not(unix))]
@@ -83,7 +87,6 @@ pub fn network(dds: &DdsArgs) -> Network {
 /// Runs `pqs live`.
 pub fn run(args: LiveArgs) -> Result<()> {
     init_logging();
-    apply_scheduling(&args.scheduling)?;
     let mode = args.filter.0;
     if !(args.stats_every.is_finite() && args.stats_every >= 0.0) {
         bail!("--stats-every must be a non-negative number of seconds");
@@ -130,6 +133,8 @@ pub fn run(args: LiveArgs) -> Result<()> {
         input_depth: args.queue_depth,
         stats_every_s: args.stats_every,
     };
+    // The inputs checked first; then the scheduling, before any thread starts.
+    apply_scheduling(&args.scheduling)?;
     let mut signals = stop_signals()?;
     let stop = async move {
         signals.next().await;

@@ -14,7 +14,6 @@ use crate::stdout::outln;
 /// Runs `pqs play`.
 pub fn run(args: PlayArgs) -> Result<()> {
     init_logging();
-    apply_scheduling(&args.scheduling)?;
     let pace = match (args.lockstep, args.bench_rate) {
         (true, _) => Pace::Lockstep,
         (false, Some(rate_hz)) => {
@@ -43,6 +42,8 @@ pub fn run(args: PlayArgs) -> Result<()> {
         bail!("--regions-csv needs --lockstep");
     }
     let (file, _) = open_log(&args.log)?;
+    // The inputs checked first; then the scheduling, before any thread starts.
+    apply_scheduling(&args.scheduling)?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
