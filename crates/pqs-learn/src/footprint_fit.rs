@@ -226,10 +226,10 @@ fn nearest_in_spans<T: Numeric>(corners: &[[T; 2]; 4], spans: &[[f64; 2]]) -> Op
         // Keep what is left of the ray at `right` and right of the ray at `left`.
         let (sr, cr) = right.sin_cos();
         let (sl, cl) = left.sin_cos();
-        let clipped = clip(&polygon, |p: &[T; 2]| {
+        let clipped = visual_hull::clip_where(&polygon, |p: &[T; 2]| {
             p[1] * T::from(cr) - p[0] * T::from(sr)
         });
-        let clipped = clip(&clipped, |p: &[T; 2]| {
+        let clipped = visual_hull::clip_where(&clipped, |p: &[T; 2]| {
             p[0] * T::from(sl) - p[1] * T::from(cl)
         });
         for p in clipped {
@@ -237,25 +237,6 @@ fn nearest_in_spans<T: Numeric>(corners: &[[T; 2]; 4], spans: &[[f64; 2]]) -> Op
         }
     }
     nearest
-}
-
-/// The part of the convex `polygon` where `side(p) ≥ 0` (a linear function), by
-/// Sutherland–Hodgman.
-fn clip<T: Numeric>(polygon: &[[T; 2]], side: impl Fn(&[T; 2]) -> T) -> Vec<[T; 2]> {
-    let zero = T::from(0.0);
-    let mut out = Vec::with_capacity(polygon.len() + 1);
-    for (i, a) in polygon.iter().enumerate() {
-        let b = &polygon[(i + 1) % polygon.len()];
-        let (fa, fb) = (side(a), side(b));
-        if fa >= zero {
-            out.push(*a);
-        }
-        if (fa >= zero) != (fb >= zero) {
-            let t = fa / (fa - fb);
-            out.push([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]);
-        }
-    }
-    out
 }
 
 #[factrs::mark]

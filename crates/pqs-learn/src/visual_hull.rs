@@ -4,6 +4,8 @@
 //! views that see the landmark narrower) is the shape to write when a box does not fit (a
 //! column, a wedge, a round bin).
 
+use factrs::linalg::Numeric;
+
 use crate::input::Sensor;
 
 /// A half-plane `normal · p ≤ offset` (map frame, m) that holds the footprint.
@@ -278,18 +280,30 @@ fn convex_hull(points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// The part of the convex polygon `poly` inside `half` (Sutherland–Hodgman, one edge).
+/// The part of the convex polygon `poly` inside `half`.
 pub(crate) fn clip(poly: &[[f64; 2]], half: &Tangent) -> Vec<[f64; 2]> {
-    let outside = |p: &[f64; 2]| half.normal[0] * p[0] + half.normal[1] * p[1] - half.offset;
-    let mut out = Vec::with_capacity(poly.len() + 1);
-    for (a, b) in poly.iter().zip(poly.iter().cycle().skip(1)) {
-        let (da, db) = (outside(a), outside(b));
-        if da <= 0.0 {
+    clip_where(poly, |p| {
+        half.offset - (half.normal[0] * p[0] + half.normal[1] * p[1])
+    })
+}
+
+/// The part of the convex `polygon` where `side(p) ≥ 0` (a linear function), by
+/// Sutherland–Hodgman.
+pub(crate) fn clip_where<T: Numeric>(
+    polygon: &[[T; 2]],
+    side: impl Fn(&[T; 2]) -> T,
+) -> Vec<[T; 2]> {
+    let zero = T::from(0.0);
+    let mut out = Vec::with_capacity(polygon.len() + 1);
+    for (i, a) in polygon.iter().enumerate() {
+        let b = &polygon[(i + 1) % polygon.len()];
+        let (fa, fb) = (side(a), side(b));
+        if fa >= zero {
             out.push(*a);
         }
-        if (da <= 0.0) != (db <= 0.0) {
-            let t = da / (da - db);
-            out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+        if (fa >= zero) != (fb >= zero) {
+            let t = fa / (fa - fb);
+            out.push([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]);
         }
     }
     out
