@@ -292,6 +292,12 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
         "maps/three_boxes.toml",
     ]);
     assert!(replay.status.success(), "{}", stderr(&replay));
+    // Regression: the note telling a user to pass `--truth-map` was printed when they had.
+    assert!(
+        !stderr(&replay).contains("note: accuracy scored"),
+        "{}",
+        stderr(&replay)
+    );
     let best = stdout(&replay)
         .lines()
         .find_map(|l| l.strip_prefix("best").map(str::to_owned))

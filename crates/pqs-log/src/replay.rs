@@ -336,6 +336,11 @@ impl Replay {
     /// instead: `pqs replay log --relations full` of a log simulated with observable regions
     /// compared region "R3" of one map with region "R3" of the other.
     fn check_truth_map(&mut self) {
+        // Already scored against the true pose in a frame the caller gave (`--truth-map`):
+        // the log's region ids are ignored, and there is nothing to say about them.
+        if self.options.localizer.truth_frame.is_some() {
+            return;
+        }
         let Some(localizer) = self.localizer.as_mut() else {
             return;
         };

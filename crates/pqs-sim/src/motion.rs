@@ -87,16 +87,32 @@ pub struct LoopDriver {
 }
 
 impl LoopDriver {
-    /// A driver starting at a random point of a loop about `map`'s landmarks.
+    /// A driver starting at a random point of a loop about `map`'s landmarks where the robot
+    /// fits (clear of footprints and walls; redrawn up to [`START_TRIES`] times, the point
+    /// deepest in free space of those drawn if none fits).
     pub fn new(map: &Map, options: DriveOptions, rng: &mut SimRng) -> LoopDriver {
         let center = landmarks_center(map);
         let target_radius = rng.uniform(options.radius.0, options.radius.1);
-        let angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
-        let pose = Pose2 {
+        let at = |angle: f64| Pose2 {
             x: center.x + target_radius * angle.cos(),
             y: center.y + target_radius * angle.sin(),
             yaw: angle + std::f64::consts::FRAC_PI_2,
         };
+        // Regression: on `room_6` the loop passes through the sofa, and a start inside it
+        // turned on the spot for the whole run (every way ahead blocked).
+        let mut best = (f64::NEG_INFINITY, 0.0);
+        for _ in 0..START_TRIES {
+            let angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let room = clearance(map, at(angle).point());
+            if room > best.0 {
+                best = (room, angle);
+            }
+            if room > map.robot_radius + CLEAR_MARGIN {
+                break;
+            }
+        }
+        let angle = best.1;
+        let pose = at(angle);
         LoopDriver {
             options,
             center,
@@ -151,24 +167,36 @@ impl LoopDriver {
     }
 
     fn clear_ahead(&self, map: &Map, lookahead: f64) -> bool {
-        let margin = map.robot_radius + 0.05;
+        let margin = map.robot_radius + CLEAR_MARGIN;
         (1..=4).all(|k| {
             let s = lookahead * k as f64 / 4.0;
             let p = Point2::new(
                 self.pose.x + s * self.pose.yaw.cos(),
                 self.pose.y + s * self.pose.yaw.sin(),
             );
-            let inside_bounds = p.x > map.bounds.min.x + margin
-                && p.x < map.bounds.max.x - margin
-                && p.y > map.bounds.min.y + margin
-                && p.y < map.bounds.max.y - margin;
-            inside_bounds
-                && map
-                    .landmarks()
-                    .iter()
-                    .all(|l| distance_to_footprint(&l.footprint, p) > margin)
+            clearance(map, p) > margin
         })
     }
+}
+
+/// Draws of the loop driver's start before it settles for the clearest point drawn.
+pub const START_TRIES: usize = 64;
+
+/// What the loop driver keeps between the robot's disc and a footprint or wall, m.
+const CLEAR_MARGIN: f64 = 0.05;
+
+/// Distance from `p` to the nearest footprint or wall (the bounds), m: 0 inside a footprint,
+/// negative outside the bounds.
+fn clearance(map: &Map, p: Point2<f64>) -> f64 {
+    let b = map.bounds;
+    let walls = (p.x - b.min.x)
+        .min(b.max.x - p.x)
+        .min(p.y - b.min.y)
+        .min(b.max.y - p.y);
+    map.landmarks()
+        .iter()
+        .map(|l| distance_to_footprint(&l.footprint, p))
+        .fold(walls, f64::min)
 }
 
 /// A trajectory given as timed poses, interpolated linearly.
@@ -290,4 +318,29 @@ pub fn landmarks_center(map: &Map) -> Point2<f64> {
         .iter()
         .fold(Vector2::zeros(), |s, l| s + l.footprint.centroid().coords);
     Point2::from(sum / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn loops_on_room_6_start_clear_of_the_sofa_and_move() {
+        let map = Map::from_toml(include_str!("../../../maps/room_6.toml")).expect("room_6");
+        let options = DriveOptions::default();
+        for seed in 0..200 {
+            let mut rng = SimRng::new(seed);
+            let mut driver = LoopDriver::new(&map, options, &mut rng);
+            let start = driver.pose().point();
+            assert!(
+                clearance(&map, start) > map.robot_radius,
+                "seed {seed}: start {start:?}"
+            );
+            for _ in 0..300 {
+                driver.step(&map, 1.0 / 30.0, &mut rng);
+            }
+            let moved = (driver.pose().point() - start).norm();
+            assert!(moved > 1.0, "seed {seed}: moved {moved} m in 10 s");
+        }
+    }
 }
