@@ -98,8 +98,8 @@ impl LoopDriver {
             y: center.y + target_radius * angle.sin(),
             yaw: angle + std::f64::consts::FRAC_PI_2,
         };
-        // Regression: on `room_6` the loop passes through the sofa, and a start inside it
-        // turned on the spot for the whole run (every way ahead blocked).
+        // Regression: on `room_6` the loop passes through the sofa and a cabinet, and a start
+        // inside one turned on the spot for the whole run (every way ahead blocked).
         let mut best = (f64::NEG_INFINITY, 0.0);
         for _ in 0..START_TRIES {
             let angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
@@ -186,8 +186,11 @@ pub const START_TRIES: usize = 64;
 const CLEAR_MARGIN: f64 = 0.05;
 
 /// Distance from `p` to the nearest footprint or wall (the bounds), m: 0 inside a footprint,
-/// negative outside the bounds.
+/// negative outside the bounds, −∞ for a point that is not finite.
 fn clearance(map: &Map, p: Point2<f64>) -> f64 {
+    if !(p.x.is_finite() && p.y.is_finite()) {
+        return f64::NEG_INFINITY;
+    }
     let b = map.bounds;
     let walls = (p.x - b.min.x)
         .min(b.max.x - p.x)
@@ -333,7 +336,7 @@ mod tests {
             let mut driver = LoopDriver::new(&map, options, &mut rng);
             let start = driver.pose().point();
             assert!(
-                clearance(&map, start) > map.robot_radius,
+                clearance(&map, start) > map.robot_radius + CLEAR_MARGIN,
                 "seed {seed}: start {start:?}"
             );
             for _ in 0..300 {
