@@ -32,7 +32,7 @@ for map in $maps; do
       rms=$(grep -o "centre RMS [0-9.]*" <<< "$learned" | awk '{print $3}')
       size=$(grep -o "largest size error [0-9.]*" <<< "$learned" | awk '{print $4}')
       agreement=$(grep -o "same signature at [0-9.]*" <<< "$learned" | awk '{print $4}')
-      warned=$( (grep -o 'warning: landmark "[^"]*" was seen whole' <<< "$learned" || true) | cut -d'"' -f2 | tr '\n' ' ')
+      warned=$( (grep -o 'warning: landmark "[^"]*" was \(never \)\?seen whole' <<< "$learned" || true) | cut -d'"' -f2 | tr '\n' ' ')
       left_out=$( (grep -o 'warning: landmark "[^"]*" left out' <<< "$learned" || true) | cut -d'"' -f2 | sed 's/$/ (left out)/' | tr '\n' ' ')
       two_ways=$( (grep -o 'warning: landmark "[^"]*": its views fit two footprints' <<< "$learned" || true) | cut -d'"' -f2 | sed 's/$/ (fits two ways)/' | tr '\n' ' ')
       missing=$( (grep -o '^missing: .*' <<< "$learned" || true) | cut -d' ' -f2- | tr -d ',' | sed 's/\([^ ]*\)/\1 (missing)/g')

@@ -344,7 +344,7 @@ def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
     assert str(e.value) == cli_error(run_cli("simulate", MAP, "-o", tmp_path / "x.mcap", "--duration=-1", check=False))
 
 
-@pytest.mark.filterwarnings("ignore:landmark .* was seen whole")
+@pytest.mark.filterwarnings("ignore:landmark .* seen whole")
 def test_learn_map_is_the_clis(short_log, tmp_path):
     """`pqs.learn_map` writes what `pqs map learn` writes, and fails as it does."""
     learned = pqs.learn_map(short_log)

@@ -528,3 +528,51 @@ fn replay_on_other_relations_scores_the_true_pose_not_another_maps_region_ids() 
     assert!(stderr(&copied).contains("those of the map attached to it"));
     assert_eq!(stdout(&same), stdout(&copied));
 }
+
+#[test]
+fn a_map_with_no_mapped_region_is_said_by_simulate_and_refused_by_replay() {
+    // Regression: under full relations a 10-landmark room is all slivers; simulate quietly
+    // drove the loops instead of the tour and replay evaluated no frame, both exiting 0.
+    let dir = temp_dir("no-mapped-region");
+    let map = dir.join("random10.toml");
+    let map = map.to_str().expect("utf-8");
+    let o = pqs(&[
+        "map",
+        "random",
+        "--landmarks",
+        "10",
+        "--seed",
+        "1",
+        "-o",
+        map,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = dir.join("full.mcap");
+    let log = log.to_str().expect("utf-8");
+    let o = pqs(&[
+        "simulate",
+        map,
+        "--relations",
+        "full",
+        "--duration",
+        "2",
+        "-o",
+        log,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: ")
+            && stderr(&o).contains("no mapped region under full relations")
+            && stderr(&o).contains("drives the loops instead of the tour"),
+        "{}",
+        stderr(&o)
+    );
+    let o = pqs(&["replay", log, "--relations", "full"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("the map has no mapped region") && err.contains("--relations observable"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -14,4 +14,14 @@ pub enum EngineError {
         /// The mode's name.
         mode: &'static str,
     },
+    /// A map none of whose regions holds the robot: there is nothing to localise on.
+    #[error(
+        "the map has no mapped region (all {regions} of its regions are too thin for the robot{hint})"
+    )]
+    NoMappedRegion {
+        /// Regions derived, every one negligible.
+        regions: usize,
+        /// Advice when the relations are the cause.
+        hint: &'static str,
+    },
 }

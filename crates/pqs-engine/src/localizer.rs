@@ -158,6 +158,19 @@ impl Localizer {
         if modes.is_empty() {
             modes.push(Mode::Paper);
         }
+        // Regression: `--relations full` on `warehouse_24` shatters it into slivers only, and
+        // a replay on it evaluated no frame and said nothing.
+        if qmap.mapped_regions().is_empty() {
+            return Err(EngineError::NoMappedRegion {
+                regions: qmap.regions().len(),
+                hint: match qmap.relations() {
+                    roc_core::RelationModel::Full => {
+                        "; full relations shatter maps of many landmarks: try --relations observable"
+                    }
+                    roc_core::RelationModel::Observable => "",
+                },
+            });
+        }
         let estimators = Estimators::for_modes(Arc::clone(&qmap), &modes, models.as_ref())?;
         let mapped = qmap.mapped_regions();
         let region_ids = mapped

@@ -329,11 +329,19 @@ impl LearnOutcome {
             })
             .collect();
         out.extend(self.learned.landmarks.iter().filter(|l| l.extent_uncertain()).map(|l| {
+            // Regression: "seen whole in 0 detection(s), from an arc of -0 deg".
+            let seen = if l.whole_views == 0 {
+                "was never seen whole".to_owned()
+            } else {
+                format!(
+                    "was seen whole in {} detection(s), from an arc of {:.0} deg",
+                    l.whole_views,
+                    l.whole_arc.to_degrees().abs()
+                )
+            };
             format!(
-                "landmark {:?} was seen whole (both sides of its box clear of the image border and of nearer landmarks) in {} detection(s), from an arc of {:.0} deg: its footprint's extent is little more than a guess (drive past it longer, or from other sides)",
+                "landmark {:?} {seen} (whole: both sides of its box clear of the image border and of nearer landmarks): its footprint's extent is little more than a guess (drive past it longer, or from other sides)",
                 l.id,
-                l.whole_views,
-                l.whole_arc.to_degrees()
             )
         }));
         out.extend(

@@ -8,7 +8,7 @@ use pqs_log::files::AtomicFile;
 use pqs_log::files::load_qualitative_map;
 use pqs_log::progress::frame_progress;
 use pqs_log::{LIBRARY, LogWriter};
-use pqs_sim::flags::{SimFlags, sim_options};
+use pqs_sim::flags::{SimFlags, check_route, sim_options};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -67,6 +67,7 @@ pub fn simulate<'py>(
     let (summary, bytes) = py
         .detach(|| -> Result<_, BindingError> {
             let options = sim_options(&flags)?;
+            check_route(qmap.map(), &options)?;
             let mut out = AtomicFile::create(&path)?;
             let bar = if progress {
                 frame_progress()

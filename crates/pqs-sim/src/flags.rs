@@ -28,6 +28,20 @@ pub enum SimError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The loops about the landmarks pass nowhere the robot fits.
+    #[error(
+        "the loops (radius {min}–{max} m about the landmarks' centre ({x:.2}, {y:.2})) pass nowhere the robot fits on this map: choose another --loop-radius, or --route tour"
+    )]
+    LoopsDoNotFit {
+        /// Smallest loop radius, m.
+        min: f64,
+        /// Largest loop radius, m.
+        max: f64,
+        /// The centre's x, m.
+        x: f64,
+        /// The centre's y, m.
+        y: f64,
+    },
     /// The trajectory file does not parse.
     #[error("{}", path.display())]
     Trajectory {
@@ -117,11 +131,12 @@ pub fn parse_pair(s: &str) -> Result<[f64; 2], String> {
 
 /// The checks of `pqs simulate` made before its map is loaded.
 pub fn check_sim_rates(flags: &SimFlags) -> Result<(), SimError> {
-    if !(flags.duration.is_finite() && flags.duration >= 0.0) {
-        return Err(bad(
-            "--duration",
-            "must be a non-negative number of seconds",
-        ));
+    // Zero of either used to write an empty log, or quietly one run.
+    if !(flags.duration.is_finite() && flags.duration > 0.0) {
+        return Err(bad("--duration", "must be a positive number of seconds"));
+    }
+    if flags.runs == 0 {
+        return Err(bad("--runs", "must be at least 1"));
     }
     if !(flags.people_per_minute.is_finite() && flags.people_per_minute >= 0.0) {
         return Err(bad("--people-per-minute", "must be non-negative"));
@@ -185,4 +200,23 @@ pub fn sim_options(flags: &SimFlags) -> Result<SimOptions, SimError> {
         options.drive.veer_sigma = v.to_radians();
     }
     Ok(options)
+}
+
+/// The checks of `pqs simulate` that need its map: loops (the route asked, with no trajectory)
+/// must pass somewhere the robot fits, at their smallest and largest radius.
+pub fn check_route(map: &roc_core::Map, options: &SimOptions) -> Result<(), SimError> {
+    if options.route != crate::RouteKind::Loops || options.trajectory.is_some() {
+        return Ok(());
+    }
+    let (min, max) = options.drive.radius;
+    if crate::motion::loops_fit(map, min) && crate::motion::loops_fit(map, max) {
+        return Ok(());
+    }
+    let c = crate::motion::landmarks_center(map);
+    Err(SimError::LoopsDoNotFit {
+        min,
+        max,
+        x: c.x,
+        y: c.y,
+    })
 }

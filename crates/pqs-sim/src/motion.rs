@@ -153,7 +153,15 @@ impl LoopDriver {
         let correction = (0.8 * (r - self.target_radius)).clamp(-0.8, 0.8);
         let desired = tangent + correction + self.veer;
         let error = roc_core::angle::wrap(desired - self.pose.yaw);
-        let mut turn = (1.5 * error).clamp(0.0, o.max_turn_rate);
+        // Left turns only, as the paper's robot drove its loops; but a robot pushed well inside
+        // its loop (round a landmark in the way) may turn right to regain it: turning left it
+        // circled a small patch there for the rest of the run.
+        let min_turn = if r < self.target_radius - REGAIN_MARGIN {
+            -o.max_turn_rate
+        } else {
+            0.0
+        };
+        let mut turn = (1.5 * error).clamp(min_turn, o.max_turn_rate);
         let mut speed = o.speed;
         if !self.clear_ahead(map, 0.4) {
             // Blocked: turn left on the spot until the way is clear.
@@ -178,6 +186,20 @@ impl LoopDriver {
         })
     }
 }
+
+/// True when a loop of `radius` m about `map`'s landmarks passes somewhere the robot fits
+/// (checked every degree).
+pub fn loops_fit(map: &Map, radius: f64) -> bool {
+    let center = landmarks_center(map);
+    (0..360).any(|k| {
+        let a = (k as f64).to_radians();
+        let p = center + radius * Vector2::new(a.cos(), a.sin());
+        clearance(map, p) > map.robot_radius + CLEAR_MARGIN
+    })
+}
+
+/// How far inside its loop the loop driver may be before it turns right to regain it, m.
+const REGAIN_MARGIN: f64 = 0.5;
 
 /// Draws of the loop driver's start before it settles for the clearest point drawn.
 pub const START_TRIES: usize = 64;

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use pqs_sim::SimOptions;
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 
@@ -17,6 +17,9 @@ use pqs_report::ReportText;
 
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {
+    if !(args.duration.is_finite() && args.duration > 0.0) {
+        bail!("--duration must be a positive number of seconds");
+    }
     let map = Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?;
     let derive = DeriveOptions {
         relations: args.relations,

@@ -171,9 +171,17 @@ pub fn run(args: LearnArgs) -> Result<()> {
         );
         let _ = writeln!(
             text,
-            "same signature at {:.1} % of {} free points of the true map",
+            "same signature at {:.1} % of {} free points of the true map{}",
             100.0 * c.signature_agreement,
-            c.samples
+            c.samples,
+            if c.missing.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " (over the pairs of the {} landmarks both maps have)",
+                    c.landmarks.len()
+                )
+            }
         );
         if !c.missing.is_empty() {
             let _ = writeln!(text, "missing: {}", c.missing.join(", "));

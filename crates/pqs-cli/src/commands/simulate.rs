@@ -6,7 +6,7 @@ use anyhow::Result;
 use pqs_log::files::{AtomicFile, load_qualitative_map};
 use pqs_log::progress::frame_progress;
 use pqs_log::{LIBRARY, LogWriter};
-use pqs_sim::flags::{check_sim_rates, sim_options};
+use pqs_sim::flags::{check_route, check_sim_rates, sim_options};
 use pqs_sim::render::ImageOptions;
 use pqs_sim::sink::SimSink;
 use pqs_sim::{SimOptions, SimSummary, simulate, simulate_into};
@@ -20,6 +20,23 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     check_sim_rates(&args.sim)?;
     let qmap = load_qualitative_map(&args.map, args.derive())?;
     let mut options = sim_options(&args.sim)?;
+    check_route(qmap.map(), &options)?;
+    if qmap.mapped_regions().is_empty() {
+        // The log is still one of detections, to replay on another map; but nothing of it can
+        // be scored here, and the tour (through mapped regions) falls back to the loops.
+        eprintln!(
+            "warning: {}: no mapped region under {} relations (all {} regions are too thin for \
+             the robot){}",
+            args.map.display(),
+            qmap.relations(),
+            qmap.regions().len(),
+            if options.route == pqs_sim::RouteKind::Tour && options.trajectory.is_none() {
+                "; the robot drives the loops instead of the tour"
+            } else {
+                ""
+            }
+        );
+    }
     if args.no_depth {
         options.noise.max_depth = 0.0;
     }

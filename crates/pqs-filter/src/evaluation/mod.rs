@@ -9,7 +9,9 @@
 //!
 //! - A frame is *evaluated* when its true region is known (`Some` index of a region of the
 //!   [`RegionSet`]). Frames in a negligible or unknown region (`None`, or an index out of range)
-//!   are counted in [`Report::frames`] but excluded from every accuracy and share.
+//!   are counted in [`Report::frames`] but excluded from every accuracy and share. (The
+//!   localiser of `pqs replay` and `pqs experiment` gives a true pose in a negligible region
+//!   the nearest mapped region, where the robot's body mostly is, before it gets here.)
 //! - **Accuracy** is the share of evaluated frames whose output equals the true region. No
 //!   answer (`None`) and an output index out of range are wrong.
 //! - **Accuracy-n** also accepts an output that is a direct neighbour of the true region, i.e.
