@@ -51,12 +51,16 @@ fn random(args: RandomArgs) -> Result<()> {
     ));
     let map = roc_core::Map::from_toml(&text).context("generated map")?;
     pqs_log::files::write_atomically(&args.output, text.as_bytes())?;
+    // The boxes fill a square of `landmarks × area` m²; the bounds add a 1 m margin round it,
+    // which the total alone made read as a sparser map than asked.
     eprintln!(
-        "wrote {}: {} landmarks over {:.0} m² (asked {})",
+        "wrote {}: {} landmarks (asked {}) over {:.0} m², {} m² each; {:.0} m² inside the bounds, with their 1 m margin",
         args.output.display(),
         map.landmarks().len(),
+        args.landmarks,
+        args.landmarks as f64 * args.area_per_landmark,
+        args.area_per_landmark,
         map.bounds.area(),
-        args.landmarks
     );
     Ok(())
 }
