@@ -368,4 +368,29 @@ mod tests {
             assert!(moved > 1.0, "seed {seed}: moved {moved} m in 10 s");
         }
     }
+
+    #[test]
+    fn loops_pushed_inside_by_a_landmark_regain_their_course() {
+        // Regression: turning only left, a robot pushed inside its loop on this map circled a
+        // small patch for the whole run. Over 20 seeds the median sweep about the centre in a
+        // minute was 37° (9–286°); regaining the loop, it is about 190° (59–291°).
+        let map = roc_core::synthetic::random_map_at_density(5, 6.5, 7);
+        let center = landmarks_center(&map);
+        let angle = |p: Point2<f64>| (p.y - center.y).atan2(p.x - center.x);
+        let mut sweeps: Vec<f64> = (0..20)
+            .map(|seed| {
+                let mut rng = SimRng::new(seed);
+                let mut driver = LoopDriver::new(&map, DriveOptions::default(), &mut rng);
+                let (mut last, mut swept) = (angle(driver.pose().point()), 0.0);
+                for _ in 0..1800 {
+                    let a = angle(driver.step(&map, 1.0 / 30.0, &mut rng).point());
+                    swept += roc_core::angle::wrap(a - last);
+                    last = a;
+                }
+                swept.to_degrees()
+            })
+            .collect();
+        sweeps.sort_by(f64::total_cmp);
+        assert!(sweeps[10] > 120.0, "sweeps in a minute (°): {sweeps:.0?}");
+    }
 }
