@@ -129,15 +129,22 @@ pub fn parse_pair(s: &str) -> Result<[f64; 2], String> {
     Ok([num(x)?, num(y)?])
 }
 
-/// The checks of `pqs simulate` made before its map is loaded.
-pub fn check_sim_rates(flags: &SimFlags) -> Result<(), SimError> {
+/// `--runs` and `--duration` (s) of `pqs simulate`, `pqs experiment` and `pqs demo`: at least
+/// one run, of a positive duration.
+pub fn check_runs_and_duration(runs: u32, duration: f64) -> Result<(), SimError> {
     // Zero of either used to write an empty log, or quietly one run.
-    if !(flags.duration.is_finite() && flags.duration > 0.0) {
+    if !(duration.is_finite() && duration > 0.0) {
         return Err(bad("--duration", "must be a positive number of seconds"));
     }
-    if flags.runs == 0 {
+    if runs == 0 {
         return Err(bad("--runs", "must be at least 1"));
     }
+    Ok(())
+}
+
+/// The checks of `pqs simulate` made before its map is loaded.
+pub fn check_sim_rates(flags: &SimFlags) -> Result<(), SimError> {
+    check_runs_and_duration(flags.runs, flags.duration)?;
     if !(flags.people_per_minute.is_finite() && flags.people_per_minute >= 0.0) {
         return Err(bad("--people-per-minute", "must be non-negative"));
     }

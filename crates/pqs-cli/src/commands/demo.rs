@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use pqs_sim::SimOptions;
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 
@@ -17,9 +17,7 @@ use pqs_report::ReportText;
 
 /// Runs the demo.
 pub fn run(args: DemoArgs) -> Result<()> {
-    if !(args.duration.is_finite() && args.duration > 0.0) {
-        bail!("--duration must be a positive number of seconds");
-    }
+    pqs_sim::flags::check_runs_and_duration(1, args.duration)?;
     let map = Map::from_toml(THREE_BOXES_TOML).context("embedded three-box map")?;
     let derive = DeriveOptions {
         relations: args.relations,

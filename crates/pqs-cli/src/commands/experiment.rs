@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use pqs_filter::evaluation::{Interval, OBJECT_BUCKETS, Report, ScoreInterval};
 use pqs_sim::{SimOptions, SimSummary};
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
@@ -308,12 +308,7 @@ pub(super) fn command_line(
 
 /// Runs the experiment.
 pub fn run(args: ExperimentArgs) -> Result<()> {
-    if !(args.duration.is_finite() && args.duration > 0.0) {
-        bail!("--duration must be a positive number of seconds");
-    }
-    if args.runs == 0 {
-        bail!("--runs must be at least 1");
-    }
+    pqs_sim::flags::check_runs_and_duration(args.runs, args.duration)?;
     let (map, map_name) = match &args.map {
         Some(path) => (load_map(path)?, path.display().to_string()),
         None => (

@@ -23,18 +23,13 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     check_route(qmap.map(), &options)?;
     if qmap.mapped_regions().is_empty() {
         // The log is still one of detections, to replay on another map; but nothing of it can
-        // be scored here, and the tour (through mapped regions) falls back to the loops.
+        // be scored here.
         eprintln!(
             "warning: {}: no mapped region under {} relations (all {} regions are too thin for \
-             the robot){}",
+             the robot)",
             args.map.display(),
             qmap.relations(),
             qmap.regions().len(),
-            if options.route == pqs_sim::RouteKind::Tour && options.trajectory.is_none() {
-                "; the robot drives the loops instead of the tour"
-            } else {
-                ""
-            }
         );
     }
     if args.no_depth {
@@ -52,6 +47,16 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let mut out = AtomicFile::create(&args.output)?;
     let (_, summary) = simulate_to(&qmap, &options, out.file())?;
     out.commit()?;
+    // The simulator drives the loops when it cannot plan a tour (no mapped region to visit).
+    if options.route == pqs_sim::RouteKind::Tour
+        && options.trajectory.is_none()
+        && summary.route_length.is_none()
+    {
+        eprintln!(
+            "warning: {}: no tour to plan through its mapped regions: the robot drives the loops instead of the tour",
+            args.map.display()
+        );
+    }
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);
