@@ -281,6 +281,7 @@ pub(super) fn one_seed(
         route: args.route,
         ..SimOptions::default()
     };
+    pqs_sim::flags::check_route(qmap.map(), &options)?;
     let run = trained_simulation(qmap, &options, keep_log)?;
     report_perception_warnings(run.localizer.perception_warnings());
     Ok((run.log, run.summary, run.localizer.report()))
