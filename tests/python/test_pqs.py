@@ -64,6 +64,9 @@ def test_map_regions_and_landmarks(three_boxes):
         assert r.outline.dtype == np.float64 and r.outline.ndim == 2
         assert r.outline.shape == (len(j["outline"]), 2)
         assert np.allclose(r.outline, np.array(j["outline"]), atol=1e-6)
+        assert len(r.holes) == len(j["holes"])
+        for h, jh in zip(r.holes, j["holes"]):
+            assert h.shape == (len(jh), 2) and np.allclose(h, np.array(jh), atol=1e-6)
         assert abs(r.area - j["area"]) < 1e-6
         # A predicate, or (observable rules) alternatives of one pair: "(A ∨ B)".
         pred = r"[A-Za-z]+\(\w+,\w+\)"

@@ -90,12 +90,12 @@ fn replay_writes_every_output_with_the_report_contract() {
         let by_region = m["by_region"].as_array().expect("by_region");
         assert_eq!(by_region[0]["region"], "R1");
         assert!(by_region.iter().all(|r| r["few_frames"].is_boolean()));
-        // The bootstrap interval holds the accuracy it is the interval of.
-        let (a, ci) = (&m["overall"]["accuracy"], &m["overall"]["accuracy_ci95"]);
-        let (a, lo, hi) = (a.as_f64(), ci["lo"].as_f64(), ci["hi"].as_f64());
+        // Regression: 10 s are one bootstrap block, which resampled only to itself and gave
+        // a zero-width interval ("98.3–98.3"); there is none now.
         assert!(
-            matches!((a, lo, hi), (Some(a), Some(lo), Some(hi)) if lo <= a && a <= hi),
-            "{mode}: {a:?} outside [{lo:?}, {hi:?}]"
+            m["overall"]["accuracy_ci95"].is_null(),
+            "{mode}: {}",
+            m["overall"]["accuracy_ci95"]
         );
     }
 
@@ -124,6 +124,25 @@ fn replay_writes_every_output_with_the_report_contract() {
             "{topic} missing from the annotated log"
         );
     }
+    // Regression: an annotated log annotated again carried both replays' answers, two a
+    // frame on /pqs/region that disagreed in 1,136 of 1,800 frames.
+    let twice = dir.join("twice.mcap");
+    let o = pqs(&[
+        "replay",
+        annotated.to_str().expect("path"),
+        "--filter",
+        "pqs",
+        "-o",
+        twice.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&twice).expect("annotated twice");
+    let regions = mcap::MessageStream::new(&bytes)
+        .expect("MCAP")
+        .filter(|m| m.as_ref().is_ok_and(|m| m.channel.topic == "/pqs/region"))
+        .count();
+    assert_eq!(regions, 300, "one answer a frame");
+    std::fs::remove_file(&twice).expect("remove");
     // Nothing left behind but the outputs.
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .expect("dir")
@@ -176,6 +195,7 @@ fn fit_saves_models_that_replay_uses() {
         serde_json::from_slice(&std::fs::read(&models).expect("models")).expect("JSON");
     assert_eq!(v["format"], "pqs-models/1");
     assert_eq!(v["regions"][0], "R1");
+    let csv = dir.join("frames.csv");
     let o = pqs(&[
         "replay",
         test.to_str().expect("path"),
@@ -183,9 +203,18 @@ fn fit_saves_models_that_replay_uses() {
         models.to_str().expect("path"),
         "--filter",
         "learned",
+        "--csv",
+        csv.to_str().expect("path"),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("learned "), "{}", stdout(&o));
+    // Regression: the tables showed pp-view, the CSV had no column for it.
+    let csv = std::fs::read_to_string(&csv).expect("csv");
+    assert!(
+        csv.starts_with("frame,time_s,run,truth_published,truth,objects,landmarks,pp,pp-view,"),
+        "{}",
+        csv.lines().next().unwrap_or_default()
+    );
     let o = pqs(&[
         "replay",
         test.to_str().expect("path"),

@@ -92,6 +92,82 @@ fn observe_accepts_negative_coordinates_and_reports_inside() {
     assert_eq!(points[1]["inside"], "r");
 }
 
+/// Regression: `map observe` printed every pair as seen under observable relations (the
+/// default), where PP reads only the pairs in range and one field of view.
+#[test]
+fn observe_marks_the_pairs_a_region_rule_leaves_out_as_unobserved() {
+    let info = json(&pqs(&["map", "info", THREE, "--json"]));
+    let regions = info["regions"].as_array().expect("regions");
+    let mut args = vec![
+        "map".to_owned(),
+        "observe".into(),
+        THREE.into(),
+        "--json".into(),
+    ];
+    for r in regions {
+        let at = &r["label_point"];
+        args.push("--at".into());
+        args.push(format!("{},{}", at[0], at[1]));
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let observed = json(&pqs(&args));
+    let pair_of = |text: &str| {
+        let start = text.rfind('(').expect("(") + 1;
+        let inner = &text[start..start + text[start..].find(')').expect(")")];
+        let mut ids: Vec<String> = inner.split(',').map(str::to_owned).collect();
+        ids.sort();
+        ids
+    };
+    // A label point can lie in a sliver absorbed into the region (at the edge of the range,
+    // say), where the pairs in view are not the rule's: most regions agree, not all.
+    let (mut unobserved, mut agree) = (0, 0);
+    for (r, o) in regions.iter().zip(observed.as_array().expect("array")) {
+        let mut in_rule: Vec<Vec<String>> = r["rule"]
+            .as_array()
+            .expect("rule")
+            .iter()
+            .map(|p| pair_of(p.as_str().expect("text")))
+            .collect();
+        in_rule.sort();
+        in_rule.dedup();
+        let mut seen = Vec::new();
+        for p in o["pairs"].as_array().expect("pairs") {
+            let mut ids: Vec<String> = serde_json::from_value(p["pair"].clone()).expect("ids");
+            ids.sort();
+            if p["observed"] == true {
+                seen.push(ids);
+            } else {
+                unobserved += 1;
+            }
+        }
+        seen.sort();
+        agree += usize::from(seen == in_rule);
+    }
+    assert!(unobserved > 0);
+    assert!(
+        10 * agree >= 9 * regions.len(),
+        "{agree} of {}",
+        regions.len()
+    );
+    let text = String::from_utf8(pqs(&["map", "observe", THREE, "--at", "1.31,1.36"]).stdout)
+        .expect("utf-8");
+    assert!(text.contains("unobserved(r,g)"), "{text}");
+    let full = String::from_utf8(
+        pqs(&[
+            "map",
+            "observe",
+            THREE,
+            "--at",
+            "1.31,1.36",
+            "--relations",
+            "full",
+        ])
+        .stdout,
+    )
+    .expect("utf-8");
+    assert!(!full.contains("unobserved"), "{full}");
+}
+
 #[test]
 fn locate_agrees_with_observe_and_explains_nulls() {
     let info = full_info_with_negligible();

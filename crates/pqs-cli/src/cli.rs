@@ -310,7 +310,8 @@ pub struct SimulateArgs {
     /// camera's true pose, next to the detections.
     #[arg(long)]
     pub images: bool,
-    /// Image pairs per second with --images (every k-th detection frame), Hz.
+    /// Image pairs per second with --images, Hz: with every k-th detection frame, so 30 / k
+    /// (30, 15, 10, 7.5, …; other rates are rounded to the nearest, with a warning).
     #[arg(long, default_value_t = 30.0, requires = "images")]
     pub image_rate: f64,
     /// Sampling resolution of region derivation, m.
@@ -464,7 +465,7 @@ pub enum MapCommand {
     /// Landmarks, lines of sight and derived regions with their rules.
     Info(InfoArgs),
     /// The relations of every pair of landmarks seen from points.
-    Observe(PointsArgs),
+    Observe(ObserveArgs),
     /// The region each point lies in.
     Locate(PointsArgs),
     /// Draw the map as SVG: footprints, lines of sight, regions.
@@ -580,12 +581,31 @@ pub struct InfoArgs {
     pub negligible: bool,
 }
 
-/// `pqs map observe` and `pqs map locate`.
+/// `pqs map locate`.
 #[derive(Debug, Args)]
 pub struct PointsArgs {
     #[command(flatten)]
     /// The map.
     pub map: MapArgs,
+    /// A viewpoint `X,Y` in metres (world frame); repeat for more. Negative values are fine:
+    /// `--at -2.5,3`.
+    #[arg(long = "at", value_name = "X,Y", required = true, allow_hyphen_values = true, value_parser = parse_pair)]
+    pub at: Vec<[f64; 2]>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `pqs map observe`: relations from points (no regions derived).
+#[derive(Debug, Args)]
+pub struct ObserveArgs {
+    /// The map file (TOML).
+    pub map: PathBuf,
+    /// Which pairs are read: all (`full`), or only those within range and one field of view
+    /// (`observable`, the others marked unobserved); default: the map's
+    /// `perception.relations` (observable when unset).
+    #[arg(long, value_name = "observable|full")]
+    pub relations: Option<RelationModel>,
     /// A viewpoint `X,Y` in metres (world frame); repeat for more. Negative values are fine:
     /// `--at -2.5,3`.
     #[arg(long = "at", value_name = "X,Y", required = true, allow_hyphen_values = true, value_parser = parse_pair)]

@@ -15,7 +15,8 @@ mod tracker;
 pub use error::EngineError;
 pub use estimators::{Estimators, Step};
 pub use localizer::{
-    Frame, Localizer, LocalizerOptions, PP_VIEW, RUN_GAP_S, is_negligible_id, modes_of,
+    Frame, Localizer, LocalizerOptions, PP_VIEW, RUN_GAP_S, check_mapped, is_negligible_id,
+    modes_of,
 };
 pub use odometry::Odometer;
 pub use tracker::Tracker;

@@ -158,19 +158,7 @@ impl Localizer {
         if modes.is_empty() {
             modes.push(Mode::Paper);
         }
-        // Regression: `--relations full` on `warehouse_24` shatters it into slivers only, and
-        // a replay on it evaluated no frame and said nothing.
-        if qmap.mapped_regions().is_empty() {
-            return Err(EngineError::NoMappedRegion {
-                regions: qmap.regions().len(),
-                hint: match qmap.relations() {
-                    roc_core::RelationModel::Full => {
-                        "; full relations shatter maps of many landmarks: try --relations observable"
-                    }
-                    roc_core::RelationModel::Observable => "",
-                },
-            });
-        }
+        check_mapped(&qmap)?;
         let estimators = Estimators::for_modes(Arc::clone(&qmap), &modes, models.as_ref())?;
         let mapped = qmap.mapped_regions();
         let region_ids = mapped
@@ -437,6 +425,25 @@ impl Localizer {
                 .record_tie_set(k, self.truth, e.map(|e| e.regions.len()), objects);
         }
     }
+}
+
+/// A map can be localised on only if it has a mapped region: [`EngineError::NoMappedRegion`]
+/// otherwise.
+pub fn check_mapped(qmap: &QualitativeMap) -> Result<(), EngineError> {
+    // Regression: `--relations full` on `warehouse_24` shatters it into slivers only, and a
+    // replay on it evaluated no frame and said nothing.
+    if qmap.mapped_regions().is_empty() {
+        return Err(EngineError::NoMappedRegion {
+            regions: qmap.regions().len(),
+            hint: match qmap.relations() {
+                roc_core::RelationModel::Full => {
+                    "; full relations shatter maps of many landmarks: try --relations observable"
+                }
+                roc_core::RelationModel::Observable => "",
+            },
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

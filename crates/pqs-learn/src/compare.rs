@@ -135,9 +135,14 @@ pub fn compare(
         .map(|l| l.id.clone())
         .collect();
     if common.len() < 2 {
-        return Err(LearnError::TooFewLandmarks {
-            seen: learned.landmarks().len(),
-            placed: common.len(),
+        return Err(LearnError::TooFewShared {
+            shared: common.len(),
+            learned: learned
+                .landmarks()
+                .iter()
+                .map(|l| l.id.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
         });
     }
     let from: Vec<Point2<f64>> = common

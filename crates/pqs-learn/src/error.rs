@@ -21,6 +21,16 @@ pub enum LearnError {
         /// Landmarks seen often enough to place.
         placed: usize,
     },
+    /// The map compared with shares fewer than two landmark ids with the learned one.
+    #[error(
+        "the true map shares {shared} landmark id(s) with the learned map ({learned}): aligning them needs at least two"
+    )]
+    TooFewShared {
+        /// Ids both maps have.
+        shared: usize,
+        /// The learned map's ids, comma-separated.
+        learned: String,
+    },
     /// The factor-graph solver failed.
     #[error("the solver failed: {0}")]
     Solver(String),

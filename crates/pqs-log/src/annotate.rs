@@ -1,4 +1,5 @@
-//! The annotated log of `pqs replay -o`: every input record copied unchanged, and per frame what
+//! The annotated log of `pqs replay -o`: every input record copied unchanged (but an annotated
+//! input's own answers, which are replaced), and per frame what
 //! a live node publishes (`/pqs/region`, `/pqs/belief`, `/pqs/pose`), the running accuracy
 //! (`/pqs/accuracy`), the map's markers once, the belief's markers when they change visibly and
 //! the true path (unless the input has it).
@@ -13,6 +14,10 @@ use crate::background::BackgroundWriter;
 use crate::error::LogError;
 use crate::reader::LogRecord;
 use crate::replay::{Frame, Replay};
+
+/// The topics the annotator writes for every frame (and the map's markers): an input's
+/// messages on them are dropped.
+const OUTPUT_TOPICS: [&str; 6] = [REGION, BELIEF, POSE, ACCURACY, MAP_MARKERS, BELIEF_MARKERS];
 
 /// Writes an annotated log through a [`BackgroundWriter`], remembering what it has written beyond
 /// the input: the map's markers (once), the belief's markers (changes only) and the true path
@@ -45,7 +50,16 @@ impl Annotator {
         record: &LogRecord<'_>,
         frame: Option<&Frame>,
     ) -> Result<(), LogError> {
-        out.copy_record(record)?;
+        // An annotated input's own answers are replaced, not doubled: two answers per frame
+        // on one topic, of two replays, would read as one flickering localiser.
+        let own_output = match record {
+            LogRecord::Channel(c) => OUTPUT_TOPICS.contains(&c.topic.as_str()),
+            LogRecord::Message { channel, .. } => OUTPUT_TOPICS.contains(&channel.topic.as_str()),
+            _ => false,
+        };
+        if !own_output {
+            out.copy_record(record)?;
+        }
         if let LogRecord::Channel(c) = record {
             self.saw_channel(&c.topic);
         }

@@ -95,6 +95,16 @@ pub enum LogError {
         /// The topics the log has, each with its schema name (empty: none), sorted.
         present: Vec<(String, String)>,
     },
+    /// A topic the user named is of another message type than its flag reads.
+    #[error("topic {topic} is {found}, not the {wanted} its flag asks for")]
+    NamedTopicType {
+        /// The topic named.
+        topic: String,
+        /// Its schema name (or why its schema could not be read).
+        found: String,
+        /// The message type the flag reads.
+        wanted: &'static str,
+    },
     /// A log that does not hold what learning a map from it needs.
     #[cfg(feature = "learn")]
     #[error("{0}")]
@@ -240,6 +250,7 @@ impl LogError {
         match self {
             LogError::NotMcap { .. }
             | LogError::MissingTopic { .. }
+            | LogError::NamedTopicType { .. }
             | LogError::NoMap
             | LogError::Map(_)
             | LogError::Derive(_)

@@ -84,6 +84,12 @@ fn write_error(target: &Path, source: std::io::Error) -> LogError {
     }
 }
 
+/// Whether `path` can be written, checked by creating (and removing) its temporary: for
+/// outputs written only after a long run.
+pub fn check_writable(path: &Path) -> Result<(), LogError> {
+    AtomicFile::create(path).map(drop)
+}
+
 impl AtomicFile {
     /// Creates `.<name>.tmp<pid>` beside `target`.
     pub fn create(target: &Path) -> Result<AtomicFile, LogError> {

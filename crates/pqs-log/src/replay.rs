@@ -55,6 +55,22 @@ pub struct TopicChoice {
     pub from_images: bool,
 }
 
+impl TopicChoice {
+    /// The topics the user named, each with the slot it fills.
+    fn named(&self) -> impl Iterator<Item = (&str, Slot)> {
+        [
+            (&self.detections, Slot::Detections),
+            (&self.odometry, Slot::Odometry),
+            (&self.camera_info, Slot::CameraInfo),
+            (&self.ground_truth, Slot::GroundTruth),
+            (&self.depth_image, Slot::DepthImage),
+            (&self.color_image, Slot::ColorImage),
+        ]
+        .into_iter()
+        .filter_map(|(choice, slot)| choice.as_deref().map(|topic| (topic, slot)))
+    }
+}
+
 /// Where a replay's frames come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
@@ -142,6 +158,18 @@ enum Slot {
 impl Slot {
     /// How many slots there are (the last is the highest).
     const COUNT: usize = Slot::DepthImage as usize + 1;
+
+    /// The message type the slot reads.
+    fn message_type(self) -> &'static str {
+        match self {
+            Slot::Detections => DETECTIONS_TYPE,
+            Slot::Odometry => ODOMETRY_TYPE,
+            Slot::CameraInfo => CAMERA_INFO_TYPE,
+            Slot::GroundTruthPose => POSE_STAMPED_TYPE,
+            Slot::ColorImage | Slot::DepthImage => IMAGE_TYPE,
+            Slot::GroundTruth => STRING_TYPE,
+        }
+    }
 }
 
 /// What a channel's messages are to the replay.
@@ -184,6 +212,8 @@ pub struct Replay {
     /// The last ground-truth pose message, decoded once, by the next frame.
     truth_pose_bytes: Vec<u8>,
     seen_topics: Vec<(String, String)>,
+    /// The first topic the user named whose type is not its flag's: (topic, type, wanted).
+    named_wrong_type: Option<(String, String, &'static str)>,
     detections: Vec<Detection>,
     source: Option<Source>,
     images: ImagePath,
@@ -261,6 +291,7 @@ impl Replay {
             problems: Problems::default(),
             truth_pose_bytes: Vec::new(),
             seen_topics: Vec::new(),
+            named_wrong_type: None,
             detections: Vec::new(),
             source: None,
             images: ImagePath::default(),
@@ -420,9 +451,17 @@ impl Replay {
             Some(topic) => *topic == channel.topic,
             None => same_type(&channel.schema_name, wanted_type),
         };
+        // A topic the user named takes its flag's slot, whatever type-based default would
+        // claim it first.
+        let named = t
+            .named()
+            .find(|&(topic, _)| topic == channel.topic)
+            .map(|(_, slot)| slot);
         // Ground truth is never a detector's output (simulated logs carry the true boxes too).
         let truth_topic = t.detections.is_none() && channel.topic.starts_with("/pqs/ground_truth/");
-        let slot_role = if want(&t.detections, DETECTIONS_TYPE) && !truth_topic {
+        let slot_role = if named.is_some() {
+            named
+        } else if want(&t.detections, DETECTIONS_TYPE) && !truth_topic {
             Some(Slot::Detections)
         } else if want(&t.odometry, ODOMETRY_TYPE) {
             Some(Slot::Odometry)
@@ -457,6 +496,17 @@ impl Replay {
             return Role::Other;
         }
         self.chosen[slot as usize] = Some(channel.id);
+        // A named topic of another type is the user's mistake, not a damaged log.
+        if named.is_some()
+            && !same_type(&channel.schema_name, slot.message_type())
+            && self.named_wrong_type.is_none()
+        {
+            self.named_wrong_type = Some((
+                channel.topic.clone(),
+                channel.schema_name.clone(),
+                slot.message_type(),
+            ));
+        }
         if channel.schema_encoding != "ros2msg" {
             // The layout is checked from ros2msg text; other schema encodings (ros2idl,
             // jsonschema, …) cannot be checked, so their bytes are not trusted.
@@ -478,13 +528,7 @@ impl Replay {
                 Err(e) => return self.bad_schema(channel, e.to_string()),
             }
         } else {
-            let wanted = match slot {
-                Slot::Odometry => ODOMETRY_TYPE,
-                Slot::CameraInfo => CAMERA_INFO_TYPE,
-                Slot::GroundTruthPose => POSE_STAMPED_TYPE,
-                Slot::ColorImage | Slot::DepthImage => IMAGE_TYPE,
-                Slot::GroundTruth | Slot::Detections => STRING_TYPE,
-            };
+            let wanted = slot.message_type();
             let text = String::from_utf8_lossy(&channel.schema_data);
             match schema::matches_known(wanted, &text) {
                 Ok(true) => {}
@@ -617,6 +661,12 @@ impl Replay {
             }
         }
         Ok(None)
+    }
+
+    /// Whether the log has a ground-truth topic (region ids or the true pose).
+    pub fn has_ground_truth(&self) -> bool {
+        self.chosen[Slot::GroundTruth as usize].is_some()
+            || self.chosen[Slot::GroundTruthPose as usize].is_some()
     }
 
     /// Where the frames come from, once the first frame has been made (or decided).
@@ -798,6 +848,28 @@ impl Replay {
     /// Ends the replay: an error when the log had neither detections nor images (or no images
     /// with [`TopicChoice::from_images`]), listing what it has.
     pub fn finish(&self) -> Result<(), LogError> {
+        if let Some((topic, found, wanted)) = &self.named_wrong_type {
+            return Err(LogError::NamedTopicType {
+                topic: topic.clone(),
+                found: if found.is_empty() {
+                    "without a schema".to_owned()
+                } else {
+                    found.clone()
+                },
+                wanted,
+            });
+        }
+        // A named topic that never appeared: the replay ran without it, so its numbers would
+        // not be the ones asked for (odometry and ground truth change every result). Named
+        // detections are checked below, with the images that can stand in for them.
+        if let Some((topic, _)) = self
+            .options
+            .topics
+            .named()
+            .find(|&(_, slot)| slot != Slot::Detections && self.chosen[slot as usize].is_none())
+        {
+            return Err(self.missing(WantedTopic::Named(topic.to_owned())));
+        }
         let images = self.chosen[Slot::ColorImage as usize].is_some();
         if self.frames() > 0
             || (self.chosen[Slot::Detections as usize].is_some()
@@ -806,9 +878,6 @@ impl Replay {
         {
             return Ok(());
         }
-        let mut present: Vec<(String, String)> = self.seen_topics.clone();
-        present.sort();
-        present.dedup();
         let wanted = match (
             &self.options.topics.detections,
             self.options.topics.from_images,
@@ -817,7 +886,15 @@ impl Replay {
             (Some(topic), false) => WantedTopic::Named(topic.clone()),
             (None, false) => WantedTopic::Detections,
         };
-        Err(LogError::MissingTopic { wanted, present })
+        Err(self.missing(wanted))
+    }
+
+    /// [`LogError::MissingTopic`] with the topics the log has.
+    fn missing(&self, wanted: WantedTopic) -> LogError {
+        let mut present: Vec<(String, String)> = self.seen_topics.clone();
+        present.sort();
+        present.dedup();
+        LogError::MissingTopic { wanted, present }
     }
 }
 

@@ -37,6 +37,8 @@ pub struct PyRegion {
     centroid: (f64, f64),
     /// The outer boundary, counter-clockwise, an (k, 2) float64 array.
     outline: Py<PyArray2<f64>>,
+    /// The boundaries of its holes (footprints, regions inside it), clockwise, (k, 2) arrays.
+    holes: Vec<Py<PyArray2<f64>>>,
     /// The rule's predicates as text (`PartiallyOccludesPO(g,r)`, `Left(r,g)`, …).
     rule: Vec<String>,
     /// Ids of the neighbouring regions.
@@ -193,16 +195,19 @@ impl PyMap {
         regions
             .iter()
             .map(|r| {
-                let outline = r.outline();
-                let flat: Vec<f64> = outline.iter().flat_map(|p| [p.x, p.y]).collect();
-                let array = Array2::from_shape_vec((outline.len(), 2), flat)
-                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                let array = |points: &[nalgebra::Point2<f64>]| -> PyResult<Py<PyArray2<f64>>> {
+                    let flat: Vec<f64> = points.iter().flat_map(|p| [p.x, p.y]).collect();
+                    let a = Array2::from_shape_vec((points.len(), 2), flat)
+                        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                    Ok(a.to_pyarray(py).unbind())
+                };
                 Ok(PyRegion {
                     id: r.id.clone(),
                     mapped: r.mapped,
                     area: r.area,
                     centroid: (r.centroid.x, r.centroid.y),
-                    outline: array.to_pyarray(py).unbind(),
+                    outline: array(r.outline())?,
+                    holes: r.holes().map(array).collect::<PyResult<_>>()?,
                     rule: r.rule(map),
                     neighbours: r
                         .neighbours

@@ -67,7 +67,7 @@ pub fn simulate<'py>(
     let (summary, bytes) = py
         .detach(|| -> Result<_, BindingError> {
             let options = sim_options(&flags)?;
-            check_route(qmap.map(), &options)?;
+            check_route(qmap, &options)?;
             let mut out = AtomicFile::create(&path)?;
             let bar = if progress {
                 frame_progress()

@@ -42,6 +42,21 @@ pub enum SimError {
         /// The centre's y, m.
         y: f64,
     },
+    /// No tour can be planned, and the loops it falls back to pass nowhere the robot fits.
+    #[error(
+        "no tour can be planned on this map (no mapped region has room for the robot with {margin} m to spare), and the loops (radius {min}–{max} m about ({x:.2}, {y:.2})) pass nowhere it fits either: give the landmarks more room, or pass --trajectory",
+        margin = crate::ROUTE_MARGIN_M
+    )]
+    NoRoute {
+        /// Smallest loop radius, m.
+        min: f64,
+        /// Largest loop radius, m.
+        max: f64,
+        /// The loops' centre's x, m.
+        x: f64,
+        /// The loops' centre's y, m.
+        y: f64,
+    },
     /// The trajectory file does not parse.
     #[error("{}", path.display())]
     Trajectory {
@@ -73,7 +88,8 @@ pub struct SimFlags {
     /// Follow this trajectory (CSV lines `t,x,y,yaw_deg`) instead of driving loops.
     #[cfg_attr(feature = "clap", arg(long, conflicts_with_all = ["runs", "duration"]))]
     pub trajectory: Option<PathBuf>,
-    /// People entering the scene per minute (they occlude landmarks).
+    /// People entering the scene per minute (they occlude landmarks); at most one enters per
+    /// frame, so rates near 1,800 (30 Hz) and above act alike.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 2.0))]
     pub people_per_minute: f64,
     /// Range of loop radii about the landmarks' centre, m (one drawn per loop).
@@ -135,6 +151,10 @@ pub fn check_runs_and_duration(runs: u32, duration: f64) -> Result<(), SimError>
     // Zero of either used to write an empty log, or quietly one run.
     if !(duration.is_finite() && duration > 0.0) {
         return Err(bad("--duration", "must be a positive number of seconds"));
+    }
+    // Shorter than a frame wrote a log with no message, replayed into tables of nothing.
+    if duration * crate::SimOptions::default().detection_hz < 1.0 {
+        return Err(bad("--duration", "must last at least one frame (1/30 s)"));
     }
     if runs == 0 {
         return Err(bad("--runs", "must be at least 1"));
@@ -209,21 +229,38 @@ pub fn sim_options(flags: &SimFlags) -> Result<SimOptions, SimError> {
     Ok(options)
 }
 
-/// The checks of `pqs simulate` that need its map: loops (the route asked, with no trajectory)
-/// must pass somewhere the robot fits, at their smallest and largest radius.
-pub fn check_route(map: &roc_core::Map, options: &SimOptions) -> Result<(), SimError> {
-    if options.route != crate::RouteKind::Loops || options.trajectory.is_some() {
+/// The checks of `pqs simulate` that need its map: the loops the robot drives (asked for, or
+/// where no tour can be planned) must pass somewhere it fits, at their smallest and largest
+/// radius.
+pub fn check_route(qmap: &roc_core::QualitativeMap, options: &SimOptions) -> Result<(), SimError> {
+    if options.trajectory.is_some() {
         return Ok(());
     }
+    let map = qmap.map();
     let (min, max) = options.drive.radius;
     if crate::motion::loops_fit(map, min) && crate::motion::loops_fit(map, max) {
         return Ok(());
     }
     let c = crate::motion::landmarks_center(map);
-    Err(SimError::LoopsDoNotFit {
-        min,
-        max,
-        x: c.x,
-        y: c.y,
-    })
+    match options.route {
+        crate::RouteKind::Loops => Err(SimError::LoopsDoNotFit {
+            min,
+            max,
+            x: c.x,
+            y: c.y,
+        }),
+        // Planned only here, where the fallback would fail: the simulator plans it again.
+        crate::RouteKind::Tour
+            if crate::route::plan_route(qmap, map.robot_radius + crate::ROUTE_MARGIN_M)
+                .is_none() =>
+        {
+            Err(SimError::NoRoute {
+                min,
+                max,
+                x: c.x,
+                y: c.y,
+            })
+        }
+        crate::RouteKind::Tour => Ok(()),
+    }
 }

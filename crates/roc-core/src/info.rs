@@ -6,6 +6,7 @@
 use nalgebra::Point2;
 use serde::Serialize;
 
+use crate::observable::{ObservableView, observe_observable};
 use crate::qmap::signature_text;
 use crate::{Location, Map, QualitativeMap, Region, RelationModel, View, lines_of_sight, observe};
 
@@ -117,8 +118,11 @@ pub struct RegionInfo {
     pub mapped: bool,
     /// Ids of its neighbours.
     pub neighbours: Vec<String>,
-    /// Its outer boundary, m.
+    /// Its outer boundary, counter-clockwise, m.
     pub outline: Vec<[f64; 2]>,
+    /// The boundaries of its holes (footprints, regions inside it), clockwise, m: its area is
+    /// the outline's less theirs.
+    pub holes: Vec<Vec<[f64; 2]>>,
     /// Its rule's predicates as text.
     pub rule: Vec<String>,
     /// The boundary shared with each neighbour.
@@ -217,6 +221,10 @@ impl MapInfo {
                     mapped: r.mapped,
                     neighbours: r.neighbours.iter().map(|n| id(n.region)).collect(),
                     outline: r.outline().iter().map(|p| xy(*p)).collect(),
+                    holes: r
+                        .holes()
+                        .map(|h| h.iter().map(|p| xy(*p)).collect())
+                        .collect(),
                     rule: r.rule(map),
                     shared_boundary: r
                         .neighbours
@@ -263,29 +271,44 @@ pub struct PairView {
     pub pair: [String; 2],
     /// Occlusion, side and depth as predicates (`PartiallyOccludesPO(a,b)`, `Left(a,b)`, …).
     pub relations: [String; 3],
+    /// Whether the map's relation model reads the pair from here: always with full
+    /// relations; with observable ones only where both are within range and one field of
+    /// view (elsewhere `relations` is geometry no camera there sees).
+    pub observed: bool,
 }
 
 impl PointView {
     /// What `at` (`[x, y]`, m) sees on `map`.
     pub fn at(map: &Map, at: [f64; 2]) -> PointView {
         let lm = map.landmarks();
-        match observe(map, Point2::new(at[0], at[1])) {
+        let p = Point2::new(at[0], at[1]);
+        match observe(map, p) {
             View::Inside(k) => PointView::Inside {
                 at,
                 inside: lm[k].id.clone(),
             },
-            View::Relations(rels) => PointView::Relations {
-                at,
-                pairs: map
-                    .pairs()
-                    .iter()
-                    .zip(&rels)
-                    .map(|(&(i, j), rel)| PairView {
-                        pair: [lm[i].id.clone(), lm[j].id.clone()],
-                        relations: rel.predicates(&lm[i].id, &lm[j].id),
-                    })
-                    .collect(),
-            },
+            View::Relations(rels) => {
+                let observed: Vec<bool> = match (map.relations, observe_observable(map, p)) {
+                    (RelationModel::Observable, ObservableView::Relations { pairs, .. }) => {
+                        pairs.iter().map(Option::is_some).collect()
+                    }
+                    _ => vec![true; rels.len()],
+                };
+                PointView::Relations {
+                    at,
+                    pairs: map
+                        .pairs()
+                        .iter()
+                        .zip(&rels)
+                        .zip(observed)
+                        .map(|((&(i, j), rel), observed)| PairView {
+                            pair: [lm[i].id.clone(), lm[j].id.clone()],
+                            relations: rel.predicates(&lm[i].id, &lm[j].id),
+                            observed,
+                        })
+                        .collect(),
+                }
+            }
         }
     }
 }

@@ -73,8 +73,8 @@ pub struct Region {
     /// Neighbours, by index. For mapped regions: mapped neighbours, direct or through
     /// negligible regions. For negligible ones: every region they touch.
     pub neighbours: Vec<Neighbour>,
-    /// Other mapped regions with the same signature (full) or rule (observable): perceptual
-    /// aliasing.
+    /// Other mapped regions with the same rule (the same predicates): perceptual aliasing, as
+    /// PP tells regions apart only by their rules.
     pub aliases: Vec<usize>,
 }
 
@@ -82,6 +82,16 @@ impl Region {
     /// The outer boundary (the loop of largest area), counter-clockwise.
     pub fn outline(&self) -> &[Point2<f64>] {
         crate::raster::outer_loop(&self.loops)
+    }
+
+    /// The boundaries of its holes (footprints or other regions inside it), clockwise: the
+    /// region is the outline less these.
+    pub fn holes(&self) -> impl Iterator<Item = &[Point2<f64>]> {
+        let outer = self.outline().as_ptr();
+        self.loops
+            .iter()
+            .filter(move |l| l.as_ptr() != outer)
+            .map(Vec::as_slice)
     }
 
     /// The rule's predicates (see [`predicates_of`]): what PP checks. With full relations

@@ -236,3 +236,69 @@ fn neighbouring_observable_regions_differ_by_roc_neighbourhood_steps() {
         }
     }
 }
+
+/// Regression: `map info --json` gave each region's outer loop only, 13 % above the area of a
+/// warehouse region holding footprints; its holes are now given too.
+#[test]
+fn outline_less_holes_is_the_area() {
+    let shoelace = |p: &[Point2<f64>]| {
+        let n = p.len();
+        (0..n)
+            .map(|k| p[k].x * p[(k + 1) % n].y - p[(k + 1) % n].x * p[k].y)
+            .sum::<f64>()
+            / 2.0
+    };
+    let mut with_holes = 0;
+    for q in [&*ROOM, &*RANDOM_10] {
+        for r in q.regions() {
+            let holes: Vec<&[Point2<f64>]> = r.holes().collect();
+            with_holes += usize::from(!holes.is_empty());
+            let area = shoelace(r.outline()) - holes.iter().map(|h| shoelace(h).abs()).sum::<f64>();
+            assert!(
+                (area - r.area).abs() <= 0.01 * r.area,
+                "{}: {area} vs {}",
+                r.id,
+                r.area
+            );
+        }
+    }
+    assert!(with_holes > 0, "some region holds a footprint");
+}
+
+/// Regression: regions with the same rule but different relation codes (a hidden body's side,
+/// or the same alternatives in another order) were not listed as aliases of each other.
+#[test]
+fn aliases_are_exactly_the_regions_with_the_same_predicates() {
+    let two_boxes = QualitativeMap::derive(shipped("two_boxes")).expect("derive");
+    for q in [&two_boxes, &*ROOM, &*RANDOM_10] {
+        let key = |r: &roc_core::Region| {
+            let mut k: Vec<_> = r.predicates().iter().map(|p| p.slot_code()).collect();
+            k.sort_unstable();
+            k
+        };
+        let mapped = q.mapped_regions();
+        for (i, a) in mapped.iter().enumerate() {
+            for (j, b) in mapped.iter().enumerate().filter(|&(j, _)| j != i) {
+                assert_eq!(
+                    a.aliases.contains(&j),
+                    key(a) == key(b),
+                    "{} / {}",
+                    a.id,
+                    b.id
+                );
+            }
+        }
+    }
+    let id = |s: &str| {
+        two_boxes
+            .mapped_regions()
+            .iter()
+            .position(|r| r.id == s)
+            .expect("id")
+    };
+    assert!(
+        two_boxes.mapped_regions()[id("R7")]
+            .aliases
+            .contains(&id("R10"))
+    );
+}

@@ -41,7 +41,7 @@ pub fn run(args: DemoArgs) -> Result<()> {
         return Ok(());
     }
     let headline = format!(
-        "PQS demo: {} mapped regions on the embedded three-box map; simulated {:.0} s of driving \
+        "PQS demo: {} mapped regions on the embedded three-box map; simulated {} s of driving \
          (seed {}): {}",
         qmap.mapped_regions().len(),
         args.duration,

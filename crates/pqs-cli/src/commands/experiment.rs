@@ -145,14 +145,7 @@ fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
     let mut s = String::new();
     for &(n, t, o) in cells.iter().take(5) {
         let (a, b) = (&regions[t], &regions[o]);
-        let ta = roc_core::qmap::signature_text(qmap.map(), &a.signature);
-        let tb = roc_core::qmap::signature_text(qmap.map(), &b.signature);
-        let differ: Vec<String> = ta
-            .iter()
-            .zip(&tb)
-            .filter(|(x, y)| x != y)
-            .map(|(x, y)| format!("{x} vs {y}"))
-            .collect();
+        let differ = rule_differences(qmap, a, b);
         let how = differences_text(&differ);
         let _ = writeln!(
             s,
@@ -165,12 +158,86 @@ fn confusions(report: &Report, qmap: &QualitativeMap, method: &str) -> String {
     s
 }
 
+/// Where the rules of two regions differ, as `A's vs B's`: what PP could tell them apart by.
+/// A pair one of them does not have in view is `unobserved` there (its relation at the
+/// region's label point is never seen, so it tells nothing); the side and depth of a pair
+/// totally occluded in one of them are left out, as its rule leaves them out.
+fn rule_differences(
+    qmap: &QualitativeMap,
+    a: &roc_core::Region,
+    b: &roc_core::Region,
+) -> Vec<String> {
+    use roc_core::relation::SLOTS_PER_PAIR;
+    use std::collections::BTreeMap;
+    // Alternatives sorted: two rules allowing the same relations are the same to PP.
+    let slots = |r: &roc_core::Region| -> BTreeMap<usize, String> {
+        let mut by_slot: BTreeMap<usize, Vec<String>> = BTreeMap::new();
+        for p in r.predicates() {
+            let (i, j) = qmap.map().pairs()[p.pair()];
+            let lm = qmap.map().landmarks();
+            by_slot
+                .entry(p.slot_code().0)
+                .or_default()
+                .push(p.text(&lm[i].id, &lm[j].id));
+        }
+        by_slot
+            .into_iter()
+            .map(|(slot, mut texts)| {
+                texts.sort();
+                let text = match texts.len() {
+                    1 => texts.remove(0),
+                    _ => format!("({})", texts.join(" ∨ ")),
+                };
+                (slot, text)
+            })
+            .collect()
+    };
+    let (sa, sb) = (slots(a), slots(b));
+    let pair_of = |m: &BTreeMap<usize, String>, pair: usize| -> Option<String> {
+        let texts: Vec<&str> = m
+            .range(SLOTS_PER_PAIR * pair..SLOTS_PER_PAIR * (pair + 1))
+            .map(|(_, t)| t.as_str())
+            .collect();
+        (!texts.is_empty()).then(|| texts.join(" ∧ "))
+    };
+    let unobserved = |pair: usize| {
+        let (i, j) = qmap.map().pairs()[pair];
+        let lm = qmap.map().landmarks();
+        format!("unobserved({},{})", lm[i].id, lm[j].id)
+    };
+    let mut pairs: Vec<usize> = sa
+        .keys()
+        .chain(sb.keys())
+        .map(|s| s / SLOTS_PER_PAIR)
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut out = Vec::new();
+    for pair in pairs {
+        match (pair_of(&sa, pair), pair_of(&sb, pair)) {
+            (Some(_), Some(_)) => {
+                for slot in SLOTS_PER_PAIR * pair..SLOTS_PER_PAIR * (pair + 1) {
+                    if let (Some(x), Some(y)) = (sa.get(&slot), sb.get(&slot))
+                        && x != y
+                    {
+                        out.push(format!("{x} vs {y}"));
+                    }
+                }
+            }
+            (Some(x), None) => out.push(format!("{x} vs {}", unobserved(pair))),
+            (None, Some(y)) => out.push(format!("{} vs {y}", unobserved(pair))),
+            (None, None) => {}
+        }
+    }
+    out
+}
+
 /// What two confused regions differ in: every relation, or past
 /// [`CONFUSION_RELATIONS_SHOWN`] their count and the first ones (regions far apart differ in
 /// dozens, and the count says as much).
 fn differences_text(differ: &[String]) -> String {
     if differ.is_empty() {
-        "nothing (perceptual aliases)".to_owned()
+        "nothing observable (perceptual aliases: the same rule)".to_owned()
     } else if differ.len() <= CONFUSION_RELATIONS_SHOWN {
         differ.join(", ")
     } else {
@@ -281,10 +348,18 @@ pub(super) fn one_seed(
         route: args.route,
         ..SimOptions::default()
     };
-    pqs_sim::flags::check_route(qmap.map(), &options)?;
+    pqs_sim::flags::check_route(qmap, &options)?;
     let run = trained_simulation(qmap, &options, keep_log)?;
     report_perception_warnings(run.localizer.perception_warnings());
-    Ok((run.log, run.summary, run.localizer.report()))
+    let report = run.localizer.report();
+    // Tables of nothing, with goals ticked over no frame, would pass for a result.
+    if report.frames_evaluated == 0 {
+        anyhow::bail!(
+            "seed {seed}: none of the {} simulated frames could be scored (the robot was in no mapped region)",
+            report.frames
+        );
+    }
+    Ok((run.log, run.summary, report))
 }
 
 /// The command that reproduces the experiment (`seeds` as given to `--seeds`, if any).
@@ -323,6 +398,14 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     };
     let qmap =
         Arc::new(QualitativeMap::derive_with(map, derive).context("deriving the map's regions")?);
+    pqs_engine::check_mapped(&qmap).with_context(|| map_name.clone())?;
+    for path in [&args.report, &args.markdown, &args.log]
+        .into_iter()
+        .flatten()
+    {
+        // Checked before the runs: a typo would otherwise cost the whole experiment.
+        pqs_log::files::check_writable(path)?;
+    }
     if let Some(range) = args.seeds {
         return super::experiment_seeds::run(&args, &qmap, &map_name, &range.seeds(args.seed));
     }
@@ -392,6 +475,35 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
 mod tests {
     use super::*;
 
+    /// Regression: under observable relations the confusions compared signatures, which hold
+    /// relations at pairs never in view: "R8 taken for R6 … differ in nothing (perceptual
+    /// aliases)" of two regions whose rules differ.
+    #[test]
+    fn confused_regions_differ_in_nothing_exactly_when_they_are_aliases() {
+        let qmap = QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("embedded"))
+            .expect("derive");
+        let regions = qmap.mapped_regions();
+        let id = |s: &str| regions.iter().position(|r| r.id == s).expect("id");
+        for (i, a) in regions.iter().enumerate() {
+            for (j, b) in regions.iter().enumerate().filter(|&(j, _)| j != i) {
+                let differ = rule_differences(&qmap, a, b);
+                assert_eq!(
+                    differ.is_empty(),
+                    a.aliases.contains(&j),
+                    "{} / {}",
+                    a.id,
+                    b.id
+                );
+            }
+        }
+        let (r8, r6) = (&regions[id("R8")], &regions[id("R6")]);
+        let differ = rule_differences(&qmap, r8, r6);
+        assert!(
+            differ.iter().any(|d| d.ends_with("vs unobserved(g,b)")),
+            "{differ:?}"
+        );
+    }
+
     #[test]
     fn a_confusion_of_far_regions_gives_the_count_not_83_relations() {
         let differ: Vec<String> = (0..83)
@@ -404,6 +516,9 @@ mod tests {
         );
         assert_eq!(text.matches(" vs ").count(), CONFUSION_RELATIONS_SHOWN);
         assert_eq!(differences_text(&differ[..2]), differ[..2].join(", "));
-        assert_eq!(differences_text(&[]), "nothing (perceptual aliases)");
+        assert_eq!(
+            differences_text(&[]),
+            "nothing observable (perceptual aliases: the same rule)"
+        );
     }
 }

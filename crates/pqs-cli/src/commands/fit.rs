@@ -124,13 +124,26 @@ pub fn run(args: FitArgs) -> Result<()> {
         |_, _, _| anyhow::Ok(()),
     )?;
     progress.finish_and_clear();
-    report_problems(&replay);
     if let Some(e) = fault {
-        return Err(anyhow::Error::new(e).context(args.log.display().to_string()));
+        return Err(super::replay::fault_error(
+            e,
+            &args.log,
+            args.map.as_deref(),
+        ));
     }
     let models = replay
         .fitted_models(FitOptions::default())
         .context("the log stores no map: pass --map")?;
+    if models.frames == 0 && replay.has_ground_truth() {
+        let map = args
+            .map
+            .as_ref()
+            .map_or_else(|| "the log's map".to_owned(), |m| m.display().to_string());
+        anyhow::bail!(
+            "{}: no frame's true position lies in a mapped region of {map}: nothing to fit (is it the map the log was recorded on?)",
+            args.log.display(),
+        );
+    }
     if models.frames == 0 {
         anyhow::bail!(
             "{}: no frame has a ground-truth region (topic {}): nothing to fit",
@@ -138,6 +151,7 @@ pub fn run(args: FitArgs) -> Result<()> {
             args.topics.ground_truth_topic
         );
     }
+    report_problems(&replay, "frames labelled by");
     let output = args.output.clone().unwrap_or_else(|| {
         let base: PathBuf = args.map.clone().unwrap_or_else(|| args.log.clone());
         base.with_extension("models.json")

@@ -5,10 +5,9 @@ use std::io::Write;
 use anyhow::{Context, Result};
 use pqs_report::map_svg::{RenderOptions, map_svg};
 use roc_core::info::{MapInfo, PointLocation, PointView};
-use roc_core::qmap::signature_text;
-use roc_core::{Location, QualitativeMap, View, lines_of_sight, observe};
+use roc_core::{Location, QualitativeMap, lines_of_sight};
 
-use crate::cli::{InfoArgs, MapCommand, PointsArgs, RandomArgs, RenderArgs};
+use crate::cli::{InfoArgs, MapCommand, ObserveArgs, PointsArgs, RandomArgs, RenderArgs};
 use crate::stdout::out;
 use pqs_log::files::{load_map, load_qualitative_map};
 
@@ -53,13 +52,18 @@ fn random(args: RandomArgs) -> Result<()> {
     pqs_log::files::write_atomically(&args.output, text.as_bytes())?;
     // The boxes fill a square of `landmarks × area` m²; the bounds add a 1 m margin round it,
     // which the total alone made read as a sparser map than asked.
+    let placed = map.landmarks().len();
+    let area = args.landmarks as f64 * args.area_per_landmark;
+    if placed < args.landmarks {
+        eprintln!(
+            "warning: only {placed} of the {} landmarks asked fit without overlapping: the map is sparser than asked",
+            args.landmarks
+        );
+    }
     eprintln!(
-        "wrote {}: {} landmarks (asked {}) over {:.0} m², {} m² each; {:.0} m² inside the bounds, with their 1 m margin",
+        "wrote {}: {placed} landmarks over {area:.0} m², {:.2} m² each; {:.0} m² inside the bounds, with their 1 m margin",
         args.output.display(),
-        map.landmarks().len(),
-        args.landmarks,
-        args.landmarks as f64 * args.area_per_landmark,
-        args.area_per_landmark,
+        area / placed.max(1) as f64,
         map.bounds.area(),
     );
     Ok(())
@@ -152,28 +156,39 @@ pub fn info_text(qmap: &QualitativeMap) -> String {
     s
 }
 
-fn observe_points(args: PointsArgs) -> Result<()> {
-    let map = load_map(&args.map.map)?;
+fn observe_points(args: ObserveArgs) -> Result<()> {
+    let mut map = load_map(&args.map)?;
+    if let Some(r) = args.relations {
+        map.set_relations(r);
+    }
     if args.json {
         let all: Vec<_> = args.at.iter().map(|&at| PointView::at(&map, at)).collect();
         return print_json(&all);
     }
     let mut out = String::new();
     for at in &args.at {
-        let p = nalgebra::Point2::new(at[0], at[1]);
-        match observe(&map, p) {
-            View::Inside(k) => out.push_str(&format!(
-                "({}, {}): inside {}\n",
-                at[0],
-                at[1],
-                map.landmarks()[k].id
-            )),
-            View::Relations(rels) => out.push_str(&format!(
-                "({}, {}): {}\n",
-                at[0],
-                at[1],
-                signature_text(&map, &rels).join(" \u{2227} ")
-            )),
+        match PointView::at(&map, *at) {
+            PointView::Inside { inside, .. } => {
+                out.push_str(&format!("({}, {}): inside {inside}\n", at[0], at[1]));
+            }
+            PointView::Relations { pairs, .. } => {
+                let (seen, unseen): (Vec<_>, Vec<_>) = pairs.iter().partition(|v| v.observed);
+                let mut text: Vec<String> = seen
+                    .iter()
+                    .flat_map(|v| v.relations.iter().cloned())
+                    .collect();
+                text.extend(
+                    unseen
+                        .iter()
+                        .map(|v| format!("unobserved({},{})", v.pair[0], v.pair[1])),
+                );
+                let text = if text.is_empty() {
+                    "nothing".to_owned()
+                } else {
+                    text.join(" \u{2227} ")
+                };
+                out.push_str(&format!("({}, {}): {text}\n", at[0], at[1]));
+            }
         }
     }
     out!("{out}")?;

@@ -9,6 +9,7 @@ use pqs_learn::{LearnOptions, LeftOut, MapFileOptions, compare};
 use pqs_log::files::open_log;
 use pqs_log::learn::{LearnLogOptions, learn_from_log};
 use pqs_log::progress::byte_progress;
+use roc_core::QualitativeMap;
 use roc_core::camera::Intrinsics;
 
 use crate::cli::LearnArgs;
@@ -81,25 +82,39 @@ pub fn run(args: LearnArgs) -> Result<()> {
     let outcome =
         outcome.with_context(|| format!("cannot learn a map from {}", args.log.display()))?;
     let seconds = started.elapsed().as_secs_f64();
-    write_atomically(&args.output, outcome.toml.as_bytes())?;
     let learned_map = roc_core::Map::from_toml(&outcome.toml).context("the learned map")?;
-    for warning in outcome.warnings(learn_options.min_keyframes) {
-        eprintln!("warning: {warning}");
-    }
-    let comparison = match &truth {
-        Some(t) => {
-            Some(compare(&learned_map, t, AGREEMENT_SAMPLES, 1).context("comparing with --truth")?)
-        }
-        None => None,
+    // Compared and drawn before anything is written: a command that fails leaves no output.
+    let comparison = match (&truth, &args.truth) {
+        (Some(t), Some(path)) => Some(
+            compare(&learned_map, t, AGREEMENT_SAMPLES, 1)
+                .with_context(|| format!("comparing with --truth {}", path.display()))?,
+        ),
+        _ => None,
     };
-    if let Some(path) = &args.svg {
-        let svg = learned_map_svg(
+    let svg = args.svg.as_ref().map(|_| {
+        learned_map_svg(
             &learned_map,
             &outcome.learned,
             truth.as_ref(),
             comparison.as_ref(),
-        );
+        )
+    });
+    if let Some(path) = &args.svg {
+        pqs_log::files::check_writable(path)?;
+    }
+    write_atomically(&args.output, outcome.toml.as_bytes())?;
+    if let (Some(path), Some(svg)) = (&args.svg, svg) {
         write_atomically(path, svg.as_bytes())?;
+    }
+    for warning in outcome.warnings(learn_options.min_keyframes) {
+        eprintln!("warning: {warning}");
+    }
+    // A map `pqs map info` would refuse (nothing co-observable within --max-range, …).
+    if let Err(e) = QualitativeMap::derive(learned_map.clone()) {
+        eprintln!(
+            "warning: {}: its regions cannot be derived: {e}",
+            args.output.display()
+        );
     }
     let learned = &outcome.learned;
     if args.json {

@@ -47,7 +47,10 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
         detections: t.detections_topic.clone(),
         odometry: t.odometry_topic.clone(),
         camera_info: t.camera_info_topic.clone(),
-        ground_truth: Some(t.ground_truth_topic.clone()),
+        // Named only when not the default: a log without ground truth (a robot's) is fine,
+        // a ground-truth topic the user named and the log lacks is not.
+        ground_truth: (t.ground_truth_topic != pqs_ros::topics::GROUND_TRUTH_REGION)
+            .then(|| t.ground_truth_topic.clone()),
         color_image: t.image_topic.clone(),
         depth_image: t.depth_topic.clone(),
         from_images: t.from_images,
@@ -69,8 +72,13 @@ pub fn print_tables(report: &Report, confusion_of: Option<&str>) -> Result<()> {
 }
 
 /// The CSV header for `modes`.
-fn csv_header(modes: &[Mode]) -> String {
+/// The CSV's header: `pp-view` (PP over the models' view rules) only with `--models`, empty
+/// where the view rules are the map's own.
+fn csv_header(modes: &[Mode], pp_view: bool) -> String {
     let mut h = "frame,time_s,run,truth_published,truth,objects,landmarks,pp".to_owned();
+    if pp_view {
+        h.push_str(",pp-view");
+    }
     for m in modes {
         h.push(',');
         h.push_str(m.name());
@@ -78,7 +86,7 @@ fn csv_header(modes: &[Mode]) -> String {
     h
 }
 
-fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
+fn csv_row(qmap: &QualitativeMap, frame: &Frame, pp_view: bool) -> String {
     let id = |r: Option<usize>| {
         r.and_then(|i| qmap.regions().get(i))
             .map_or(String::new(), |r| r.id.clone())
@@ -94,6 +102,10 @@ fn csv_row(qmap: &QualitativeMap, frame: &Frame) -> String {
         frame.landmarks(qmap.map()).collect::<Vec<_>>().join(" "),
         id(frame.pp)
     );
+    if pp_view {
+        row.push(',');
+        row.push_str(&id(frame.pp_view));
+    }
     for &o in &frame.outputs {
         row.push(',');
         row.push_str(&id(Some(o)));
@@ -138,6 +150,7 @@ fn truth_frame(
 /// Runs `pqs replay`.
 pub fn run(args: ReplayArgs) -> Result<()> {
     let models = args.models.as_deref().map(load_models).transpose()?;
+    let pp_view = models.is_some();
     let modes = modes_of(args.filter.mode(), models.is_some());
     let map = args.map.as_deref().map(load_map).transpose()?;
     let truth_frame = truth_frame(args.truth_map.as_deref(), map.as_ref())?;
@@ -163,7 +176,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let mut csv_file = args.csv.as_deref().map(AtomicFile::create).transpose()?;
     let mut csv = csv_file.as_mut().map(|f| BufWriter::new(f.file()));
     if let Some(w) = csv.as_mut() {
-        writeln!(w, "{}", csv_header(&modes)).context("writing CSV")?;
+        writeln!(w, "{}", csv_header(&modes, pp_view)).context("writing CSV")?;
     }
     let mut mcap_file = args.output.as_deref().map(AtomicFile::create).transpose()?;
     let mut annotated = match mcap_file.as_mut() {
@@ -181,30 +194,70 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let mut annotation = Annotator::new();
     let progress = byte_progress(size);
     progress.set_message("replay");
+    let mut frames_seeing = 0u64;
     let fault = drive(
         file,
         &mut replay,
         |b| progress.set_position(b),
         |replay, record, frame| {
+            frames_seeing += u64::from(frame.is_some_and(|f| f.objects > 0));
             if let Some(out) = annotated.as_mut() {
                 annotation.record(out, replay, record, frame)?;
             }
             if let (Some(w), Some(frame), Some(qmap)) = (csv.as_mut(), frame, replay.qmap()) {
-                writeln!(w, "{}", csv_row(qmap, frame)).context("writing CSV")?;
+                writeln!(w, "{}", csv_row(qmap, frame, pp_view)).context("writing CSV")?;
             }
             anyhow::Ok(())
         },
     )?;
     progress.finish_and_clear();
 
-    report_problems(&replay);
+    // A log that could not be read as asked (a named topic missing, no map, …) has no
+    // result: no tables, and the outputs' temporaries are dropped, not committed. Its one
+    // line says why; the skipped messages' warnings would only repeat it.
+    let fault = match fault {
+        Some(e) if !e.is_damage() => {
+            drop(annotated);
+            return Err(fault_error(e, &args.log, args.map.as_deref()));
+        }
+        damage => damage,
+    };
+    report_problems(&replay, "accuracy scored against");
+    if let Some(out) = &args.output
+        && (replay.problems().truth_from_pose.is_some() || args.truth_map.is_some())
+    {
+        eprintln!(
+            "warning: {}: /pqs/region, /pqs/belief and /pqs/pose are on this map, while the copied /pqs/ground_truth/* topics and the attached map are the input's",
+            out.display()
+        );
+    }
+    if fault.is_none()
+        && let Some(why) = nothing_usable(&replay, frames_seeing)
+    {
+        // Tables of nothing, exit 0, would pass for a result.
+        drop(annotated);
+        bail!("{}: {why}", args.log.display());
+    }
+    if replay.frames() > 0
+        && replay.has_ground_truth()
+        && replay.report().is_none_or(|r| r.frames_evaluated == 0)
+    {
+        eprintln!(
+            "warning: no frame could be scored: the log's true positions lie in no mapped region of this map"
+        );
+    }
     let chosen = modes.last().map_or("pqs", |m| m.name());
     let nothing_read = replay.frames() == 0 && fault.is_some();
     if let Some(report) = replay.report().filter(|_| !nothing_read) {
         outln!("{}", source_text(&replay))?;
         print_tables(&report, args.confusion.then_some(chosen))?;
         if let Some(path) = &args.report {
-            let json = report_json(&replay, &report, &args.log.display().to_string());
+            let mut json = report_json(&replay, &report, &args.log.display().to_string());
+            // A report of a damaged log covers only the frames before the fault, and says so
+            // without the exit code.
+            json["fault"] = fault.as_ref().map_or(serde_json::Value::Null, |e| {
+                serde_json::json!(e.to_string())
+            });
             let text = serde_json::to_string_pretty(&json).context("JSON")?;
             write_atomically(path, text.as_bytes())?;
         }
@@ -231,24 +284,55 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         f.commit()?;
     }
     match fault {
-        // Tables of nothing, exit 0, would pass for a result: say the log gave no frame.
-        None if replay.frames() == 0 && replay.problems().messages() > 0 => bail!(
-            "{}: no usable detection message ({} skipped, see the warnings above)",
-            args.log.display(),
-            replay.problems().messages()
-        ),
         None => Ok(()),
-        Some(e) if !e.is_damage() => {
-            Err(anyhow::Error::new(e).context(args.log.display().to_string()))
-        }
         Some(e) => {
-            eprintln!(
-                "{}: read {} frames before the fault (tables above cover them)",
-                args.log.display(),
-                replay.frames()
-            );
+            if replay.frames() == 0 {
+                eprintln!("{}: read no frame before the fault", args.log.display());
+            } else {
+                eprintln!(
+                    "{}: read {} frames before the fault (tables above cover them)",
+                    args.log.display(),
+                    replay.frames()
+                );
+            }
             Err(anyhow::Error::new(DamagedLog(e)).context(args.log.display().to_string()))
         }
+    }
+}
+
+/// A fault of the replay that is not damage, named after the file at fault: the map given
+/// with `--map` when it has no mapped region, else the log.
+pub fn fault_error(
+    e: pqs_log::LogError,
+    log: &std::path::Path,
+    map: Option<&std::path::Path>,
+) -> anyhow::Error {
+    let at = match (&e, map) {
+        (pqs_log::LogError::Engine(pqs_engine::EngineError::NoMappedRegion { .. }), Some(map)) => {
+            map
+        }
+        _ => log,
+    };
+    anyhow::Error::new(e).context(at.display().to_string())
+}
+
+/// Why a replay read to its end gave nothing to report, if it did: no frame, or frames whose
+/// every detection was skipped (`frames_seeing` counts frames with a landmark in view).
+fn nothing_usable(replay: &Replay, frames_seeing: u64) -> Option<String> {
+    let skipped_messages = replay.problems().messages();
+    let skipped = replay.problems().perception.total();
+    if replay.frames() == 0 && skipped_messages > 0 {
+        Some(format!(
+            "no usable detection message ({skipped_messages} skipped, see the warnings above)"
+        ))
+    } else if replay.frames() == 0 {
+        Some("no detection message: nothing to replay".to_owned())
+    } else if frames_seeing == 0 && skipped > 0 {
+        Some(format!(
+            "none of its {skipped} detections could be used (see the warning above): is the map the log's?"
+        ))
+    } else {
+        None
     }
 }
 
@@ -268,8 +352,9 @@ pub fn source_text(replay: &Replay) -> String {
     }
 }
 
-/// Counts of skipped messages on stderr, one line each.
-pub fn report_problems(replay: &Replay) {
+/// Counts of skipped messages on stderr, one line each; `truth_use` says what the true pose
+/// located on the map is for (`accuracy scored against`, `frames labelled by`).
+pub fn report_problems(replay: &Replay, truth_use: &str) {
     let p = replay.problems();
     if p.messages() > 0 {
         let images = if p.bad_images > 0 {
@@ -290,7 +375,7 @@ pub fn report_problems(replay: &Replay) {
         eprintln!("  {e}");
     }
     if let Some(why) = &p.truth_from_pose {
-        eprintln!("note: accuracy scored against the true pose located on this map: {why}");
+        eprintln!("note: {truth_use} the true pose located on this map: {why}");
     }
     for t in &p.ignored_channels {
         eprintln!(

@@ -20,7 +20,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     check_sim_rates(&args.sim)?;
     let qmap = load_qualitative_map(&args.map, args.derive())?;
     let mut options = sim_options(&args.sim)?;
-    check_route(qmap.map(), &options)?;
+    check_route(&qmap, &options)?;
     if qmap.mapped_regions().is_empty() {
         // The log is still one of detections, to replay on another map; but nothing of it can
         // be scored here.
@@ -38,6 +38,15 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     if args.images {
         if !(args.image_rate.is_finite() && args.image_rate > 0.0) {
             anyhow::bail!("--image-rate must be a positive number of Hz");
+        }
+        // Images come with every k-th detection frame: 45 Hz was quietly 30, 7 Hz 7.5.
+        let every = (options.detection_hz / args.image_rate).round().max(1.0);
+        let rate = options.detection_hz / every;
+        if (rate - args.image_rate).abs() > 1e-9 * rate {
+            eprintln!(
+                "warning: --image-rate {} Hz: images come with one detection frame in {every}, so at {rate} Hz",
+                args.image_rate
+            );
         }
         options.images = Some(ImageOptions {
             rate_hz: args.image_rate,

@@ -41,12 +41,13 @@ pub type BlockCounts = (u64, u64, u64);
 /// The 95 % percentile intervals of accuracy and accuracy-n from a bootstrap over `blocks`
 /// (each block's frames, right answers and right-or-neighbour answers): [`RESAMPLES`]
 /// resamples of as many blocks, drawn with replacement, each giving Σ right / Σ frames. A
-/// resample with no frames is skipped. `None` when no block has a frame. Deterministic: the
-/// draws come from a fixed seed, so a report is reproducible.
+/// resample with no frames is skipped. `None` when fewer than two blocks have frames: one
+/// block resamples only to itself, a zero-width interval where the uncertainty is largest.
+/// Deterministic: the draws come from a fixed seed, so a report is reproducible.
 pub fn block_bootstrap(blocks: &[BlockCounts]) -> Option<(Interval, Interval)> {
     let blocks: Vec<BlockCounts> = blocks.iter().copied().filter(|b| b.0 > 0).collect();
     let k = blocks.len();
-    if k == 0 {
+    if k < 2 {
         return None;
     }
     let mut rng = SplitMix64::new(0x0b00_7579_a9c1);
@@ -188,6 +189,14 @@ mod tests {
     fn no_frames_no_interval() {
         assert!(block_bootstrap(&[]).is_none());
         assert!(block_bootstrap(&[(0, 0, 0)]).is_none());
+    }
+
+    #[test]
+    fn one_block_gives_no_interval_not_a_point() {
+        // Regression: a 300-frame log (one 10-s block) printed "98.3–98.3".
+        assert!(block_bootstrap(&[(300, 295, 300)]).is_none());
+        assert!(block_bootstrap(&[(300, 295, 300), (0, 0, 0)]).is_none());
+        assert!(block_bootstrap(&[(300, 295, 300), (10, 5, 10)]).is_some());
     }
 
     #[test]

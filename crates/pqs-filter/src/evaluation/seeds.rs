@@ -28,19 +28,22 @@ pub struct SeedsReport {
     pub seeds: Vec<u64>,
     /// Each seed's report, in the same order.
     pub reports: Vec<Report>,
-    /// Per method (in the first report's order), its accuracies over seeds.
+    /// Per method (in the order they first appear), its accuracies over the seeds that have it.
     pub methods: Vec<SeedSummary>,
 }
 
 impl SeedsReport {
-    /// The summary of `runs` (seed, report); methods are those of the first report, matched
-    /// by name in the others.
+    /// The summary of `runs` (seed, report); methods are those of any report, in the order
+    /// they first appear, each summarised over the seeds that have it (`pp-view` is left out
+    /// of a seed whose view rules are the map's own).
     pub fn new(runs: Vec<(u64, Report)>) -> SeedsReport {
         let (seeds, reports): (Vec<u64>, Vec<Report>) = runs.into_iter().unzip();
-        let names: Vec<String> = reports
-            .first()
-            .map(|r| r.methods.iter().map(|m| m.name.clone()).collect())
-            .unwrap_or_default();
+        let mut names: Vec<String> = Vec::new();
+        for m in reports.iter().flat_map(|r| &r.methods) {
+            if !names.contains(&m.name) {
+                names.push(m.name.clone());
+            }
+        }
         let methods = names
             .into_iter()
             .map(|name| {
@@ -172,5 +175,17 @@ mod tests {
         assert_eq!(v["modes"]["pqs"]["by_objects"][3]["accuracy"]["n"], 2);
         assert!(v["per_seed"][0]["modes"]["pp"].get("confusion").is_none());
         assert_eq!(v["per_seed"][1]["seed"], 2);
+    }
+
+    /// Regression: a method missing from the first seed (`pp-view` where its view rules are
+    /// the map's own) was dropped from the summary of every seed.
+    #[test]
+    fn a_method_the_first_seed_lacks_is_summarised_over_the_seeds_that_have_it() {
+        let mut first = sample_report();
+        first.methods.retain(|m| m.name != "pqs");
+        let r = SeedsReport::new(vec![(1, first), (2, sample_report()), (3, sample_report())]);
+        let pqs = r.method("pqs").expect("pqs kept");
+        assert_eq!(pqs.accuracy.expect("frames").n, 2);
+        assert_eq!(r.method("pp").expect("pp").accuracy.expect("frames").n, 3);
     }
 }

@@ -36,6 +36,17 @@ pub enum DeriveError {
         /// The largest grid accepted.
         max: usize,
     },
+    /// Cells wider than the robot's radius: a region of a cell or two would count as holding
+    /// the robot, and slivers as mapped regions.
+    #[error(
+        "resolution {resolution} m is coarser than the robot's radius (robot.radius = {radius} m): regions too thin for the robot could not be told from the rest; use at most {radius} m"
+    )]
+    CoarserThanRobot {
+        /// The resolution asked for, m.
+        resolution: f64,
+        /// The robot's radius, m.
+        radius: f64,
+    },
     /// Observable relations, and no pair of landmarks is co-observable anywhere in the bounds.
     #[error(
         "camera.max_range: no pair of landmarks is ever co-observable (within {max_range} m and one {hfov_deg:.0}° field of view); raise camera.max_range or use relations = \"full\""
@@ -80,6 +91,14 @@ fn make_grid(map: &Map, options: DeriveOptions) -> Result<Grid, DeriveError> {
             resolution: h,
             cells,
             max: MAX_CELLS,
+        });
+    }
+    // Regression: at 0.5 m (twice the radius) every single cell held "the robot", and the
+    // three-box map under full relations had 179 mapped regions instead of 25.
+    if h > map.robot_radius {
+        return Err(DeriveError::CoarserThanRobot {
+            resolution: h,
+            radius: map.robot_radius,
         });
     }
     let nx = ((b.width() / h).round() as usize).max(1);
@@ -137,7 +156,7 @@ fn build(
         &sampled.table,
     );
     // 6. Mapped regions no rule (or signature) tells apart.
-    set_aliases(&mut regions, mapped, observable);
+    set_aliases(&mut regions, mapped);
     // 7. Every cell's nearest mapped region.
     let home = nearest_mapped_cells(&grid, &cells, mapped, n_lm);
     // 8. The tables observable relations keep for perception.

@@ -185,26 +185,17 @@ fn observable_rule(
     (signature, rule)
 }
 
-/// Other mapped regions with the same signature (full) or rule (observable).
-pub(super) fn set_aliases(regions: &mut [Region], mapped: usize, observable: bool) {
-    let key = |r: &Region| -> Vec<u8> {
-        if observable {
-            r.rule
-                .iter()
-                .flat_map(|p| {
-                    let k = p.pair as u32;
-                    [k as u8, (k >> 8) as u8, (k >> 16) as u8]
-                        .into_iter()
-                        .chain(p.relations.iter().map(|rel| rel.code()))
-                        .chain([u8::MAX])
-                })
-                .collect()
-        } else {
-            r.signature.iter().map(|s| s.code()).collect()
-        }
+/// Other mapped regions with the same rule, as PP reads it: the same predicates whatever their
+/// order, so also regions whose relations differ only where PP cannot see (a hidden body's
+/// side).
+pub(super) fn set_aliases(regions: &mut [Region], mapped: usize) {
+    let key = |r: &Region| -> Vec<(usize, i16)> {
+        let mut k: Vec<(usize, i16)> = r.predicates().iter().map(|p| p.slot_code()).collect();
+        k.sort_unstable();
+        k
     };
-    let keys: Vec<Vec<u8>> = regions[..mapped].iter().map(key).collect();
-    let mut by_key: HashMap<&[u8], Vec<usize>> = HashMap::new();
+    let keys: Vec<Vec<(usize, i16)>> = regions[..mapped].iter().map(key).collect();
+    let mut by_key: HashMap<&[(usize, i16)], Vec<usize>> = HashMap::new();
     for (r, k) in keys.iter().enumerate() {
         by_key.entry(k.as_slice()).or_default().push(r);
     }
