@@ -13,7 +13,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$pqs" simulate maps/three_boxes.toml -o "$work/sim.mcap" --duration 10 --seed 9 >/dev/null
 "$pqs" replay "$work/sim.mcap" --map maps/three_boxes.toml --filter best \
-  --odometry-topic /none --camera-info-topic /none --csv "$work/replay.csv" >/dev/null
+  --no-odom --no-camera-info --csv "$work/replay.csv" >/dev/null
 domain=$((1 + RANDOM % 200))
 export CYCLONEDDS_URI="file://$PWD/tests/python/cyclone_lo.xml"
 rc=0

@@ -329,12 +329,19 @@ pub struct TopicArgs {
     /// Detection topic (default: the first vision_msgs/msg/Detection2DArray topic).
     #[arg(long)]
     pub detections_topic: Option<String>,
-    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic).
-    #[arg(long)]
+    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic); a topic named that
+    /// the log lacks is an error.
+    #[arg(long, conflicts_with = "no_odom")]
     pub odometry_topic: Option<String>,
-    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    /// Read no odometry (as `pqs live --no-odom`): the filters predict without motion.
     #[arg(long)]
+    pub no_odom: bool,
+    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    #[arg(long, conflicts_with = "no_camera_info")]
     pub camera_info_topic: Option<String>,
+    /// Read no camera info: the map's camera is used.
+    #[arg(long)]
+    pub no_camera_info: bool,
     /// Ground-truth region topic (std_msgs/msg/String).
     #[arg(long, default_value = "/pqs/ground_truth/region")]
     pub ground_truth_topic: String,
@@ -524,12 +531,19 @@ pub struct LearnArgs {
     /// Detection topic (default: the first vision_msgs/msg/Detection2DArray topic).
     #[arg(long)]
     pub detections_topic: Option<String>,
-    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic).
-    #[arg(long)]
+    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic); a topic named that
+    /// the log lacks is an error.
+    #[arg(long, conflicts_with = "no_odom")]
     pub odometry_topic: Option<String>,
-    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    /// Read no odometry (as `pqs live --no-odom`): the filters predict without motion.
     #[arg(long)]
+    pub no_odom: bool,
+    /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
+    #[arg(long, conflicts_with = "no_camera_info")]
     pub camera_info_topic: Option<String>,
+    /// Read no camera info: the map's camera is used.
+    #[arg(long)]
+    pub no_camera_info: bool,
 }
 
 /// `pqs map random`.

@@ -53,6 +53,10 @@ pub struct TopicChoice {
     pub depth_image: Option<String>,
     /// Segment the images even when the log has detections (which are then ignored).
     pub from_images: bool,
+    /// Read no odometry: the filters predict without motion.
+    pub no_odometry: bool,
+    /// Read no camera info: the map's camera is used.
+    pub no_camera_info: bool,
 }
 
 impl TopicChoice {
@@ -489,6 +493,11 @@ impl Replay {
         let Some(slot) = slot_role else {
             return Role::Other;
         };
+        if (slot == Slot::Odometry && t.no_odometry)
+            || (slot == Slot::CameraInfo && t.no_camera_info)
+        {
+            return Role::Other;
+        }
         if let Some(first) = self.chosen[slot as usize]
             && first != channel.id
         {

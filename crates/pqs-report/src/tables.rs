@@ -371,16 +371,17 @@ mod tests {
     }
 
     #[test]
-    fn interval_rows_hold_their_accuracy() {
-        // The sample's ten frames are one block: every interval is the point estimate.
+    fn one_block_of_frames_has_no_interval_rows() {
+        // The sample's ten frames are one block, which resamples only to itself: no interval
+        // (it printed the point estimate as one, "33.3–33.3").
         let t = sample_report().intervals_text();
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines.len(), 7); // title, header, 4 buckets, All
         assert_eq!(
             lines[6].split_whitespace().collect::<Vec<_>>(),
-            ["All", "33.3–33.3", "55.6–55.6", "66.7–66.7", "88.9–88.9"]
+            ["All", "-", "-", "-", "-"]
         );
-        assert_eq!(lines[2].split_whitespace().nth(1), Some("0.0–0.0"));
+        assert_eq!(lines[2].split_whitespace().nth(1), Some("-"));
     }
 
     #[test]

@@ -164,6 +164,9 @@ pub struct SimSummary {
     pub regions_unreachable: Option<usize>,
     /// With a planned route: the length of one lap, m.
     pub route_length: Option<f64>,
+    /// Frames whose true pose was inside a footprint or outside the bounds (a trajectory
+    /// through a box): they cannot be scored.
+    pub frames_off_map: u64,
 }
 
 fn header(time_ns: u64, frame: &str) -> Header {
@@ -326,8 +329,10 @@ pub fn simulate_into(
             odometer.step(truth, &options.noise, &mut sensor_rng);
 
             let location = qmap.locate(truth.point());
-            if let Location::Mapped(r) = location {
-                visited[r] = true;
+            match location {
+                Location::Mapped(r) => visited[r] = true,
+                Location::Inside(_) | Location::Outside => summary.frames_off_map += 1,
+                Location::Negligible(_) => {}
             }
             let region = match location {
                 Location::Mapped(r) | Location::Negligible(Some(r)) => qmap.regions()[r].id.clone(),

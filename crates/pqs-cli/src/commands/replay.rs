@@ -54,6 +54,8 @@ pub fn topic_choice(t: &TopicArgs) -> TopicChoice {
         color_image: t.image_topic.clone(),
         depth_image: t.depth_topic.clone(),
         from_images: t.from_images,
+        no_odometry: t.no_odom,
+        no_camera_info: t.no_camera_info,
     }
 }
 

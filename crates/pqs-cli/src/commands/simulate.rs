@@ -66,6 +66,12 @@ pub fn run(args: SimulateArgs) -> Result<()> {
             args.map.display()
         );
     }
+    if summary.frames_off_map > 0 {
+        eprintln!(
+            "warning: the robot was inside a landmark or outside the bounds in {} of {} frames: they cannot be scored",
+            summary.frames_off_map, summary.frames
+        );
+    }
     let size = std::fs::metadata(&args.output)
         .map(|m| m.len())
         .unwrap_or(0);

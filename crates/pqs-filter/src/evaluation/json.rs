@@ -8,7 +8,8 @@ impl Report {
     /// The report as JSON.
     ///
     /// Stable contract (further keys may be added alongside):
-    /// `{"frames": N, "frames_evaluated": M, "objects_per_frame": [f0, f1, f2, f3],
+    /// `{"frames": N, "frames_evaluated": M, "objects_per_frame": [f0, f1, f2, f3] (`null`
+    /// when M is 0),
     /// "modes": {"<method>": {"overall": {"accuracy", "accuracy_n", "frames",
     /// "median_distance_m"},
     /// "by_objects": [{"objects": 0, "frames", "accuracy", "accuracy_n"}, …],
@@ -29,7 +30,8 @@ impl Report {
         json!({
             "frames": self.frames,
             "frames_evaluated": self.frames_evaluated,
-            "objects_per_frame": self.objects_per_frame,
+            // Shares of no frame are none, not zeros that sum to 0.
+            "objects_per_frame": (self.frames_evaluated > 0).then_some(self.objects_per_frame),
             "regions": self.regions,
             "modes": modes,
         })
@@ -139,7 +141,7 @@ mod tests {
         assert!(v["modes"]["m"]["overall"]["accuracy"].is_null());
         assert!(v["modes"]["m"]["by_objects"][2]["accuracy_n"].is_null());
         assert!(v["modes"]["m"]["by_region"][0]["accuracy"].is_null());
-        assert_eq!(v["objects_per_frame"][0], 0.0);
+        assert!(v["objects_per_frame"].is_null(), "no frame, no shares");
         // Serialises without NaN.
         let text = serde_json::to_string(&v).expect("serialises");
         assert!(!text.contains("NaN"));
