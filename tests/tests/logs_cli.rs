@@ -269,6 +269,9 @@ fn truncated_log_reports_frames_then_the_offset() {
         serde_json::from_slice(&std::fs::read(&report).expect("report")).expect("JSON");
     let frames = json["frames"].as_u64().expect("frames");
     assert!(frames > 0 && frames < 300, "{frames} frames before the cut");
+    // Regression: the report of a damaged log looked like a whole log's without the exit code.
+    let fault = json["fault"].as_str().expect("the fault, in the report");
+    assert!(fault.contains(&format!("byte {at}")), "{fault}");
 }
 
 #[test]
