@@ -143,6 +143,49 @@ fn replay_writes_every_output_with_the_report_contract() {
         .count();
     assert_eq!(regions, 300, "one answer a frame");
     std::fs::remove_file(&twice).expect("remove");
+    // Regression: on other relations the annotated log kept the log's true regions (of the
+    // observable map) beside answers on the full one: they agreed in 0 of 1,800 frames.
+    let full = dir.join("full.mcap");
+    let o = pqs(&[
+        "replay",
+        log.to_str().expect("path"),
+        "--relations",
+        "full",
+        "--filter",
+        "pqs",
+        "-o",
+        full.to_str().expect("path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&full).expect("annotated on full relations");
+    let mut by_topic: std::collections::BTreeMap<(String, u64), String> = Default::default();
+    for m in mcap::MessageStream::new(&bytes).expect("MCAP") {
+        let m = m.expect("message");
+        if ["/pqs/region", "/pqs/ground_truth/region"].contains(&m.channel.topic.as_str()) {
+            // std_msgs/String in CDR: 4 bytes of header, a u32 length, the text and a NUL.
+            let text = String::from_utf8_lossy(&m.data[8..m.data.len() - 1]).into_owned();
+            by_topic.insert((m.channel.topic.clone(), m.log_time), text);
+        }
+    }
+    let truth: Vec<&String> = by_topic
+        .iter()
+        .filter(|((t, _), _)| t == "/pqs/ground_truth/region")
+        .map(|(_, v)| v)
+        .collect();
+    assert_eq!(
+        truth.len(),
+        300,
+        "one truth a frame, not the log's and this map's"
+    );
+    let agree = by_topic
+        .iter()
+        .filter(|((t, time), v)| {
+            t == "/pqs/region"
+                && by_topic.get(&("/pqs/ground_truth/region".into(), *time)) == Some(v)
+        })
+        .count();
+    assert!(agree > 0, "the truth names this map's regions");
+    std::fs::remove_file(&full).expect("remove");
     // Nothing left behind but the outputs.
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .expect("dir")

@@ -271,6 +271,13 @@ impl Localizer {
         }
     }
 
+    /// Whether frames are scored against the true pose located on this map (see
+    /// [`Localizer::score_from_true_pose`] and [`LocalizerOptions::truth_frame`]), not against
+    /// the log's true region ids.
+    pub fn scores_from_true_pose(&self) -> bool {
+        self.truth_frame.is_some()
+    }
+
     /// The true region's id as the simulator published it (`R3`, `N17`, `negligible`, or the
     /// id of a footprint). Ignored when scoring against true poses in another map's frame.
     pub fn on_ground_truth_region(&mut self, id: &str) {

@@ -1,5 +1,6 @@
 //! The annotated log of `pqs replay -o`: every input record copied unchanged (but an annotated
-//! input's own answers, which are replaced), and per frame what
+//! input's own answers, and on another map the log's ground truth and map, which are
+//! replaced), and per frame what
 //! a live node publishes (`/pqs/region`, `/pqs/belief`, `/pqs/pose`), the running accuracy
 //! (`/pqs/accuracy`), the map's markers once, the belief's markers when they change visibly and
 //! the true path (unless the input has it).
@@ -51,16 +52,41 @@ impl Annotator {
         frame: Option<&Frame>,
     ) -> Result<(), LogError> {
         // An annotated input's own answers are replaced, not doubled: two answers per frame
-        // on one topic, of two replays, would read as one flickering localiser.
-        let own_output = match record {
-            LogRecord::Channel(c) => OUTPUT_TOPICS.contains(&c.topic.as_str()),
-            LogRecord::Message { channel, .. } => OUTPUT_TOPICS.contains(&channel.topic.as_str()),
-            _ => false,
+        // on one topic, of two replays, would read as one flickering localiser. On a map
+        // other than the log's, its ground truth is replaced too, by the truth scored here
+        // (this map's regions, and with `--truth-map` this map's frame), and so is its map.
+        let relocated = replay.relocates_truth();
+        let other_frame = replay.truth_in_another_frame();
+        let replaced = |topic: &str| {
+            OUTPUT_TOPICS.contains(&topic)
+                || (relocated && topic == GROUND_TRUTH_REGION)
+                || (other_frame && (topic == GROUND_TRUTH_POSE || topic == GROUND_TRUTH_PATH))
         };
-        if !own_output {
-            out.copy_record(record)?;
+        match record {
+            LogRecord::Channel(c) if replaced(&c.topic) => {}
+            LogRecord::Message { channel, .. } if replaced(&channel.topic) => {}
+            LogRecord::Attachment {
+                log_time,
+                create_time,
+                name,
+                media_type,
+                ..
+            } if relocated && name == crate::MAP_ATTACHMENT => {
+                if let Some(qmap) = replay.qmap() {
+                    out.copy_record(&LogRecord::Attachment {
+                        log_time: *log_time,
+                        create_time: *create_time,
+                        name: name.clone(),
+                        media_type: media_type.clone(),
+                        data: qmap.map().source().as_bytes(),
+                    })?;
+                }
+            }
+            _ => out.copy_record(record)?,
         }
-        if let LogRecord::Channel(c) = record {
+        if let LogRecord::Channel(c) = record
+            && !(other_frame && c.topic == GROUND_TRUTH_PATH)
+        {
             self.saw_channel(&c.topic);
         }
         match frame {
@@ -100,6 +126,14 @@ impl Annotator {
             out.write(ch_map, t, &map_markers(qmap, t).array)?;
         }
         out.write(ch_region, t, &region_message(qmap, best))?;
+        if replay.relocates_truth() {
+            let ch = out.channel(GROUND_TRUTH_REGION, STRING_TYPE);
+            let data = frame
+                .truth
+                .and_then(|r| qmap.regions().get(r))
+                .map_or_else(|| "none".to_owned(), |r| r.id.clone());
+            out.write(ch, t, &pqs_ros::msgs::StringMsg { data })?;
+        }
         let label = self.belief_label.get_or_insert_with(|| belief_label(qmap));
         out.write(ch_belief, t, &belief_message(label, belief))?;
         out.write(ch_pose, t, &belief_pose(qmap, belief, t))?;

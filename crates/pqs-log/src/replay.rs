@@ -672,6 +672,22 @@ impl Replay {
         Ok(None)
     }
 
+    /// Whether the log's true region ids are not this map's: frames are scored against the
+    /// true pose located on it (another map, other relations, `--truth-map`).
+    pub fn relocates_truth(&self) -> bool {
+        self.localizer
+            .as_ref()
+            .is_some_and(Localizer::scores_from_true_pose)
+    }
+
+    /// Whether the true pose is mapped into this map's frame from another (`--truth-map`).
+    pub fn truth_in_another_frame(&self) -> bool {
+        self.options
+            .localizer
+            .truth_frame
+            .is_some_and(|f| f != [0.0; 3])
+    }
+
     /// Whether the log has a ground-truth topic (region ids or the true pose).
     pub fn has_ground_truth(&self) -> bool {
         self.chosen[Slot::GroundTruth as usize].is_some()

@@ -225,14 +225,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         damage => damage,
     };
     report_problems(&replay, "accuracy scored against");
-    if let Some(out) = &args.output
-        && (replay.problems().truth_from_pose.is_some() || args.truth_map.is_some())
-    {
-        eprintln!(
-            "warning: {}: /pqs/region, /pqs/belief and /pqs/pose are on this map, while the copied /pqs/ground_truth/* topics and the attached map are the input's",
-            out.display()
-        );
-    }
+
     if fault.is_none()
         && let Some(why) = nothing_usable(&replay, frames_seeing)
     {
