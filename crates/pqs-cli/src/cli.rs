@@ -531,19 +531,12 @@ pub struct LearnArgs {
     /// Detection topic (default: the first vision_msgs/msg/Detection2DArray topic).
     #[arg(long)]
     pub detections_topic: Option<String>,
-    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic); a topic named that
-    /// the log lacks is an error.
-    #[arg(long, conflicts_with = "no_odom")]
+    /// Odometry topic (default: the first nav_msgs/msg/Odometry topic).
+    #[arg(long)]
     pub odometry_topic: Option<String>,
-    /// Read no odometry (as `pqs live --no-odom`): the filters predict without motion.
-    #[arg(long)]
-    pub no_odom: bool,
     /// Camera info topic (default: the first sensor_msgs/msg/CameraInfo topic).
-    #[arg(long, conflicts_with = "no_camera_info")]
-    pub camera_info_topic: Option<String>,
-    /// Read no camera info: the map's camera is used.
     #[arg(long)]
-    pub no_camera_info: bool,
+    pub camera_info_topic: Option<String>,
 }
 
 /// `pqs map random`.

@@ -488,3 +488,58 @@ fn segmentation_speed_on_rendered_frames() {
     let big = by_area.iter().filter(|(_, a)| *a > 100_000.0).count();
     println!("  frames with boxes over 100,000 px: {big}");
 }
+
+/// Regression: segmentation reported every box in view, however far: on `warehouse_24` 63 %
+/// of the segmented boxes lay beyond `camera.max_range`, which the detector and the map's
+/// model never see. With depth, a box beyond range (or without depth) is left out now.
+#[test]
+fn segmented_boxes_beyond_the_cameras_range_are_left_out() {
+    let range = 3.0;
+    let toml = THREE_BOXES_TOML.replace("[camera]", &format!("[camera]\nmax_range = {range}"));
+    let qmap = QualitativeMap::derive_with(
+        Map::from_toml(&toml).expect("map"),
+        roc_core::DeriveOptions {
+            relations: Some(roc_core::RelationModel::Full),
+            ..roc_core::DeriveOptions::default()
+        },
+    )
+    .expect("qmap");
+    assert_eq!(qmap.map().camera.max_range, range);
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let options = SimOptions {
+        duration: 20.0,
+        detection_hz: 10.0,
+        route: pqs_sim::RouteKind::Loops,
+        images: Some(ImageOptions {
+            rate_hz: 10.0,
+            ..ImageOptions::default()
+        }),
+        ..SimOptions::default()
+    };
+    let (out, _) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    let bytes = out.into_inner();
+    let mut replay = Replay::new(ReplayOptions {
+        qmap: Some(Arc::new(qmap)),
+        topics: TopicChoice {
+            from_images: true,
+            ..TopicChoice::default()
+        },
+        ..ReplayOptions::default()
+    })
+    .expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    let (mut seen, mut frames) = (0, 0);
+    while let Some(record) = reader.next_record() {
+        if let Some(f) = replay.feed(&record.expect("record")).expect("feed") {
+            frames += 1;
+            for v in &f.observation.views {
+                seen += 1;
+                let d = v.distance.expect("kept boxes have depth");
+                // The centre from the visible surface's depth: within a box's half-size.
+                assert!(d <= range + 0.5, "landmark {} at {d:.2} m", v.landmark);
+            }
+        }
+    }
+    assert_eq!(frames, 200);
+    assert!(seen > 0, "some box within {range} m");
+}

@@ -319,6 +319,18 @@ impl Localizer {
             .segmenter
             .get_or_insert_with(|| Segmenter::for_map(qmap.map(), k, SegmentOptions::default()));
         segmenter.detections(color, depth, &mut self.segmented)?;
+        // The map's model and the detector see a landmark only within `camera.max_range` of
+        // its centre; segmentation sees every box in view (on `warehouse_24`, 63 % of the
+        // boxes it found lay beyond 8 m, and best fell from 86.5 to 51.5 %). With depth, a
+        // box whose centre is beyond range, or whose depth the camera cannot measure, is left
+        // out; without depth no box can be told far.
+        if depth.is_some() {
+            let range = qmap.map().camera.max_range;
+            self.segmented.retain(|d| {
+                d.center_optical
+                    .is_some_and(|[x, _, z]| x.hypot(z) <= range)
+            });
+        }
         let detections = std::mem::take(&mut self.segmented);
         let frame = self.on_detections(time_ns, &detections);
         self.segmented = detections;
