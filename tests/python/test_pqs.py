@@ -332,6 +332,16 @@ def test_replay_with_a_map_and_all_modes(short_log, three_boxes):
     assert a.modes == ["pqs", "soft", "odometry", "recovery", "metric", "best"]
     for m in a.modes:
         assert np.array_equal(a.outputs[m], b.outputs[m])
+    assert a.report["fault"] is None
+
+
+def test_replay_on_a_map_of_other_landmarks_fails_as_the_cli(short_log):
+    # Regression: Python returned an all-empty replay where the CLI exits 1.
+    other = ROOT / "maps" / "warehouse_24.toml"
+    with pytest.raises(pqs.LogError) as e:
+        pqs.replay(short_log, map=str(other))
+    proc = run_cli("replay", short_log, "--map", other, check=False)
+    assert str(e.value) == cli_error(proc)
 
 
 def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
@@ -377,6 +387,12 @@ def test_learn_map_is_the_clis(short_log, tmp_path):
         pqs.learn_map(short_log, min_keyframes=100000)
     proc = run_cli("map", "learn", short_log, "-o", out, "--min-keyframes", 100000, check=False)
     assert str(e.value) == cli_error(proc)
+    # Regression: NaN reached the solver and panicked (PanicException); 0 was accepted.
+    for bad in (float("nan"), float("inf"), 0.0):
+        with pytest.raises(ValueError, match="mount_height must be a positive number"):
+            pqs.learn_map(short_log, mount_height=bad)
+    with pytest.raises(ValueError, match="camera_yaw_deg must be finite"):
+        pqs.learn_map(short_log, camera_yaw_deg=float("nan"))
 
 
 def test_gil_is_released(three_boxes, short_log, tmp_path):

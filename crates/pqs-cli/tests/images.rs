@@ -33,8 +33,19 @@ fn simulated() -> (Arc<QualitativeMap>, Vec<u8>) {
     )
     .expect("qmap");
     let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    let mut options = SimOptions {
-        duration: 60.0,
+    let mut options = loops_with_images_at_10_hz(60.0);
+    options.noise.miss_rate = 0.0;
+    options.noise.miss_per_hidden = 0.0;
+    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    assert_eq!(summary.frames, 600);
+    assert_eq!(summary.images, 600);
+    (Arc::new(qmap), out.into_inner())
+}
+
+/// The paper's loops for `duration` s, detections and RGB-D pairs at 10 Hz.
+fn loops_with_images_at_10_hz(duration: f64) -> SimOptions {
+    SimOptions {
+        duration,
         detection_hz: 10.0,
         route: pqs_sim::RouteKind::Loops,
         images: Some(ImageOptions {
@@ -42,13 +53,7 @@ fn simulated() -> (Arc<QualitativeMap>, Vec<u8>) {
             ..ImageOptions::default()
         }),
         ..SimOptions::default()
-    };
-    options.noise.miss_rate = 0.0;
-    options.noise.miss_per_hidden = 0.0;
-    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
-    assert_eq!(summary.frames, 600);
-    assert_eq!(summary.images, 600);
-    (Arc::new(qmap), out.into_inner())
+    }
 }
 
 fn iou(a: [f64; 4], b: [f64; 4]) -> f64 {
@@ -506,16 +511,7 @@ fn segmented_boxes_beyond_the_cameras_range_are_left_out() {
     .expect("qmap");
     assert_eq!(qmap.map().camera.max_range, range);
     let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    let options = SimOptions {
-        duration: 20.0,
-        detection_hz: 10.0,
-        route: pqs_sim::RouteKind::Loops,
-        images: Some(ImageOptions {
-            rate_hz: 10.0,
-            ..ImageOptions::default()
-        }),
-        ..SimOptions::default()
-    };
+    let options = loops_with_images_at_10_hz(20.0);
     let (out, _) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
     let bytes = out.into_inner();
     let mut replay = Replay::new(ReplayOptions {
@@ -542,4 +538,85 @@ fn segmented_boxes_beyond_the_cameras_range_are_left_out() {
     }
     assert_eq!(frames, 200);
     assert!(seen > 0, "some box within {range} m");
+}
+
+/// Regression: colour and depth paired only on equal stamps, one image of each kept. Depth
+/// stamped 1 ms after its colour image gave no frame at all ("nothing to replay"); depth
+/// written 40 ms later in the file gave 1 frame of 300, without a word.
+#[test]
+fn depth_a_millisecond_off_and_a_frame_late_still_pairs() {
+    let qmap =
+        QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap");
+    let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let options = SimOptions {
+        duration: 5.0,
+        images: Some(ImageOptions::default()),
+        ..SimOptions::default()
+    };
+    let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+    let log = out.into_inner();
+    // Colour and depth only (so the image path runs), depth restamped and written late.
+    let mut messages: Vec<(u64, bool, Vec<u8>)> = Vec::new();
+    let mut reader = LogReader::new(log.as_slice());
+    while let Some(record) = reader.next_record() {
+        if let LogRecord::Message {
+            channel,
+            log_time,
+            data,
+            ..
+        } = record.expect("record")
+        {
+            let depth = channel.topic == DEPTH_TOPIC;
+            if depth || channel.topic == COLOR_TOPIC {
+                let mut m: Image<'_> = decode_borrowed(data).expect("image");
+                let late = if depth {
+                    m.header.stamp =
+                        pqs_ros::msgs::Time::from_nanos(m.header.stamp.to_nanos() + 1_000_000);
+                    40_000_000
+                } else {
+                    0
+                };
+                messages.push((log_time + late, depth, pqs_ros::encode(&m)));
+            }
+        }
+    }
+    messages.sort_by_key(|m| m.0);
+    let mut w = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
+    let map = qmap.map();
+    w.attach(
+        pqs_log::MAP_ATTACHMENT,
+        pqs_log::MAP_MEDIA_TYPE,
+        0,
+        map.source().as_bytes(),
+    )
+    .expect("map");
+    let color = w
+        .channel(COLOR_TOPIC, pqs_ros::msgs::IMAGE_TYPE)
+        .expect("channel");
+    let depth = w
+        .channel(DEPTH_TOPIC, pqs_ros::msgs::IMAGE_TYPE)
+        .expect("channel");
+    for (t, is_depth, bytes) in &messages {
+        let m: Image<'_> = decode_borrowed(bytes).expect("image");
+        w.write(if *is_depth { depth } else { color }, *t, &m)
+            .expect("write");
+    }
+    let bytes = w.finish().expect("finish").into_inner();
+    let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+    let mut reader = LogReader::new(bytes.as_slice());
+    let mut frames = 0;
+    while let Some(record) = reader.next_record() {
+        frames += u64::from(
+            replay
+                .feed(&record.expect("record"))
+                .expect("feed")
+                .is_some(),
+        );
+    }
+    assert_eq!(frames, summary.images, "every pair segmented");
+    assert_eq!(replay.problems().unpaired_images, 0);
+    assert_eq!(
+        replay.image_topics(),
+        (Some(COLOR_TOPIC), Some(DEPTH_TOPIC))
+    );
 }

@@ -54,6 +54,26 @@ enum Role {
     ColorImage,
 }
 
+/// The learner's settings checked as `pqs map learn` and `pqs.learn_map` take them: mount
+/// height, robot radius and max range (m) positive, camera yaw (degrees) finite. The first
+/// that is not, in words naming it as the caller spells it (`names`, in the same order).
+pub fn check_learn_settings(
+    [mount_height, robot_radius, max_range, camera_yaw_deg]: [f64; 4],
+    names: [&str; 4],
+) -> Result<(), String> {
+    for (name, v) in names.iter().zip([mount_height, robot_radius, max_range]) {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!(
+                "{name} must be a positive number of metres, got {v}"
+            ));
+        }
+    }
+    if !camera_yaw_deg.is_finite() {
+        return Err(format!("{} must be finite", names[3]));
+    }
+    Ok(())
+}
+
 /// Colour samples kept per landmark: its colour is their median.
 const COLOR_SAMPLES: usize = 30;
 /// An image pairs with the detection frame at most this far from it, ns (one frame at 30 Hz).

@@ -106,6 +106,9 @@ pub struct Problems {
     /// Image messages that cannot be segmented: size not matching `step`/`width`/`height`,
     /// unknown encoding, empty, depth not registered to the colour image.
     pub bad_images: u64,
+    /// Colour or depth images that found no partner within [`IMAGE_PAIRING_NS`] of their
+    /// stamp.
+    pub unpaired_images: u64,
     /// Detections skipped by perception (unknown id, bad box, …).
     pub perception: PerceptionWarnings,
     /// Channels of a wanted type ignored because another was chosen first.
@@ -120,7 +123,11 @@ pub struct Problems {
 impl Problems {
     /// Messages skipped for any reason (perception warnings not included).
     pub fn messages(&self) -> u64 {
-        self.wrong_encoding + self.bad_schema + self.undecodable + self.bad_images
+        self.wrong_encoding
+            + self.bad_schema
+            + self.undecodable
+            + self.bad_images
+            + self.unpaired_images
     }
 
     fn note(&mut self, text: String) {
@@ -218,6 +225,8 @@ pub struct Replay {
     seen_topics: Vec<(String, String)>,
     /// The first topic the user named whose type is not its flag's: (topic, type, wanted).
     named_wrong_type: Option<(String, String, &'static str)>,
+    /// Frames with a landmark in view.
+    frames_seeing: u64,
     detections: Vec<Detection>,
     source: Option<Source>,
     images: ImagePath,
@@ -273,13 +282,52 @@ impl<E> Pending<E> {
     }
 }
 
-/// The image path's state: the image waiting for its partner, the topics used.
+/// A colour and a depth image pair when their stamps are at most this far apart, ns: drivers
+/// stamp registered depth a few ms off the colour image, and less than a frame at 30 Hz, so
+/// no image pairs twice.
+pub const IMAGE_PAIRING_NS: u64 = 20_000_000;
+
+/// Images of each kind kept waiting for a partner: enough for depth written a frame or two
+/// after its colour image.
+const IMAGES_WAITING: usize = 4;
+
+/// The image path's state: the images waiting for a partner (oldest first), the topics used.
 #[derive(Default)]
 struct ImagePath {
-    color: Pending<ColorEncoding>,
-    depth: Pending<DepthEncoding>,
+    color: VecDeque<Pending<ColorEncoding>>,
+    depth: VecDeque<Pending<DepthEncoding>>,
     color_topic: Option<String>,
     depth_topic: Option<String>,
+}
+
+/// Queues `m` (stamped `stamp`) as the newest of `queue`; the oldest is dropped (and counted
+/// in `unpaired`) when too many wait.
+fn wait_for_partner<E>(
+    queue: &mut VecDeque<Pending<E>>,
+    stamp: u64,
+    m: &Image<'_>,
+    encoding: E,
+    unpaired: &mut u64,
+) {
+    let mut slot = if queue.len() == IMAGES_WAITING {
+        *unpaired += 1;
+        queue.pop_front().unwrap_or_default()
+    } else {
+        Pending::default()
+    };
+    slot.store(stamp, m, encoding);
+    queue.push_back(slot);
+}
+
+/// The waiting image of `queue` nearest to `stamp` within [`IMAGE_PAIRING_NS`], if any.
+fn partner<E>(queue: &VecDeque<Pending<E>>, stamp: u64) -> Option<usize> {
+    queue
+        .iter()
+        .enumerate()
+        .filter_map(|(k, p)| Some((k, p.stamp_ns?.abs_diff(stamp))))
+        .filter(|&(_, d)| d <= IMAGE_PAIRING_NS)
+        .min_by_key(|&(_, d)| d)
+        .map(|(k, _)| k)
 }
 
 impl Replay {
@@ -296,6 +344,7 @@ impl Replay {
             truth_pose_bytes: Vec::new(),
             seen_topics: Vec::new(),
             named_wrong_type: None,
+            frames_seeing: 0,
             detections: Vec::new(),
             source: None,
             images: ImagePath::default(),
@@ -605,9 +654,39 @@ impl Replay {
                 ..
             } => {
                 let role = self.roles.get(&channel.id).copied().unwrap_or(Role::Other);
-                self.message(role, channel, *log_time, data)
+                let frame = self.message(role, channel, *log_time, data)?;
+                self.frames_seeing += u64::from(frame.as_ref().is_some_and(|f| f.objects > 0));
+                Ok(frame)
             }
         }
+    }
+
+    /// Why a replay read to its end gave nothing to report, if it did: no frame, or frames
+    /// whose every detection was skipped. Tables of nothing would pass for a result.
+    pub fn nothing_usable(&self) -> Option<String> {
+        let problems = self.problems();
+        let (skipped_messages, skipped) = (problems.messages(), problems.perception.total());
+        if self.frames() == 0 && skipped_messages > 0 {
+            Some(format!(
+                "no usable detection message ({skipped_messages} skipped, see the warnings above)"
+            ))
+        } else if self.frames() == 0 {
+            Some("no detection message: nothing to replay".to_owned())
+        } else if self.frames_seeing == 0 && skipped > 0 {
+            Some(format!(
+                "none of its {skipped} detections could be used (see the warning above): is the map the log's?"
+            ))
+        } else {
+            None
+        }
+    }
+
+    /// Whether frames were made and the log has ground truth, yet none could be scored: its
+    /// true positions lie in no mapped region of this map.
+    pub fn nothing_scored(&self) -> bool {
+        self.frames() > 0
+            && self.has_ground_truth()
+            && self.report().is_none_or(|r| r.frames_evaluated == 0)
     }
 
     fn undecodable(&mut self, topic: &str, e: CdrError) {
@@ -753,7 +832,8 @@ impl Replay {
             let Some(enc) = DepthEncoding::from_ros(&m.encoding) else {
                 return Ok(None);
             };
-            self.images.depth.store(stamp, &m, enc);
+            let unpaired = &mut self.problems.unpaired_images;
+            wait_for_partner(&mut self.images.depth, stamp, &m, enc, unpaired);
         } else {
             if let Err(e) = ColorImage::from_ros(m.data, m.width, m.height, m.step, &m.encoding) {
                 self.bad_image(topic, &e);
@@ -762,42 +842,64 @@ impl Replay {
             let Some(enc) = ColorEncoding::from_ros(&m.encoding) else {
                 return Ok(None);
             };
-            self.images.color.store(stamp, &m, enc);
+            let unpaired = &mut self.problems.unpaired_images;
+            wait_for_partner(&mut self.images.color, stamp, &m, enc, unpaired);
         }
-        // A pair of one stamp, or a colour image in a log without a depth topic.
-        let paired = self.images.color.stamp_ns.is_some()
-            && self.images.color.stamp_ns == self.images.depth.stamp_ns;
-        let color_only = !is_depth && self.chosen[Slot::DepthImage as usize].is_none();
-        if !(paired || color_only) {
-            return Ok(None);
+        // A colour image in a log without a depth topic is a frame of its own.
+        if !is_depth && self.chosen[Slot::DepthImage as usize].is_none() {
+            let color = self.images.color.pop_back().unwrap_or_default();
+            return self.segment(topic, &color, None);
         }
-        self.segment_pending(topic, paired)
+        // Else the pair of stamps nearest within the tolerance: the image just queued and its
+        // partner. Older images of either kind never pair after a newer one (frames stay in
+        // time order): they are dropped, counted.
+        let images = &mut self.images;
+        let (color_at, depth_at) = if is_depth {
+            match partner(&images.color, stamp) {
+                Some(k) => (k, images.depth.len() - 1),
+                None => return Ok(None),
+            }
+        } else {
+            match partner(&images.depth, stamp) {
+                Some(k) => (images.color.len() - 1, k),
+                None => return Ok(None),
+            }
+        };
+        self.problems.unpaired_images += (color_at + depth_at) as u64;
+        let color = images
+            .color
+            .drain(..=color_at)
+            .next_back()
+            .unwrap_or_default();
+        let depth = images
+            .depth
+            .drain(..=depth_at)
+            .next_back()
+            .unwrap_or_default();
+        self.segment(topic, &color, Some(&depth))
     }
 
-    /// Segments the waiting colour image (with the depth image when `with_depth`) into
-    /// detections and makes the frame.
-    fn segment_pending(
+    /// Segments `color` (with `depth`, registered to it) into detections and makes the frame,
+    /// at the colour image's stamp.
+    fn segment(
         &mut self,
         topic: &str,
-        with_depth: bool,
+        c: &Pending<ColorEncoding>,
+        d: Option<&Pending<DepthEncoding>>,
     ) -> Result<Option<Frame>, LogError> {
-        let Some(time_ns) = self.images.color.stamp_ns.take() else {
+        let Some(time_ns) = c.stamp_ns else {
             return Ok(None);
         };
-        if with_depth {
-            self.images.depth.stamp_ns = None;
-        }
         if self.localizer.is_none() {
             return Err(LogError::NoMap);
         }
-        let (c, d) = (&self.images.color, &self.images.depth);
         let images = c
             .encoding
             .ok_or_else(|| VisionError::UnknownEncoding(String::new()))
             .and_then(|enc| ColorImage::new(&c.data, c.width, c.height, c.step as usize, enc))
             .and_then(|color| {
-                let depth = match (with_depth, d.encoding) {
-                    (true, Some(enc)) => Some(DepthImage::new(
+                let depth = match d.and_then(|d| Some((d, d.encoding?))) {
+                    Some((d, enc)) => Some(DepthImage::new(
                         &d.data,
                         d.width,
                         d.height,
@@ -805,7 +907,7 @@ impl Replay {
                         enc,
                         d.big_endian,
                     )?),
-                    _ => None,
+                    None => None,
                 };
                 Ok((color, depth))
             });
@@ -1001,6 +1103,7 @@ pub fn problems_json(replay: &Replay) -> serde_json::Value {
         "bad_schema": p.bad_schema,
         "undecodable": p.undecodable,
         "bad_images": p.bad_images,
+        "unpaired_images": p.unpaired_images,
         "perception": {
             "unknown_landmark": p.perception.unknown_landmark,
             "invalid_box": p.perception.invalid_box,

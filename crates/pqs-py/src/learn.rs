@@ -31,6 +31,17 @@ pub fn learn_map(
     name: &str,
     polygons: bool,
 ) -> PyResult<PyMap> {
+    // As the CLI checks its flags: NaN reached the solver and panicked.
+    pqs_log::learn::check_learn_settings(
+        [mount_height, robot_radius, max_range, camera_yaw_deg],
+        [
+            "mount_height",
+            "robot_radius",
+            "max_range",
+            "camera_yaw_deg",
+        ],
+    )
+    .map_err(pyo3::exceptions::PyValueError::new_err)?;
     let derive = derive_options(resolution, Some(relations))?;
     let log_options = LearnLogOptions {
         detections_topic: None,

@@ -194,7 +194,25 @@ pub fn replay(
         Some((true, e)) if replay.frames() == 0 => return Err(to_py(e)),
         Some((true, e)) => Some(e),
     };
-    let result = results(py, &replay, cols, &log_name)?;
+    // As `pqs replay`: tables of nothing are an error, a log scored nowhere a warning.
+    if fault.is_none()
+        && let Some(why) = replay.nothing_usable()
+    {
+        return Err(crate::errors::LogError::new_err(format!(
+            "{log_name}: {why}"
+        )));
+    }
+    if replay.nothing_scored() {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        PyErr::warn(
+            py,
+            &category,
+            c"no frame could be scored: the log's true positions lie in no mapped region of this map",
+            1,
+        )?;
+    }
+    let fault_text = fault.as_ref().map(|e| pqs_log::error::error_line(e));
+    let result = results(py, &replay, cols, &log_name, fault_text.as_deref())?;
     match fault {
         None => Ok(result),
         Some(e) => {
@@ -206,9 +224,20 @@ pub fn replay(
 }
 
 /// The Python object of a replay's results.
-fn results(py: Python<'_>, replay: &Replay, cols: Columns, log_name: &str) -> PyResult<PyReplay> {
+fn results(
+    py: Python<'_>,
+    replay: &Replay,
+    cols: Columns,
+    log_name: &str,
+    fault: Option<&str>,
+) -> PyResult<PyReplay> {
     let report = match replay.report() {
-        Some(r) => json_to_py(py, &report_json(replay, &r, log_name))?.unbind(),
+        Some(r) => {
+            // As the CLI's `--report`: a damaged log's report says so.
+            let mut json = report_json(replay, &r, log_name);
+            json["fault"] = fault.map_or(serde_json::Value::Null, |f| serde_json::json!(f));
+            json_to_py(py, &json)?.unbind()
+        }
         None => py.None(),
     };
     let outputs = PyDict::new(py);

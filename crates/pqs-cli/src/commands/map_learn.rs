@@ -21,18 +21,21 @@ const AGREEMENT_SAMPLES: usize = 4000;
 
 /// Runs `pqs map learn`.
 pub fn run(args: LearnArgs) -> Result<()> {
-    for (name, v) in [
-        ("--mount-height", args.mount_height),
-        ("--robot-radius", args.robot_radius),
-        ("--max-range", args.max_range),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            anyhow::bail!("{name} must be a positive number of metres, got {v}");
-        }
-    }
-    if !args.camera_yaw_deg.is_finite() {
-        anyhow::bail!("--camera-yaw-deg must be finite");
-    }
+    pqs_log::learn::check_learn_settings(
+        [
+            args.mount_height,
+            args.robot_radius,
+            args.max_range,
+            args.camera_yaw_deg,
+        ],
+        [
+            "--mount-height",
+            "--robot-radius",
+            "--max-range",
+            "--camera-yaw-deg",
+        ],
+    )
+    .map_err(anyhow::Error::msg)?;
     let truth = match &args.truth {
         Some(p) => Some(pqs_log::files::load_map(p)?),
         None => None,

@@ -196,13 +196,11 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let mut annotation = Annotator::new();
     let progress = byte_progress(size);
     progress.set_message("replay");
-    let mut frames_seeing = 0u64;
     let fault = drive(
         file,
         &mut replay,
         |b| progress.set_position(b),
         |replay, record, frame| {
-            frames_seeing += u64::from(frame.is_some_and(|f| f.objects > 0));
             if let Some(out) = annotated.as_mut() {
                 annotation.record(out, replay, record, frame)?;
             }
@@ -227,16 +225,13 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     report_problems(&replay, "accuracy scored against");
 
     if fault.is_none()
-        && let Some(why) = nothing_usable(&replay, frames_seeing)
+        && let Some(why) = replay.nothing_usable()
     {
         // Tables of nothing, exit 0, would pass for a result.
         drop(annotated);
         bail!("{}: {why}", args.log.display());
     }
-    if replay.frames() > 0
-        && replay.has_ground_truth()
-        && replay.report().is_none_or(|r| r.frames_evaluated == 0)
-    {
+    if replay.nothing_scored() {
         eprintln!(
             "warning: no frame could be scored: the log's true positions lie in no mapped region of this map"
         );
@@ -311,26 +306,6 @@ pub fn fault_error(
     anyhow::Error::new(e).context(at.display().to_string())
 }
 
-/// Why a replay read to its end gave nothing to report, if it did: no frame, or frames whose
-/// every detection was skipped (`frames_seeing` counts frames with a landmark in view).
-fn nothing_usable(replay: &Replay, frames_seeing: u64) -> Option<String> {
-    let skipped_messages = replay.problems().messages();
-    let skipped = replay.problems().perception.total();
-    if replay.frames() == 0 && skipped_messages > 0 {
-        Some(format!(
-            "no usable detection message ({skipped_messages} skipped, see the warnings above)"
-        ))
-    } else if replay.frames() == 0 {
-        Some("no detection message: nothing to replay".to_owned())
-    } else if frames_seeing == 0 && skipped > 0 {
-        Some(format!(
-            "none of its {skipped} detections could be used (see the warning above): is the map the log's?"
-        ))
-    } else {
-        None
-    }
-}
-
 /// Which path made the frames, in words: `source: detections` or `source: images (…)`.
 pub fn source_text(replay: &Replay) -> String {
     match replay.source() {
@@ -352,11 +327,17 @@ pub fn source_text(replay: &Replay) -> String {
 pub fn report_problems(replay: &Replay, truth_use: &str) {
     let p = replay.problems();
     if p.messages() > 0 {
-        let images = if p.bad_images > 0 {
-            format!(", {} bad images", p.bad_images)
-        } else {
-            String::new()
-        };
+        let mut images = String::new();
+        if p.bad_images > 0 {
+            images.push_str(&format!(", {} bad images", p.bad_images));
+        }
+        if p.unpaired_images > 0 {
+            images.push_str(&format!(
+                ", {} images with no partner within {} ms of their stamp",
+                p.unpaired_images,
+                pqs_log::replay::IMAGE_PAIRING_NS / 1_000_000
+            ));
+        }
         eprintln!(
             "warning: skipped {} messages ({} wrong encoding, {} bad schema, {} undecodable{images})",
             p.messages(),
