@@ -241,6 +241,37 @@ def test_every_mode(three_boxes, mode):
     assert abs(f.belief.sum() - 1.0) < 1e-6
 
 
+def test_filter_parameters_out_of_range_are_refused(three_boxes):
+    # Regression: recovery=2.0 was accepted and made beliefs negative.
+    for params, name in [
+        ({"recovery": 2.0}, "recovery"),
+        ({"sigma": 0.0}, "sigma"),
+        ({"second_ring": -0.1}, "second_ring"),
+        ({"nominal_step": float("nan")}, "nominal_step"),
+        ({"p_correct": 0.0}, "p_correct"),
+        ({"confusion_decay": float("inf")}, "confusion_decay"),
+    ]:
+        with pytest.raises(ValueError, match=f"^Filter\\(\\): {name} must be"):
+            pqs.Filter(three_boxes, "soft", **params)
+    f = pqs.Filter(three_boxes, "recovery", recovery=1.0)
+    f.update(three_boxes.view(*trajectory(1)[0]))
+    assert np.all(f.belief >= 0.0)
+    # Regression: the particle tracker took sigma and the rest and used none of them.
+    with pytest.raises(ValueError, match="particle tracker: parameter .sigma. does not apply"):
+        pqs.Filter(three_boxes, "metric", sigma=2.0)
+    pqs.Filter(three_boxes, "metric", p_correct=0.9)
+
+
+def test_a_misspelt_landmark_is_warned_about(three_boxes):
+    # Regression: a detection of an id the map lacks was dropped without a word.
+    f = pqs.Filter(three_boxes)
+    dets = three_boxes.view(*trajectory(1)[0])
+    assert dets
+    dets[0] = {**dets[0], "landmark": "rd"}
+    with pytest.warns(UserWarning, match='detection of "rd" skipped: no such landmark in the map \\(its landmarks: r, g, b\\)'):
+        f.update(dets)
+
+
 def noisy(dets, rng):
     """Detections as a real detector gives them: jittered boxes and depths, some missed."""
     out = []
@@ -355,6 +386,67 @@ def test_simulate_writes_the_clis_bytes(three_boxes, tmp_path):
     with pytest.raises(ValueError) as e:
         pqs.simulate(three_boxes, tmp_path / "x.mcap", duration=-1)
     assert str(e.value) == cli_error(run_cli("simulate", MAP, "-o", tmp_path / "x.mcap", "--duration=-1", check=False))
+
+
+def test_simulate_refuses_runs_with_a_trajectory(three_boxes, tmp_path):
+    # Regression: runs were accepted with a trajectory and ignored (the CLI refuses them).
+    path = tmp_path / "t.csv"
+    path.write_text("0,5.0,1.2,90\n1,5.0,1.5,90\n")
+    for extra in ({"runs": 2}, {"duration": 10.0}):
+        with pytest.raises(ValueError, match="cannot be given with trajectory"):
+            pqs.simulate(three_boxes, tmp_path / "x.mcap", trajectory=path, **extra)
+    assert not (tmp_path / "x.mcap").exists()
+
+
+def test_replay_refuses_a_map_of_other_relations(short_log):
+    # Regression: relations= was ignored when the map was a Map.
+    full = pqs.Map.load(MAP, relations="full")
+    with pytest.raises(ValueError, match='map was derived with relations="full", but relations="observable"'):
+        pqs.replay(short_log, map=full, relations="observable")
+    assert len(pqs.replay(short_log, map=full, relations="full", mode="paper")) > 0
+
+
+def interrupted_after(seconds, work):
+    """Runs `work` with Ctrl-C pressed after `seconds`: the seconds it ran, and whether it
+    ended by KeyboardInterrupt."""
+    import _thread
+    import signal
+
+    # Python ignores SIGINT when it started ignored (a background job of a script, as in CI):
+    # the handler a terminal's Python has, for the length of the call.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(seconds, _thread.interrupt_main)
+    start = time.monotonic()
+    timer.start()
+    try:
+        work()
+        interrupted = False
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
+    return time.monotonic() - start, interrupted
+
+
+def test_ctrl_c_stops_a_simulation_and_a_replay(three_boxes, tmp_path):
+    # Regression: both ran without the GIL and never looked at Python's signals, so Ctrl-C
+    # waited for the whole run (minutes on a long log).
+    log = tmp_path / "long.mcap"
+    started = time.monotonic()
+    pqs.simulate(three_boxes, log, duration=300.0)
+    whole_simulation = time.monotonic() - started
+    interrupted_log = tmp_path / "interrupted.mcap"
+    took, interrupted = interrupted_after(
+        0.05, lambda: pqs.simulate(three_boxes, interrupted_log, duration=300.0)
+    )
+    assert interrupted and took < 0.05 + whole_simulation / 2, (took, whole_simulation)
+    assert not interrupted_log.exists()
+    started = time.monotonic()
+    pqs.replay(log, mode="paper")
+    whole_replay = time.monotonic() - started
+    took, interrupted = interrupted_after(0.02, lambda: pqs.replay(log, mode="paper"))
+    assert interrupted and took < 0.02 + whole_replay / 2, (took, whole_replay)
 
 
 @pytest.mark.filterwarnings("ignore:landmark .* seen whole")

@@ -303,7 +303,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub sim: SimFlags,
     /// A detector without depth: detections carry no centre estimate (a zero pose, as
-    /// vision_msgs has it), only the box.
+    /// vision_msgs has it), only the box; with `--images`, a colour camera (no depth topic).
     #[arg(long)]
     pub no_depth: bool,
     /// Also render RGB-D images (rgb8 + 16UC1 mm depth, sensor_msgs/msg/Image) from the

@@ -355,57 +355,51 @@ fn bad_images_are_counted_skips_and_32fc1_depth_works() {
 fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
     let qmap =
         QualitativeMap::derive(Map::from_toml(THREE_BOXES_TOML).expect("map")).expect("qmap");
-    let run = |seed: u64| {
+    let run = |seed: u64, depth: bool| {
         let writer = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
         let options = SimOptions {
             seed,
             duration: 1.0,
-            images: Some(ImageOptions::default()),
+            images: Some(ImageOptions {
+                depth,
+                ..ImageOptions::default()
+            }),
             ..SimOptions::default()
         };
-        simulate(&qmap, &options, writer, |_| {})
-            .expect("simulate")
-            .0
-            .into_inner()
+        let (out, summary) = simulate(&qmap, &options, writer, |_| {}).expect("simulate");
+        (out.into_inner(), summary.images)
     };
-    let a = run(4);
-    assert_eq!(a, run(4));
-    assert_ne!(a, run(5));
+    let (a, _) = run(4, true);
+    assert_eq!(a, run(4, true).0);
+    assert_ne!(a, run(5, true).0);
 
-    // The same log without its depth topic: frames from colour alone, boxes but no depth.
-    let map = qmap.map();
-    let mut w = LogWriter::new(Cursor::new(Vec::new()), "test").expect("writer");
-    w.attach(
-        pqs_log::MAP_ATTACHMENT,
-        pqs_log::MAP_MEDIA_TYPE,
-        0,
-        map.source().as_bytes(),
-    )
-    .expect("map");
-    let ch = w
-        .channel(COLOR_TOPIC, pqs_ros::msgs::IMAGE_TYPE)
-        .expect("channel");
-    let mut reader = LogReader::new(a.as_slice());
-    let mut written = 0;
-    while let Some(record) = reader.next_record() {
-        if let LogRecord::Message {
-            channel,
-            log_time,
-            data,
-            ..
-        } = record.expect("record")
-            && channel.topic == COLOR_TOPIC
-        {
-            let m: Image<'_> = decode_borrowed(data).expect("image");
-            w.write(ch, log_time, &m).expect("write");
-            written += 1;
+    // A colour camera (regression: `--images --no-depth` wrote an all-zero depth topic): the
+    // same colour images, no depth topic, frames from colour alone.
+    let (bytes, written) = run(4, false);
+    let topics = |log: &[u8]| {
+        let mut reader = LogReader::new(log);
+        let mut topics = std::collections::BTreeSet::new();
+        while let Some(record) = reader.next_record() {
+            if let LogRecord::Message { channel, .. } = record.expect("record") {
+                topics.insert(channel.topic.to_string());
+            }
         }
-    }
-    let bytes = w.finish().expect("finish").into_inner();
+        topics
+    };
+    assert!(topics(&a).contains(DEPTH_TOPIC));
+    assert!(!topics(&bytes).contains(DEPTH_TOPIC));
+    assert!(topics(&bytes).contains(COLOR_TOPIC));
     // Landmarks seen per frame: colour finds the boxes; depth says how far they are, and drops
     // a box whose depth it cannot read, so colour alone sees at least as many.
     let seen_per_frame = |log: &[u8]| {
-        let mut replay = Replay::new(ReplayOptions::default()).expect("replay");
+        let mut replay = Replay::new(ReplayOptions {
+            topics: TopicChoice {
+                from_images: true,
+                ..TopicChoice::default()
+            },
+            ..ReplayOptions::default()
+        })
+        .expect("replay");
         let mut reader = LogReader::new(log);
         let mut seen = Vec::new();
         while let Some(record) = reader.next_record() {
@@ -427,7 +421,7 @@ fn same_seed_same_image_bytes_and_colour_only_logs_replay() {
     let frames = colour_only.len();
     assert_eq!(replay.source(), Some(Source::Images));
     assert_eq!(replay.image_topics(), (Some(COLOR_TOPIC), None));
-    assert_eq!(frames, written);
+    assert_eq!(frames as u64, written);
     assert_eq!(replay.problems().messages(), 0);
 }
 

@@ -64,6 +64,73 @@ impl Default for FilterOptions {
     }
 }
 
+/// A filter parameter out of its range: which, its value, and the range it must lie in.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{name} must be {expected}, got {value}")]
+pub struct InvalidOption {
+    /// The parameter's field name (`sigma`, `recovery`, …).
+    pub name: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// Its range, in words.
+    pub expected: &'static str,
+}
+
+impl FilterOptions {
+    /// Checks every numeric parameter against its range: out of it the filter computes
+    /// nonsense silently (a recovery above 1 makes beliefs negative, σ = 0 divides by zero).
+    pub fn check(&self) -> Result<(), InvalidOption> {
+        let positive = "a finite number above 0";
+        let share = "a number from 0 to 1";
+        let checks: [(&'static str, f64, bool, &'static str); 6] = [
+            (
+                "sigma",
+                self.sigma,
+                self.sigma.is_finite() && self.sigma > 0.0,
+                positive,
+            ),
+            (
+                "second_ring",
+                self.second_ring,
+                (0.0..=1.0).contains(&self.second_ring),
+                share,
+            ),
+            (
+                "nominal_step",
+                self.nominal_step,
+                self.nominal_step.is_finite() && self.nominal_step >= 0.0,
+                "a finite number of metres, 0 or more",
+            ),
+            (
+                "recovery",
+                self.recovery,
+                (0.0..=1.0).contains(&self.recovery),
+                share,
+            ),
+            (
+                "p_correct",
+                self.p_correct,
+                self.p_correct > 0.0 && self.p_correct <= 1.0,
+                "above 0 and at most 1",
+            ),
+            (
+                "confusion_decay",
+                self.confusion_decay,
+                self.confusion_decay.is_finite() && self.confusion_decay > 0.0,
+                positive,
+            ),
+        ];
+        match checks.into_iter().find(|c| !c.2) {
+            Some((name, value, _, expected)) => Err(InvalidOption {
+                name,
+                value,
+                expected,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 /// A name that is no mode's (or evidence or motion model's): the error says which names are.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("unknown {kind} {name:?}: use {expected}")]

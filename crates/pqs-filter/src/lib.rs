@@ -20,7 +20,8 @@ mod visibility;
 
 pub use detection::{Detection, PixelBox};
 pub use filter::{
-    EvidenceModel, Filter, FilterOptions, Mode, MotionModel, StepResult, UnknownName, image_sigma,
+    EvidenceModel, Filter, FilterOptions, InvalidOption, Mode, MotionModel, StepResult,
+    UnknownName, image_sigma,
 };
 pub use graph::RegionGraph;
 pub use learned::{FitOptions, LearnedModels, ModelError, ModelFitter};

@@ -26,7 +26,9 @@ use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odome
 use pqs_ros::schema::{self, DetectionLayout};
 use pqs_ros::topics::*;
 use pqs_ros::{CdrError, decode, decode_borrowed};
-use pqs_vision::{ColorEncoding, ColorImage, DepthEncoding, DepthImage, VisionError};
+use pqs_vision::{
+    ColorEncoding, ColorImage, DepthEncoding, DepthImage, SegmentOptions, Segmenter, VisionError,
+};
 
 pub use pqs_engine::{Frame, PP_VIEW, RUN_GAP_S};
 
@@ -109,6 +111,8 @@ pub struct Problems {
     /// Colour or depth images that found no partner within [`IMAGE_PAIRING_NS`] of their
     /// stamp.
     pub unpaired_images: u64,
+    /// With images: why some of the map's landmarks cannot be found by colour.
+    pub colour_problems: Vec<String>,
     /// Detections skipped by perception (unknown id, bad box, …).
     pub perception: PerceptionWarnings,
     /// Channels of a wanted type ignored because another was chosen first.
@@ -298,6 +302,8 @@ struct ImagePath {
     depth: VecDeque<Pending<DepthEncoding>>,
     color_topic: Option<String>,
     depth_topic: Option<String>,
+    /// Whether the map's colours were checked for the segmentation.
+    colours_checked: bool,
 }
 
 /// Queues `m` (stamped `stamp`) as the newest of `queue`; the oldest is dropped (and counted
@@ -805,6 +811,13 @@ impl Replay {
         if detections_run {
             return Ok(None);
         }
+        if !self.images.colours_checked
+            && let Some(qmap) = self.qmap()
+        {
+            let problems = Segmenter::colour_problems(qmap.map(), &SegmentOptions::default());
+            self.problems.colour_problems = problems;
+            self.images.colours_checked = true;
+        }
         self.source = Some(Source::Images);
         let m: Image<'_> = match decode_borrowed(data) {
             Ok(m) => m,
@@ -1104,6 +1117,7 @@ pub fn problems_json(replay: &Replay) -> serde_json::Value {
         "undecodable": p.undecodable,
         "bad_images": p.bad_images,
         "unpaired_images": p.unpaired_images,
+        "colour_problems": p.colour_problems,
         "perception": {
             "unknown_landmark": p.perception.unknown_landmark,
             "invalid_box": p.perception.invalid_box,

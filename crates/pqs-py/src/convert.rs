@@ -31,7 +31,26 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<B
 /// array of rows `[landmark index, u_min, v_min, u_max, v_max(, x, y, z)]`.
 pub fn detections(map: &Map, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Detection>> {
     if let Ok(list) = obj.cast::<PyList>() {
-        return list.iter().map(|d| detection_of_dict(&d)).collect();
+        return list
+            .iter()
+            .map(|d| {
+                let d = detection_of_dict(&d)?;
+                // Perception skips an id the map does not have, as `pqs replay` does (a
+                // detector may see other things); a misspelt one should not go unnoticed.
+                if map.landmark_index(&d.landmark).is_none() {
+                    let ids: Vec<&str> = map.landmarks().iter().map(|l| l.id.as_str()).collect();
+                    let text = format!(
+                        "detection of {:?} skipped: no such landmark in the map (its landmarks: {})",
+                        d.landmark,
+                        ids.join(", ")
+                    );
+                    let py = obj.py();
+                    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+                    PyErr::warn(py, &category, &std::ffi::CString::new(text)?, 1)?;
+                }
+                Ok(d)
+            })
+            .collect();
     }
     if let Ok(array) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
         let a = array.as_array();

@@ -41,6 +41,10 @@ pub enum BindingError {
     /// Simulator options out of range, or a trajectory file that cannot be read.
     #[error(transparent)]
     Sim(#[from] pqs_sim::flags::SimError),
+    /// An exception Python raised while the call ran (KeyboardInterrupt from Ctrl-C), raised
+    /// as it is.
+    #[error(transparent)]
+    Python(#[from] PyErr),
     /// A failure while working on one log, named first as `pqs replay` names it.
     #[error("{context}")]
     InLog {
@@ -81,13 +85,18 @@ impl BindingError {
             }
             BindingError::Sim(_) => PyValueError::new_err(msg),
             BindingError::InLog { source, .. } => source.exception(msg),
+            // Never reached: `From` raises the exception itself.
+            BindingError::Python(_) => PyValueError::new_err(msg),
         }
     }
 }
 
 impl From<BindingError> for PyErr {
     fn from(e: BindingError) -> PyErr {
-        e.exception(pqs_log::error::error_line(&e))
+        match e {
+            BindingError::Python(e) => e,
+            e => e.exception(pqs_log::error::error_line(&e)),
+        }
     }
 }
 

@@ -45,6 +45,14 @@ fn options_with(
     };
     for (k, v) in params.iter() {
         let key: String = k.extract()?;
+        // The particle tracker reads only the confusion's two parameters (without models):
+        // the others would be accepted and have no effect.
+        if mode.is_metric() && !matches!(key.as_str(), "p_correct" | "confusion_decay") {
+            return Err(PyValueError::new_err(format!(
+                "mode {} is the particle tracker: parameter {key:?} does not apply to it (it takes p_correct and confusion_decay)",
+                mode.name()
+            )));
+        }
         match key.as_str() {
             "sigma" => o.sigma = v.extract()?,
             "second_ring" => o.second_ring = v.extract()?,
@@ -61,6 +69,8 @@ fn options_with(
             }
         }
     }
+    o.check()
+        .map_err(|e| PyValueError::new_err(format!("Filter(): {e}")))?;
     Ok(o)
 }
 

@@ -82,6 +82,9 @@ struct Columns {
     objects: Vec<u8>,
 }
 
+/// Frames replayed between two looks at Python's signals (about 10 ms of replay).
+const SIGNAL_CHECK_FRAMES: usize = 1024;
+
 /// A fault of the log: whether it is damage (frames before it are good), and the error.
 type Fault = (bool, BindingError);
 
@@ -91,7 +94,8 @@ fn index(r: Option<usize>) -> i64 {
 
 /// Replays `path` as `pqs replay` does; `mode` is its `--filter` value; `map` (a `Map`, used
 /// as derived, or a map file) replaces the map stored in the log; `models` is a file from
-/// `pqs fit`; `resolution` is that of deriving a map read from a file or the log.
+/// `pqs fit`; `resolution` and `relations` are those of deriving a map read from a file or the
+/// log (a `Map` of other relations raises `ValueError`). Ctrl-C stops the replay.
 /// A damaged log raises `LogError` with the CLI's message; its `replay` attribute holds the
 /// results of the frames before the fault.
 #[pyfunction]
@@ -112,7 +116,21 @@ pub fn replay(
     let (map, qmap) = match map {
         None => (None, None),
         Some(m) => match m.cast::<PyMap>() {
-            Ok(m) => (None, Some(Arc::clone(&m.get().qmap))),
+            Ok(m) => {
+                let qmap = &m.get().qmap;
+                // A derived map's relations are fixed: another model needs another derivation.
+                if let Some(asked) = derive.relations
+                    && asked != qmap.relations()
+                {
+                    return Err(PyValueError::new_err(format!(
+                        "map was derived with relations={:?}, but relations={:?} was asked: pass Map.load(path, relations={:?}), or a map file",
+                        qmap.relations().to_string(),
+                        asked.to_string(),
+                        asked.to_string()
+                    )));
+                }
+                (None, Some(Arc::clone(qmap)))
+            }
             Err(_) => {
                 let p: PathBuf = m.extract()?;
                 let loaded = py.detach(|| pqs_log::files::load_map(&p)).map_err(to_py)?;
@@ -157,11 +175,16 @@ pub fn replay(
                     outputs: vec![Vec::new(); modes.len()],
                     ..Columns::default()
                 };
-                let Ok(fault) = drive(
+                let fault = drive(
                     file,
                     &mut replay,
                     |b| bar.set_position(b),
                     |_, _, frame| {
+                        // The replay runs without the GIL: look at Python's signals now and
+                        // then, so Ctrl-C stops it (a few milliseconds of frames apart).
+                        if frame.is_some() && cols.time.len().is_multiple_of(SIGNAL_CHECK_FRAMES) {
+                            Python::attach(|py| py.check_signals())?;
+                        }
                         if let Some(f) = frame {
                             cols.time.push(f.time_ns as f64 * 1e-9);
                             cols.run.push(i64::from(f.run));
@@ -173,9 +196,16 @@ pub fn replay(
                             }
                             cols.objects.push(f.objects);
                         }
-                        Ok::<(), std::convert::Infallible>(())
+                        Ok::<(), PyErr>(())
                     },
                 );
+                let fault = match fault {
+                    Ok(fault) => fault,
+                    Err(interrupt) => {
+                        bar.finish_and_clear();
+                        return Err(BindingError::Python(interrupt));
+                    }
+                };
                 bar.finish_and_clear();
                 // As `pqs replay` says it: the log's name, then what went wrong.
                 let fault = fault.map(|e| {

@@ -37,6 +37,8 @@ pub struct ImageOptions {
     pub edge_jump: f64,
     /// Chance that a pixel on a depth edge has no return.
     pub edge_hole_chance: f64,
+    /// Whether the camera is RGB-D: false writes colour images only (no depth topic).
+    pub depth: bool,
 }
 
 impl Default for ImageOptions {
@@ -47,6 +49,7 @@ impl Default for ImageOptions {
             min_depth: 0.5,
             edge_jump: 0.05,
             edge_hole_chance: 0.5,
+            depth: true,
         }
     }
 }

@@ -54,8 +54,8 @@ struct Channels {
     region: u16,
     pose: u16,
     path: u16,
-    /// Colour, depth and true boxes, when the log has images.
-    images: Option<(u16, u16, u16)>,
+    /// Colour, depth (an RGB-D camera) and true boxes, when the log has images.
+    images: Option<(u16, Option<u16>, u16)>,
 }
 
 /// Writes the simulation as a ROS 2 MCAP log: the map as an attachment, the settings as
@@ -106,10 +106,15 @@ impl<W: Write + Seek> LogSink<W> {
             path: w.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?,
             images: None,
         };
-        if options.images.is_some() {
+        if let Some(images) = &options.images {
+            let depth = if images.depth {
+                Some(w.channel(render::DEPTH_TOPIC, IMAGE_TYPE)?)
+            } else {
+                None
+            };
             channels.images = Some((
                 w.channel(render::COLOR_TOPIC, IMAGE_TYPE)?,
-                w.channel(render::DEPTH_TOPIC, IMAGE_TYPE)?,
+                depth,
                 w.channel(render::TRUE_BOXES_TOPIC, DETECTIONS_TYPE)?,
             ));
         }
@@ -160,7 +165,9 @@ impl<W: Write + Seek> SimSink for LogSink<W> {
             return Err(LogError::NoImageChannels);
         };
         self.writer.write(color_channel, time_ns, color)?;
-        self.writer.write(depth_channel, time_ns, depth)?;
+        if let Some(depth_channel) = depth_channel {
+            self.writer.write(depth_channel, time_ns, depth)?;
+        }
         self.writer.write(boxes_channel, time_ns, true_boxes)
     }
 }

@@ -22,4 +22,4 @@ pub mod synthetic;
 
 pub use error::VisionError;
 pub use frame::{ColorEncoding, ColorImage, DepthEncoding, DepthImage};
-pub use segment::{Segment, SegmentOptions, Segmenter, Target};
+pub use segment::{CONFUSABLE_HUE_DEG, Segment, SegmentOptions, Segmenter, Target};

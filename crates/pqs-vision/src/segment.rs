@@ -105,6 +105,11 @@ fn hue_distance(a: f32, b: f32) -> f32 {
     d.min(360.0 - d)
 }
 
+/// Hues closer than this, degrees, are taken for one another: measured on the three-box loops
+/// with images, a green box recoloured 4° from the red one was missed in 2 frames of 300, and
+/// one of the red's own hue was named red in 118.
+pub const CONFUSABLE_HUE_DEG: f32 = 3.0;
+
 /// Finds landmarks by colour in RGB-D frames. Keeps its buffers between frames.
 #[derive(Debug, Clone)]
 pub struct Segmenter {
@@ -186,6 +191,42 @@ impl Segmenter {
             })
             .collect();
         Segmenter::new(targets, intrinsics, options)
+    }
+
+    /// Why landmarks of `map` cannot be told apart by colour, in words: a landmark with no
+    /// colour, or one too grey to tell from the floor, is never found; two whose hues lie
+    /// within [`CONFUSABLE_HUE_DEG`] of each other are taken for one another.
+    pub fn colour_problems(map: &Map, options: &SegmentOptions) -> Vec<String> {
+        let hue = |rgb: [u8; 3]| {
+            let (h, s, v) = hsv(rgb);
+            (s >= options.min_saturation && v >= options.min_value).then_some(h)
+        };
+        let lm = map.landmarks();
+        let mut out: Vec<String> = lm
+            .iter()
+            .filter(|l| l.color.and_then(hue).is_none())
+            .map(|l| {
+                format!(
+                    "landmark {:?} has no colour the segmentation can find (none, or too grey): it is never seen in images",
+                    l.id
+                )
+            })
+            .collect();
+        for (i, a) in lm.iter().enumerate() {
+            for b in &lm[i + 1..] {
+                if let (Some(ha), Some(hb)) = (a.color.and_then(hue), b.color.and_then(hue))
+                    && hue_distance(ha, hb) < CONFUSABLE_HUE_DEG
+                {
+                    out.push(format!(
+                        "landmarks {:?} and {:?} have hues {:.0}° apart: images take one for the other",
+                        a.id,
+                        b.id,
+                        hue_distance(ha, hb)
+                    ));
+                }
+            }
+        }
+        out
     }
 
     /// The targets, in index order.
@@ -402,6 +443,29 @@ mod tests {
 
     fn intrinsics() -> Intrinsics {
         Intrinsics::from_camera(&roc_core::map::Camera::default())
+    }
+
+    /// Regression: two landmarks of one colour were segmented as one (best 96 → 43 % on the
+    /// three boxes), and a grey one was never found, without a word.
+    #[test]
+    fn colours_images_cannot_tell_apart_are_named() {
+        let options = SegmentOptions::default();
+        let three = roc_core::Map::from_toml(roc_core::THREE_BOXES_TOML).expect("map");
+        assert!(Segmenter::colour_problems(&three, &options).is_empty());
+        let text = roc_core::THREE_BOXES_TOML
+            .replacen("#2ca02c", "#d62728", 1)
+            .replacen("#1f77b4", "#8a8a8a", 1);
+        let problems =
+            Segmenter::colour_problems(&roc_core::Map::from_toml(&text).expect("map"), &options);
+        assert_eq!(problems.len(), 2, "{problems:?}");
+        assert!(
+            problems.iter().any(|p| p.contains("\"b\" has no colour")),
+            "{problems:?}"
+        );
+        assert!(
+            problems.iter().any(|p| p.contains("\"r\" and \"g\"")),
+            "{problems:?}"
+        );
     }
 
     fn targets() -> Vec<Target> {

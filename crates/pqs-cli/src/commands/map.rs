@@ -106,13 +106,21 @@ pub fn info_text(qmap: &QualitativeMap) -> String {
         );
     }
     let mapped = qmap.mapped_regions();
+    // The grid fits the bounds in whole cells, so its cells can be a little smaller than the
+    // resolution asked for: say so where they are (areas are exact to a cell).
+    let resolution = qmap.options().resolution;
+    let g = qmap.grid();
+    let cells = if (g.hx - resolution).abs() > 1e-9 || (g.hy - resolution).abs() > 1e-9 {
+        format!(" (cells {:.4} × {:.4} m to fit the bounds)", g.hx, g.hy)
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         s,
-        "{} mapped regions (hold a {:.2} m disc), {} negligible; sampled at {} m",
+        "{} mapped regions (hold a {:.2} m disc), {} negligible; sampled at {resolution} m{cells}",
         mapped.len(),
         map.robot_radius,
         qmap.regions().len() - mapped.len(),
-        qmap.options().resolution
     );
     let c = qmap.coverage();
     let range = match qmap.relations() {

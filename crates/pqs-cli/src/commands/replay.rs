@@ -347,6 +347,9 @@ pub fn report_problems(replay: &Replay, truth_use: &str) {
         );
     }
     report_perception_warnings(p.perception);
+    for w in &p.colour_problems {
+        eprintln!("warning: {w}");
+    }
     for e in &p.examples {
         eprintln!("  {e}");
     }

@@ -50,6 +50,9 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         }
         options.images = Some(ImageOptions {
             rate_hz: args.image_rate,
+            // Without depth the camera is a colour one: an all-zero depth topic would be
+            // segmented as an RGB-D camera that sees nothing.
+            depth: !args.no_depth,
             ..ImageOptions::default()
         });
     }
