@@ -318,6 +318,50 @@ fn viewpoint_outside_bounds_or_inside_footprint_has_an_answer() {
     assert_eq!(v[1]["reason"], "inside");
 }
 
+/// Regression: the learner assumed the paper's mounting (90°, 0.45 m) whatever the log said;
+/// a log's `/tf_static` now gives it, and the flags override it.
+#[test]
+fn a_camera_mounted_otherwise_is_read_from_tf_static() {
+    let dir = temp_dir("learn-mounting");
+    let text = std::fs::read_to_string(pqs_tests::root().join("maps/three_boxes.toml"))
+        .expect("map")
+        .replacen("yaw_deg = 90.0", "yaw_deg = -90.0", 1)
+        .replacen("mount_height = 0.45", "mount_height = 0.6", 1);
+    let map = dir.join("facing-right.toml");
+    std::fs::write(&map, text).expect("write map");
+    let map = map.to_str().expect("utf-8");
+    let log = simulate_map_log(&dir, map, "120", "2");
+    let log = log.to_str().expect("utf-8");
+    let out = dir.join("learned.toml");
+    let out = out.to_str().expect("utf-8");
+    let j = json(&pqs(&[
+        "map", "learn", log, "-o", out, "--truth", map, "--json",
+    ]));
+    let camera = &j["camera"];
+    let near = |v: &Value, x: f64| v.as_f64().is_some_and(|v| (v - x).abs() < 1e-6);
+    assert!(
+        near(&camera["yaw_deg"], -90.0) && near(&camera["mount_height"], 0.6),
+        "{camera}"
+    );
+    assert!(near(&camera["tf_static"]["yaw_deg"], -90.0), "{camera}");
+    let c = &j["comparison"];
+    assert!(c["missing"].as_array().is_some_and(Vec::is_empty), "{c}");
+    assert!(c["center_rms"].as_f64().is_some_and(|v| v < 0.15), "{c}");
+    let text = pqs(&["map", "learn", log, "-o", out]);
+    assert!(
+        stdout(&text).contains("camera: yaw -90.0 deg, 0.60 m up (from the log's /tf_static)"),
+        "{}",
+        stdout(&text)
+    );
+    // The flags override it: the paper's mounting, wrong for this log, places nothing.
+    let given = pqs(&["map", "learn", log, "-o", out, "--camera-yaw-deg", "90"]);
+    assert!(
+        !given.status.success() && stderr(&given).contains("0 landmark(s) could be placed"),
+        "{}",
+        stderr(&given)
+    );
+}
+
 #[test]
 fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
     let dir = temp_dir("learn");
@@ -359,6 +403,7 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
     assert!(info.status.success(), "{}", stderr(&info));
 
     // Replayed on it, scored against the true pose in its frame.
+    let annotated = dir.join("annotated.mcap");
     let replay = pqs(&[
         "replay",
         log,
@@ -366,8 +411,19 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
         out,
         "--truth-map",
         "maps/three_boxes.toml",
+        "-o",
+        annotated.to_str().expect("utf-8"),
     ]);
     assert!(replay.status.success(), "{}", stderr(&replay));
+    // The log's true pose and `/tf` place the robot in the other map's frame: left out, the
+    // camera's mounting kept.
+    let bytes = std::fs::read(&annotated).expect("annotated log");
+    let topics: std::collections::BTreeSet<String> = mcap::MessageStream::new(&bytes)
+        .expect("MCAP")
+        .map(|m| m.expect("message").channel.topic.clone())
+        .collect();
+    assert!(!topics.contains("/tf") && !topics.contains("/pqs/ground_truth/pose"));
+    assert!(topics.contains("/tf_static") && topics.contains("/pqs/region"));
     // Regression: the note telling a user to pass `--truth-map` was printed when they had.
     assert!(
         !stderr(&replay).contains("note: accuracy scored"),

@@ -503,12 +503,15 @@ pub struct LearnArgs {
     /// Print the summary (and the comparison) as JSON.
     #[arg(long)]
     pub json: bool,
-    /// The camera's yaw on the robot, degrees (the paper's Kinect faces left: 90).
-    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
-    pub camera_yaw_deg: f64,
-    /// Height of the camera above the floor, m.
-    #[arg(long, default_value_t = 0.45)]
-    pub mount_height: f64,
+    /// The camera's yaw on the robot, degrees [default: the log's /tf_static, from the
+    /// odometry's child frame to the detections' frame; without it 90, the paper's Kinect
+    /// facing left].
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_yaw_deg: Option<f64>,
+    /// Height of the camera above the floor, m [default: the log's /tf_static; without it
+    /// 0.45].
+    #[arg(long)]
+    pub mount_height: Option<f64>,
     /// The robot's radius written to the map, m.
     #[arg(long, default_value_t = 0.25)]
     pub robot_radius: f64,

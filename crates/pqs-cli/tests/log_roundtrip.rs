@@ -72,6 +72,9 @@ fn simulated_log_has_map_and_every_topic() {
     assert_eq!(topics[GROUND_TRUTH_POSE], 90);
     assert_eq!(topics[ODOMETRY], 30);
     assert_eq!(topics[CAMERA_INFO], 3);
+    // The frames the messages name, tied together as viewers need them.
+    assert_eq!(topics[TF], 30);
+    assert_eq!(topics[TF_STATIC], 1);
 }
 
 #[test]
@@ -259,8 +262,9 @@ mod learn {
             detections_topic: None,
             odometry_topic: None,
             camera_info_topic: None,
-            camera_yaw: map.camera.yaw,
-            mount_height: map.camera.mount_height,
+            // From the log's `/tf_static`: the map's mounting.
+            camera_yaw: None,
+            mount_height: None,
             fallback_intrinsics: Intrinsics::from_camera(&map.camera),
         };
         learn_from_log(

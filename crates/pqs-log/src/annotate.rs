@@ -55,12 +55,15 @@ impl Annotator {
         // on one topic, of two replays, would read as one flickering localiser. On a map
         // other than the log's, its ground truth is replaced too, by the truth scored here
         // (this map's regions, and with `--truth-map` this map's frame), and so is its map.
+        // With `--truth-map` the log's `/tf` places `odom` in the other map's frame, which
+        // this map's `map` is not: left out with the true pose.
         let relocated = replay.relocates_truth();
         let other_frame = replay.truth_in_another_frame();
         let replaced = |topic: &str| {
             OUTPUT_TOPICS.contains(&topic)
                 || (relocated && topic == GROUND_TRUTH_REGION)
-                || (other_frame && (topic == GROUND_TRUTH_POSE || topic == GROUND_TRUTH_PATH))
+                || (other_frame
+                    && (topic == GROUND_TRUTH_POSE || topic == GROUND_TRUTH_PATH || topic == TF))
         };
         match record {
             LogRecord::Channel(c) if replaced(&c.topic) => {}

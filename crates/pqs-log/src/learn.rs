@@ -11,12 +11,20 @@ use crate::error::MissingLearnInput;
 use crate::{LogReader, LogRecord};
 use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
 use pqs_ros::msgs::IMAGE_TYPE;
-use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, Odometry};
+use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, Odometry, TfMessage};
 use pqs_ros::schema::{self, DetectionLayout};
-use pqs_ros::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE};
+use pqs_ros::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE, TF_STATIC, TF_TYPE};
+
+use crate::mounting::{Mounting, StaticFrames, mounting};
+
+/// The camera's yaw on the robot when neither the caller nor the log says it, rad (the
+/// paper's Kinect faces left).
+pub const DEFAULT_CAMERA_YAW: f64 = std::f64::consts::FRAC_PI_2;
+/// The optical centre's height when neither the caller nor the log says it, m.
+pub const DEFAULT_MOUNT_HEIGHT: f64 = 0.45;
 use pqs_ros::{decode, decode_borrowed};
 
-/// Topic choices and the camera's mounting (not in a log without `/tf_static`).
+/// Topic choices and the camera's mounting.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnLogOptions {
     /// Detection topic; default the first `vision_msgs/msg/Detection2DArray` one.
@@ -25,16 +33,18 @@ pub struct LearnLogOptions {
     pub odometry_topic: Option<String>,
     /// Camera info topic; default the first `sensor_msgs/msg/CameraInfo` one.
     pub camera_info_topic: Option<String>,
-    /// The camera's yaw on the robot, rad.
-    pub camera_yaw: f64,
-    /// The optical centre's height above the floor, m.
-    pub mount_height: f64,
+    /// The camera's yaw on the robot, rad; `None`: the log's `/tf_static` where it ties the
+    /// detections' frame to the odometry's child frame, else [`DEFAULT_CAMERA_YAW`].
+    pub camera_yaw: Option<f64>,
+    /// The optical centre's height above the floor, m; `None`: as `camera_yaw`, else
+    /// [`DEFAULT_MOUNT_HEIGHT`].
+    pub mount_height: Option<f64>,
     /// Intrinsics when the log has no camera info.
     pub fallback_intrinsics: Intrinsics,
 }
 
 /// What a log gave the learner, besides its frames.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct LearnLogSummary {
     /// Detection messages read.
     pub detection_messages: u64,
@@ -44,6 +54,8 @@ pub struct LearnLogSummary {
     pub camera_info: bool,
     /// Messages that did not decode.
     pub undecodable: u64,
+    /// The camera's mounting as the log's `/tf_static` gives it, when it does.
+    pub tf_mounting: Option<Mounting>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +64,7 @@ enum Role {
     Odometry,
     CameraInfo,
     ColorImage,
+    StaticFrames,
 }
 
 /// The learner's settings checked as `pqs map learn` and `pqs.learn_map` take them: mount
@@ -130,12 +143,15 @@ pub fn read_recording<R: Read>(
 ) -> Result<(Recording, LearnLogSummary), LogError> {
     let mut reader = LogReader::new(source);
     let mut roles: std::collections::BTreeMap<u16, Role> = Default::default();
-    let mut chosen: [Option<u16>; 4] = [None; 4];
+    let mut chosen: [Option<u16>; 5] = [None; 5];
     let mut color_samples: std::collections::BTreeMap<String, usize> = Default::default();
     let mut summary = LearnLogSummary::default();
     let mut intrinsics: Option<Intrinsics> = None;
     let mut odom: Option<Pose2> = None;
     let mut odom_frame = String::new();
+    let mut base_frame = String::new();
+    let mut detection_frame = String::new();
+    let mut static_frames = StaticFrames::default();
     let mut frames: Vec<Frame> = Vec::new();
     let mut count = 0u64;
     let mut odometry_undecodable = 0u64;
@@ -168,6 +184,8 @@ pub fn read_recording<R: Read>(
                     && !c.topic.to_ascii_lowercase().contains("depth")
                 {
                     Some((3, Role::ColorImage))
+                } else if c.topic == TF_STATIC && same_type(&c.schema_name, TF_TYPE) {
+                    Some((4, Role::StaticFrames))
                 } else {
                     None
                 };
@@ -201,6 +219,7 @@ pub fn read_recording<R: Read>(
                             });
                             if odom_frame.is_empty() {
                                 odom_frame = m.header.frame_id;
+                                base_frame = m.child_frame_id;
                             }
                         }
                     }
@@ -217,12 +236,27 @@ pub fn read_recording<R: Read>(
                     }
                     Err(_) => summary.undecodable += 1,
                 },
+                Some(Role::StaticFrames) => match decode::<TfMessage>(data) {
+                    Ok(m) => static_frames.add(m),
+                    Err(_) => summary.undecodable += 1,
+                },
                 Some(Role::Detections(layout)) => {
+                    let mut frame_of = |frame: &str| {
+                        if detection_frame.is_empty() {
+                            detection_frame = frame.to_owned();
+                        }
+                    };
                     let decoded = match layout {
-                        DetectionLayout::V4 => decode::<Detection2DArray>(data)
-                            .map(|m| to_detections(m, &mut detections)),
-                        DetectionLayout::V3 => decode::<msgs::v3::Detection2DArray>(data)
-                            .map(|m| to_detections_v3(m, &mut detections)),
+                        DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
+                            frame_of(&m.header.frame_id);
+                            to_detections(m, &mut detections)
+                        }),
+                        DetectionLayout::V3 => {
+                            decode::<msgs::v3::Detection2DArray>(data).map(|m| {
+                                frame_of(&m.header.frame_id);
+                                to_detections_v3(m, &mut detections)
+                            })
+                        }
                     };
                     let sightings = decoded.map(|()| {
                         detections
@@ -298,12 +332,22 @@ pub fn read_recording<R: Read>(
         }));
     }
     summary.camera_info = intrinsics.is_some();
+    summary.tf_mounting = static_frames
+        .base_from(&base_frame, &detection_frame)
+        .filter(|_| !base_frame.is_empty() && !detection_frame.is_empty())
+        .map(|t| mounting(&t));
     let recording = Recording {
         frames,
         sensor: Sensor {
             intrinsics: intrinsics.unwrap_or(options.fallback_intrinsics),
-            yaw: options.camera_yaw,
-            mount_height: options.mount_height,
+            yaw: options
+                .camera_yaw
+                .or(summary.tf_mounting.map(|m| m.yaw))
+                .unwrap_or(DEFAULT_CAMERA_YAW),
+            mount_height: options
+                .mount_height
+                .or(summary.tf_mounting.map(|m| m.height))
+                .unwrap_or(DEFAULT_MOUNT_HEIGHT),
         },
         odom_frame: if odom_frame.is_empty() {
             "odom".into()

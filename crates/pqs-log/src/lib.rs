@@ -12,6 +12,7 @@ pub mod error;
 pub mod files;
 #[cfg(feature = "learn")]
 pub mod learn;
+pub mod mounting;
 pub mod progress;
 pub mod reader;
 pub mod replay;

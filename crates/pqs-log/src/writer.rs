@@ -14,6 +14,25 @@ use pqs_ros::{encode, schema};
 /// Chunk size before compression, bytes (rosbag2's MCAP default is 768 KiB too).
 pub const CHUNK_SIZE: u64 = 768 * 1024;
 
+/// A reliable, transient-local publisher's QoS as rosbag2 records it (the integer form of its
+/// `rosbag2-talker.mcap` test log: durability 1 = transient local, limits unbounded).
+const TRANSIENT_LOCAL_QOS: &str = "- history: 3
+  depth: 0
+  reliability: 1
+  durability: 1
+  deadline:
+    sec: 2147483647
+    nsec: 4294967295
+  lifespan:
+    sec: 2147483647
+    nsec: 4294967295
+  liveliness: 1
+  liveliness_lease_duration:
+    sec: 2147483647
+    nsec: 4294967295
+  avoid_ros_namespace_conventions: false
+";
+
 /// Writes a ROS 2 MCAP log.
 pub struct LogWriter<W: Write + Seek> {
     writer: mcap::Writer<W>,
@@ -92,6 +111,27 @@ impl<W: Write + Seek> LogWriter<W> {
         type_name: &str,
         text: &str,
     ) -> Result<u16, LogError> {
+        self.add_channel(topic, type_name, text, &BTreeMap::new())
+    }
+
+    /// As [`Self::channel`], for a latched topic (`/tf_static`): the channel says its
+    /// publisher offered transient-local durability, in rosbag2's `offered_qos_profiles`, so
+    /// `ros2 bag play` republishes it to late subscribers.
+    pub fn latched_channel(&mut self, topic: &str, type_name: &str) -> Result<u16, LogError> {
+        let qos = BTreeMap::from([(
+            "offered_qos_profiles".to_owned(),
+            TRANSIENT_LOCAL_QOS.to_owned(),
+        )]);
+        self.add_channel(topic, type_name, &schema::full_text(type_name), &qos)
+    }
+
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        text: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<u16, LogError> {
         if let Some(id) = self.existing(topic, type_name) {
             return Ok(id);
         }
@@ -101,7 +141,7 @@ impl<W: Write + Seek> LogWriter<W> {
             .map_err(write_error)?;
         let id = self
             .writer
-            .add_channel(schema_id, topic, "cdr", &BTreeMap::new())
+            .add_channel(schema_id, topic, "cdr", metadata)
             .map_err(write_error)?;
         self.channels
             .push((topic.to_owned(), type_name.to_owned(), id));

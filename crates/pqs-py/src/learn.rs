@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use pqs_learn::{LearnOptions, MapFileOptions};
-use pqs_log::learn::{LearnLogOptions, learn_from_log};
+use pqs_log::learn::{DEFAULT_CAMERA_YAW, DEFAULT_MOUNT_HEIGHT, LearnLogOptions, learn_from_log};
 use pyo3::prelude::*;
 use roc_core::camera::Intrinsics;
 use roc_core::{Map, QualitativeMap};
@@ -14,15 +14,17 @@ use crate::map::{PyMap, derive_options};
 
 /// Learns a map from a log's odometry and depth detections (`pqs map learn`) and derives its
 /// regions; `relations` and `resolution` as for `Map.load`; `polygons=False` writes every
-/// footprint as a box. What the CLI prints as `warning:` lines is issued as `UserWarning`s.
+/// footprint as a box; `camera_yaw_deg` and `mount_height` default to the log's `/tf_static`,
+/// else 90 and 0.45, as the CLI's. What the CLI prints as `warning:` lines is issued as
+/// `UserWarning`s.
 #[pyfunction]
-#[pyo3(signature = (log, camera_yaw_deg = 90.0, mount_height = 0.45, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned", polygons = true))]
+#[pyo3(signature = (log, camera_yaw_deg = None, mount_height = None, robot_radius = 0.25, max_range = 8.0, min_keyframes = 5, relations = "observable", resolution = 0.05, name = "learned", polygons = true))]
 #[allow(clippy::too_many_arguments)]
 pub fn learn_map(
     py: Python<'_>,
     log: PathBuf,
-    camera_yaw_deg: f64,
-    mount_height: f64,
+    camera_yaw_deg: Option<f64>,
+    mount_height: Option<f64>,
     robot_radius: f64,
     max_range: f64,
     min_keyframes: usize,
@@ -33,7 +35,12 @@ pub fn learn_map(
 ) -> PyResult<PyMap> {
     // As the CLI checks its flags: NaN reached the solver and panicked.
     pqs_log::learn::check_learn_settings(
-        [mount_height, robot_radius, max_range, camera_yaw_deg],
+        [
+            mount_height.unwrap_or(DEFAULT_MOUNT_HEIGHT),
+            robot_radius,
+            max_range,
+            camera_yaw_deg.unwrap_or(DEFAULT_CAMERA_YAW.to_degrees()),
+        ],
         [
             "mount_height",
             "robot_radius",
@@ -47,7 +54,7 @@ pub fn learn_map(
         detections_topic: None,
         odometry_topic: None,
         camera_info_topic: None,
-        camera_yaw: camera_yaw_deg.to_radians(),
+        camera_yaw: camera_yaw_deg.map(f64::to_radians),
         mount_height,
         fallback_intrinsics: Intrinsics::from_camera(&roc_core::Camera::default()),
     };

@@ -154,6 +154,36 @@ impl Quaternion {
         }
     }
 
+    /// The rotation `self` then `other` in `other`'s frame (the Hamilton product
+    /// `self · other`): `parent_from_child` composed with `child_from_grandchild`.
+    pub fn then(&self, other: &Quaternion) -> Quaternion {
+        let (a, b) = (self, other);
+        Quaternion {
+            w: a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+            x: a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            y: a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            z: a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+        }
+    }
+
+    /// `v` rotated by this (unit) quaternion: `q·v·q*`.
+    pub fn rotate(&self, v: [f64; 3]) -> [f64; 3] {
+        let p = Quaternion {
+            x: v[0],
+            y: v[1],
+            z: v[2],
+            w: 0.0,
+        };
+        let conjugate = Quaternion {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+            w: self.w,
+        };
+        let r = self.then(&p).then(&conjugate);
+        [r.x, r.y, r.z]
+    }
+
     /// The yaw (rotation about +z), radians in (−π, π].
     pub fn yaw(&self) -> f64 {
         (2.0 * (self.w * self.z + self.x * self.y))
@@ -216,6 +246,57 @@ pub struct PoseStamped {
     pub header: Header,
     /// The pose.
     pub pose: Pose,
+}
+
+/// `geometry_msgs/msg/Transform`: `parent_from_child`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    /// The child frame's origin in the parent frame, m.
+    pub translation: Vector3,
+    /// The child frame's orientation in the parent frame.
+    pub rotation: Quaternion,
+}
+
+impl Transform {
+    /// `parent_from_child` composed with `child_from_grandchild` (`other`): the grandchild
+    /// in the parent frame.
+    pub fn then(&self, other: &Transform) -> Transform {
+        let t = other.translation;
+        let [x, y, z] = self.rotation.rotate([t.x, t.y, t.z]);
+        Transform {
+            translation: Point {
+                x: x + self.translation.x,
+                y: y + self.translation.y,
+                z: z + self.translation.z,
+            },
+            rotation: self.rotation.then(&other.rotation),
+        }
+    }
+
+    /// `v` (in the child frame) in the parent frame.
+    pub fn apply(&self, v: [f64; 3]) -> [f64; 3] {
+        let [x, y, z] = self.rotation.rotate(v);
+        let t = self.translation;
+        [x + t.x, y + t.y, z + t.z]
+    }
+}
+
+/// `geometry_msgs/msg/TransformStamped`: `header.frame_id` (the parent) from `child_frame_id`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Stamp and parent frame.
+    pub header: Header,
+    /// The child frame.
+    pub child_frame_id: String,
+    /// `parent_from_child`.
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/msg/TFMessage`: what `/tf` and `/tf_static` carry.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TfMessage {
+    /// The transforms.
+    pub transforms: Vec<TransformStamped>,
 }
 
 /// `geometry_msgs/msg/Twist`.

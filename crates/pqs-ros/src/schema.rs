@@ -60,6 +60,18 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ),
     ("geometry_msgs/Twist", "Vector3  linear\nVector3  angular\n"),
     (
+        "geometry_msgs/Transform",
+        "Vector3 translation\nQuaternion rotation\n",
+    ),
+    (
+        "geometry_msgs/TransformStamped",
+        "std_msgs/Header header\nstring child_frame_id\nTransform transform\n",
+    ),
+    (
+        "tf2_msgs/TFMessage",
+        "geometry_msgs/TransformStamped[] transforms\n",
+    ),
+    (
         "geometry_msgs/TwistWithCovariance",
         "Twist twist\nfloat64[36] covariance\n",
     ),

@@ -16,6 +16,8 @@ pub const POSE_COV_TYPE: &str = "geometry_msgs/msg/PoseWithCovarianceStamped";
 pub const FLOAT_ARRAY_TYPE: &str = "std_msgs/msg/Float64MultiArray";
 /// `std_msgs/msg/Float64`.
 pub const FLOAT64_TYPE: &str = "std_msgs/msg/Float64";
+/// `tf2_msgs/msg/TFMessage`.
+pub const TF_TYPE: &str = "tf2_msgs/msg/TFMessage";
 /// `visualization_msgs/msg/MarkerArray`.
 pub const MARKER_ARRAY_TYPE: &str = "visualization_msgs/msg/MarkerArray";
 
@@ -44,6 +46,13 @@ pub const BELIEF_MARKERS: &str = "/pqs/belief/markers";
 pub const ACCURACY: &str = "/pqs/accuracy";
 /// The true path as line markers (simulated and annotated logs).
 pub const GROUND_TRUTH_PATH: &str = "/pqs/ground_truth/path";
+
+/// The moving frames (simulated logs: `map_from_odom` from the true pose, `odom_from_base_link`
+/// from the odometry, at the odometry's rate).
+pub const TF: &str = "/tf";
+/// The fixed frames, latched (simulated logs: `base_link_from_camera_optical_frame`, the
+/// camera's mounting).
+pub const TF_STATIC: &str = "/tf_static";
 
 /// Frame of the map.
 pub const MAP_FRAME: &str = "map";

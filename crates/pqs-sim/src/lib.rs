@@ -6,6 +6,7 @@
 //! a localiser as they are made, or both.
 
 pub mod flags;
+pub mod frames;
 pub mod motion;
 pub mod people;
 pub mod render;
@@ -327,6 +328,10 @@ pub fn simulate_into(
             };
             people.step(dt, &mut people_rng);
             odometer.step(truth, &options.noise, &mut sensor_rng);
+            if run == 0 && frame == 0 {
+                sink.transforms(time_ns, &frames::camera_mount(time_ns, &map.camera), true)?;
+                summary.messages += 1;
+            }
 
             let location = qmap.locate(truth.point());
             match location {
@@ -388,7 +393,9 @@ pub fn simulate_into(
                     msg.pose.covariance.0[i] = var;
                 }
                 sink.odometry(time_ns, &msg)?;
-                summary.messages += 1;
+                let tf = frames::moving_frames(time_ns, truth, odom_pose);
+                sink.transforms(time_ns, &tf, false)?;
+                summary.messages += 2;
             }
 
             let occluders = people.occluders(truth.point(), map.robot_radius);

@@ -13,6 +13,7 @@ use pqs_log::{LogWriter, MAP_ATTACHMENT, MAP_MEDIA_TYPE, SIMULATION_METADATA};
 use pqs_ros::convert::to_detections_of;
 use pqs_ros::msgs::{
     CameraInfo, Detection2DArray, IMAGE_TYPE, Image, MarkerArray, Odometry, PoseStamped, StringMsg,
+    TfMessage,
 };
 use pqs_ros::topics::*;
 
@@ -33,6 +34,9 @@ pub trait SimSink {
     fn camera_info(&mut self, time_ns: u64, m: &CameraInfo) -> Result<(), LogError>;
     /// The odometry.
     fn odometry(&mut self, time_ns: u64, m: &Odometry) -> Result<(), LogError>;
+    /// Transforms between the log's frames: on `/tf_static` when `fixed` (once, first), else
+    /// on `/tf`.
+    fn transforms(&mut self, time_ns: u64, m: &TfMessage, fixed: bool) -> Result<(), LogError>;
     /// One frame's detections.
     fn detections(&mut self, time_ns: u64, m: &Detection2DArray) -> Result<(), LogError>;
     /// A rendered RGB-D pair and the true boxes of what it shows.
@@ -54,6 +58,8 @@ struct Channels {
     region: u16,
     pose: u16,
     path: u16,
+    tf: u16,
+    tf_static: u16,
     /// Colour, depth (an RGB-D camera) and true boxes, when the log has images.
     images: Option<(u16, Option<u16>, u16)>,
 }
@@ -104,6 +110,8 @@ impl<W: Write + Seek> LogSink<W> {
             region: w.channel(GROUND_TRUTH_REGION, STRING_TYPE)?,
             pose: w.channel(GROUND_TRUTH_POSE, POSE_STAMPED_TYPE)?,
             path: w.channel(GROUND_TRUTH_PATH, MARKER_ARRAY_TYPE)?,
+            tf: w.channel(TF, TF_TYPE)?,
+            tf_static: w.latched_channel(TF_STATIC, TF_TYPE)?,
             images: None,
         };
         if let Some(images) = &options.images {
@@ -148,6 +156,15 @@ impl<W: Write + Seek> SimSink for LogSink<W> {
 
     fn odometry(&mut self, time_ns: u64, m: &Odometry) -> Result<(), LogError> {
         self.writer.write(self.channels.odometry, time_ns, m)
+    }
+
+    fn transforms(&mut self, time_ns: u64, m: &TfMessage, fixed: bool) -> Result<(), LogError> {
+        let channel = if fixed {
+            self.channels.tf_static
+        } else {
+            self.channels.tf
+        };
+        self.writer.write(channel, time_ns, m)
     }
 
     fn detections(&mut self, time_ns: u64, m: &Detection2DArray) -> Result<(), LogError> {
@@ -228,6 +245,10 @@ impl SimSink for LocalizerSink {
         Ok(())
     }
 
+    fn transforms(&mut self, _: u64, _: &TfMessage, _: bool) -> Result<(), LogError> {
+        Ok(())
+    }
+
     fn detections(&mut self, time_ns: u64, m: &Detection2DArray) -> Result<(), LogError> {
         to_detections_of(m, &mut self.detections);
         self.localizer.on_detections(time_ns, &self.detections);
@@ -272,6 +293,11 @@ impl<A: SimSink, B: SimSink> SimSink for Tee<A, B> {
     fn odometry(&mut self, time_ns: u64, m: &Odometry) -> Result<(), LogError> {
         self.0.odometry(time_ns, m)?;
         self.1.odometry(time_ns, m)
+    }
+
+    fn transforms(&mut self, time_ns: u64, m: &TfMessage, fixed: bool) -> Result<(), LogError> {
+        self.0.transforms(time_ns, m, fixed)?;
+        self.1.transforms(time_ns, m, fixed)
     }
 
     fn detections(&mut self, time_ns: u64, m: &Detection2DArray) -> Result<(), LogError> {

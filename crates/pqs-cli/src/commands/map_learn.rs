@@ -7,7 +7,7 @@ use super::learn_svg::learned_map_svg;
 use anyhow::{Context, Result};
 use pqs_learn::{LearnOptions, LeftOut, MapFileOptions, compare};
 use pqs_log::files::open_log;
-use pqs_log::learn::{LearnLogOptions, learn_from_log};
+use pqs_log::learn::{DEFAULT_CAMERA_YAW, DEFAULT_MOUNT_HEIGHT, LearnLogOptions, learn_from_log};
 use pqs_log::progress::byte_progress;
 use roc_core::QualitativeMap;
 use roc_core::camera::Intrinsics;
@@ -23,10 +23,11 @@ const AGREEMENT_SAMPLES: usize = 4000;
 pub fn run(args: LearnArgs) -> Result<()> {
     pqs_log::learn::check_learn_settings(
         [
-            args.mount_height,
+            args.mount_height.unwrap_or(DEFAULT_MOUNT_HEIGHT),
             args.robot_radius,
             args.max_range,
-            args.camera_yaw_deg,
+            args.camera_yaw_deg
+                .unwrap_or(DEFAULT_CAMERA_YAW.to_degrees()),
         ],
         [
             "--mount-height",
@@ -46,7 +47,7 @@ pub fn run(args: LearnArgs) -> Result<()> {
         detections_topic: args.detections_topic.clone(),
         odometry_topic: args.odometry_topic.clone(),
         camera_info_topic: args.camera_info_topic.clone(),
-        camera_yaw: args.camera_yaw_deg.to_radians(),
+        camera_yaw: args.camera_yaw_deg.map(f64::to_radians),
         mount_height: args.mount_height,
         fallback_intrinsics: Intrinsics::from_camera(&roc_core::Camera::default()),
     };
@@ -134,6 +135,13 @@ pub fn run(args: LearnArgs) -> Result<()> {
                 LeftOut::TooFewViews { id, keyframes } => serde_json::json!({"id": id, "reason": "too_few_views", "keyframes": keyframes}),
                 LeftOut::Moving { id, spread } => serde_json::json!({"id": id, "reason": "moving", "spread": spread}),
             }).collect::<Vec<_>>(),
+            "camera": {
+                "yaw_deg": outcome.recording.sensor.yaw.to_degrees(),
+                "mount_height": outcome.recording.sensor.mount_height,
+                "tf_static": outcome.summary.tf_mounting.map(|m| serde_json::json!({
+                    "yaw_deg": m.yaw.to_degrees(), "mount_height": m.height,
+                })),
+            },
             "keyframes": learned.trajectory.len(),
             "sightings": learned.sightings_used,
             "seconds": seconds,
@@ -161,6 +169,23 @@ pub fn run(args: LearnArgs) -> Result<()> {
         learned.sightings_used,
         learned.trajectory.len(),
         seconds
+    )?;
+    let sensor = &outcome.recording.sensor;
+    let from = match (
+        outcome.summary.tf_mounting,
+        args.camera_yaw_deg,
+        args.mount_height,
+    ) {
+        (Some(_), None, None) => "from the log's /tf_static",
+        (_, Some(_), Some(_)) => "as given",
+        (Some(_), _, _) => "as given, the rest from the log's /tf_static",
+        (None, None, None) => "assumed: the log has no /tf_static to the detections' frame",
+        (None, _, _) => "as given, the rest assumed",
+    };
+    outln!(
+        "camera: yaw {:.1} deg, {:.2} m up ({from})",
+        sensor.yaw.to_degrees(),
+        sensor.mount_height
     )?;
     if let Some(c) = &comparison {
         let mut text = String::new();

@@ -171,8 +171,8 @@ def replay(
 ) -> Replay: ...
 def learn_map(
     log: _Path,
-    camera_yaw_deg: float = 90.0,
-    mount_height: float = 0.45,
+    camera_yaw_deg: Optional[float] = None,
+    mount_height: Optional[float] = None,
     robot_radius: float = 0.25,
     max_range: float = 8.0,
     min_keyframes: int = 5,
