@@ -241,6 +241,16 @@ def test_every_mode(three_boxes, mode):
     assert abs(f.belief.sum() - 1.0) < 1e-6
 
 
+def test_a_map_pickles_to_the_same_regions():
+    # Regression: a Map could not be pickled, so not sent to multiprocessing's workers.
+    import pickle
+
+    m = pqs.Map.load(MAP, resolution=0.07, relations="full")
+    back = pickle.loads(pickle.dumps(m))
+    assert (back.region_ids, back.relations, back.resolution) == (m.region_ids, "full", 0.07)
+    assert [r.area for r in back.regions] == [r.area for r in m.regions]
+
+
 def test_filter_parameters_out_of_range_are_refused(three_boxes):
     # Regression: recovery=2.0 was accepted and made beliefs negative.
     for params, name in [

@@ -397,6 +397,54 @@ fn a_simulated_log_learns_back_its_map_and_replays_on_it() {
     let picture = std::fs::read_to_string(svg).expect("svg written");
     assert!(picture.starts_with("<svg") && picture.matches("<polygon").count() == 6);
     assert!(picture.contains("stroke-dasharray=\"5,3\"") && picture.contains("<polyline"));
+    // Regression: the picture was the learned map's bounds, and a true landmark the learner
+    // never saw, beyond them, was cut off. Every point drawn lies in the picture.
+    let far = dir.join("with-a-far-landmark.toml");
+    let truth = std::fs::read_to_string(pqs_tests::root().join("maps/three_boxes.toml"))
+        .expect("map")
+        .replacen("max = [8.0, 8.0]", "max = [30.0, 30.0]", 1)
+        + "\n[[landmark]]\nid = \"far\"\ncenter = [25.0, 25.0]\nsize = [1.0, 1.0]\nheight = 0.5\n";
+    std::fs::write(&far, truth).expect("write");
+    let o = pqs(&[
+        "map",
+        "learn",
+        log,
+        "-o",
+        out,
+        "--truth",
+        far.to_str().expect("utf-8"),
+        "--svg",
+        svg,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let picture = std::fs::read_to_string(svg).expect("svg written");
+    let size = |key: &str| -> f64 {
+        let at = picture.find(&format!("{key}=\"")).expect("size") + key.len() + 2;
+        picture[at..]
+            .split('"')
+            .next()
+            .and_then(|v| v.parse().ok())
+            .expect("a number")
+    };
+    let (w, h) = (size("width"), size("height"));
+    let points: Vec<(f64, f64)> = picture
+        .split("points=\"")
+        .skip(1)
+        .flat_map(|rest| rest.split('"').next().unwrap_or("").split(' '))
+        .filter_map(|xy| xy.split_once(','))
+        .map(|(x, y)| (x.parse().expect("x"), y.parse().expect("y")))
+        .collect();
+    assert_eq!(
+        picture.matches("<polygon").count(),
+        7,
+        "the far one drawn too"
+    );
+    assert!(
+        points
+            .iter()
+            .all(|&(x, y)| (0.0..=w).contains(&x) && (0.0..=h).contains(&y)),
+        "a point outside {w} × {h}"
+    );
 
     // The learned file is a map like any other.
     let info = pqs(&["map", "info", out]);

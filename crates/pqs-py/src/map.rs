@@ -74,6 +74,10 @@ fn derive(py: Python<'_>, map: Map, options: DeriveOptions) -> PyResult<PyMap> {
     })
 }
 
+/// What `Map.__reduce__` returns: the constructor and its arguments (text, resolution,
+/// relations).
+type Reduced<'py> = (Bound<'py, PyAny>, (String, f64, &'static str));
+
 #[pymethods]
 impl PyMap {
     /// Reads a map file (TOML) and derives its regions, sampling at `resolution` m, from
@@ -108,6 +112,16 @@ impl PyMap {
         let options = derive_options(resolution, relations)?;
         let map = Map::from_toml(text).map_err(to_py)?;
         derive(py, map, options)
+    }
+
+    /// Pickling (for `multiprocessing` and the like): the map text and how it was derived;
+    /// unpickling derives it again, to the same regions.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        let from_toml = py.get_type::<PyMap>().getattr("from_toml")?;
+        Ok((
+            from_toml,
+            (self.source(), self.resolution(), self.relations()),
+        ))
     }
 
     /// Which relations the regions were derived from: "observable" or "full".

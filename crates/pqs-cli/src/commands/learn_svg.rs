@@ -9,6 +9,8 @@ use roc_core::Map;
 
 /// Pixels per metre.
 const SCALE: f64 = 60.0;
+/// Room left around what is drawn beyond the learned map's bounds, m.
+const MARGIN: f64 = 0.5;
 
 /// The SVG text.
 pub fn learned_map_svg(
@@ -17,10 +19,41 @@ pub fn learned_map_svg(
     truth: Option<&Map>,
     comparison: Option<&Comparison>,
 ) -> String {
-    let b = learned_map.bounds;
-    let (w, h) = (b.width() * SCALE, b.height() * SCALE);
+    // The true footprints, aligned into the learned frame.
+    let truth_outlines: Vec<Vec<Point2<f64>>> = match (truth, comparison) {
+        (Some(t), Some(c)) => {
+            // truth_from_learned is (θ, t): the learned frame sees a true point q at R⁻¹(q − t).
+            let r = Rotation2::new(c.alignment.0).inverse();
+            let shift = Vector2::new(c.alignment.1[0], c.alignment.1[1]);
+            t.landmarks()
+                .iter()
+                .map(|l| {
+                    l.footprint
+                        .vertices()
+                        .iter()
+                        .map(|v| Point2::from(r * (v.coords - shift)))
+                        .collect()
+                })
+                .collect()
+        }
+        _ => Vec::new(),
+    };
+    // Everything drawn lies in the picture (regression: a true footprint the learner missed,
+    // or odometry drifting past the learned bounds, was cut off).
+    let (mut min, mut max) = (learned_map.bounds.min, learned_map.bounds.max);
+    let poses = learned.odometry.iter().chain(&learned.trajectory);
+    for p in truth_outlines
+        .iter()
+        .flatten()
+        .copied()
+        .chain(poses.map(|p| Point2::new(p.x, p.y)))
+    {
+        min = Point2::new(min.x.min(p.x - MARGIN), min.y.min(p.y - MARGIN));
+        max = Point2::new(max.x.max(p.x + MARGIN), max.y.max(p.y + MARGIN));
+    }
+    let (w, h) = ((max.x - min.x) * SCALE, (max.y - min.y) * SCALE);
     // World (y up) to picture (y down).
-    let px = |p: Point2<f64>| ((p.x - b.min.x) * SCALE, (b.max.y - p.y) * SCALE);
+    let px = |p: Point2<f64>| ((p.x - min.x) * SCALE, (max.y - p.y) * SCALE);
     let mut svg = String::new();
     let _ = writeln!(
         svg,
@@ -56,23 +89,12 @@ pub fn learned_map_svg(
             l.id
         );
     }
-    if let (Some(t), Some(c)) = (truth, comparison) {
-        // truth_from_learned is (θ, t): the learned frame sees a true point q at R⁻¹(q − t).
-        let r = Rotation2::new(c.alignment.0).inverse();
-        let shift = Vector2::new(c.alignment.1[0], c.alignment.1[1]);
-        for l in t.landmarks() {
-            let pts: Vec<Point2<f64>> = l
-                .footprint
-                .vertices()
-                .iter()
-                .map(|v| Point2::from(r * (v.coords - shift)))
-                .collect();
-            polygon(
-                &mut svg,
-                &pts,
-                r##"fill="none" stroke="#d62728" stroke-width="1.5" stroke-dasharray="5,3""##,
-            );
-        }
+    for pts in &truth_outlines {
+        polygon(
+            &mut svg,
+            pts,
+            r##"fill="none" stroke="#d62728" stroke-width="1.5" stroke-dasharray="5,3""##,
+        );
     }
     let path = |svg: &mut String, poses: &[pqs_learn::Pose2], style: &str| {
         let list: Vec<String> = poses
