@@ -280,6 +280,11 @@ def test_a_misspelt_landmark_is_warned_about(three_boxes):
     dets[0] = {**dets[0], "landmark": "rd"}
     with pytest.warns(UserWarning, match='detection of "rd" skipped: no such landmark in the map \\(its landmarks: r, g, b\\)'):
         f.update(dets)
+    # And a misspelt optional key, which dropped the depth.
+    dets = three_boxes.view(*trajectory(1)[0])
+    dets[0]["centre"] = dets[0].pop("center")
+    with pytest.warns(UserWarning, match='detection key "centre" ignored: a detection has landmark, bbox, center, score'):
+        f.update(dets)
 
 
 def noisy(dets, rng):

@@ -89,12 +89,27 @@ pub fn detections(map: &Map, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Detection>>
     ))
 }
 
+/// The keys of a detection dict.
+const DETECTION_KEYS: [&str; 4] = ["landmark", "bbox", "center", "score"];
+
 fn detection_of_dict(d: &Bound<'_, PyAny>) -> PyResult<Detection> {
     let py = d.py();
     let d = d
         .cast::<PyDict>()
         .map_err(|_| PyTypeError::new_err("each detection must be a dict"))?;
     let missing = |key: &str| PyValueError::new_err(format!("a detection has no {key:?}"));
+    // A misspelt optional key ("centre") would otherwise drop the depth without a word.
+    for key in d.keys() {
+        let key: String = key.str()?.extract()?;
+        if !DETECTION_KEYS.contains(&key.as_str()) {
+            let text = format!(
+                "detection key {key:?} ignored: a detection has {}",
+                DETECTION_KEYS.join(", ")
+            );
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            PyErr::warn(py, &category, &std::ffi::CString::new(text)?, 1)?;
+        }
+    }
     let landmark: String = d
         .get_item(intern!(py, "landmark"))?
         .ok_or_else(|| missing("landmark"))?
