@@ -14,6 +14,7 @@ use pqs_ros::msgs::IMAGE_TYPE;
 use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, Odometry, TfMessage};
 use pqs_ros::schema::{self, DetectionLayout};
 use pqs_ros::topics::{CAMERA_INFO_TYPE, DETECTIONS_TYPE, ODOMETRY_TYPE, TF_STATIC, TF_TYPE};
+use pqs_ros::{decode, decode_borrowed};
 
 use crate::mounting::{Mounting, StaticFrames, mounting};
 
@@ -22,7 +23,6 @@ use crate::mounting::{Mounting, StaticFrames, mounting};
 pub const DEFAULT_CAMERA_YAW: f64 = std::f64::consts::FRAC_PI_2;
 /// The optical centre's height when neither the caller nor the log says it, m.
 pub const DEFAULT_MOUNT_HEIGHT: f64 = 0.45;
-use pqs_ros::{decode, decode_borrowed};
 
 /// Topic choices and the camera's mounting.
 #[derive(Debug, Clone, PartialEq)]

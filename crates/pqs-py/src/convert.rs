@@ -7,6 +7,8 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use roc_core::Map;
+
+use crate::errors::warn_user;
 use roc_core::camera::Intrinsics;
 
 /// `name` parsed as the value of `T` it names (a mode, a relation model, a route…); an unknown
@@ -44,9 +46,7 @@ pub fn detections(map: &Map, obj: &Bound<'_, PyAny>) -> PyResult<Vec<Detection>>
                         d.landmark,
                         ids.join(", ")
                     );
-                    let py = obj.py();
-                    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-                    PyErr::warn(py, &category, &std::ffi::CString::new(text)?, 1)?;
+                    warn_user(obj.py(), &text)?;
                 }
                 Ok(d)
             })
@@ -106,8 +106,7 @@ fn detection_of_dict(d: &Bound<'_, PyAny>) -> PyResult<Detection> {
                 "detection key {key:?} ignored: a detection has {}",
                 DETECTION_KEYS.join(", ")
             );
-            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-            PyErr::warn(py, &category, &std::ffi::CString::new(text)?, 1)?;
+            warn_user(py, &text)?;
         }
     }
     let landmark: String = d

@@ -100,6 +100,13 @@ impl From<BindingError> for PyErr {
     }
 }
 
+/// Issues `text` as a Python `UserWarning` (what the CLI prints as a `warning:` line).
+pub fn warn_user(py: pyo3::Python<'_>, text: &str) -> pyo3::PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    let text = std::ffi::CString::new(text.replace('\0', " "))?;
+    PyErr::warn(py, &category, &text, 1)
+}
+
 /// The Python exception of a library error (for `map_err`).
 pub fn to_py(e: impl Into<BindingError>) -> PyErr {
     e.into().into()

@@ -95,10 +95,8 @@ pub fn learn_map(
         })
         .map_err(to_py)?;
     // What `pqs map learn` prints as `warning:` lines, as Python warnings.
-    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
     for warning in warnings {
-        let text = std::ffi::CString::new(warning).unwrap_or_default();
-        PyErr::warn(py, &category, &text, 1)?;
+        crate::errors::warn_user(py, &warning)?;
     }
     Ok(PyMap {
         qmap: Arc::new(qmap),

@@ -233,12 +233,9 @@ pub fn replay(
         )));
     }
     if replay.nothing_scored() {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        PyErr::warn(
+        crate::errors::warn_user(
             py,
-            &category,
-            c"no frame could be scored: the log's true positions lie in no mapped region of this map",
-            1,
+            "no frame could be scored: the log's true positions lie in no mapped region of this map",
         )?;
     }
     let fault_text = fault.as_ref().map(|e| pqs_log::error::error_line(e));
