@@ -26,5 +26,5 @@ pub use filter::{
 pub use graph::RegionGraph;
 pub use learned::{FitOptions, LearnedModels, ModelError, ModelFitter};
 pub use observation::{LandmarkView, Observation, PairObservation};
-pub use particle::{MetricCues, ParticleFilter, ParticleOptions};
+pub use particle::{MetricCues, ParticleFilter, ParticleOptions, RegionAnswer};
 pub use roc_core::QualitativeMap;

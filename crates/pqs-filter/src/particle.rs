@@ -3,7 +3,8 @@
 //! is in (with observable relations: the sampled signature of its own cell), by which
 //! landmarks its camera should detect (in range, in view, not hidden behind a nearer
 //! footprint), and by where each detected landmark is: its bearing in the image and its depth
-//! ([`MetricCues`]). Its answer is still a region: the mapped region holding the most weight.
+//! ([`MetricCues`]). Its answer is still a region: by default the one of least expected
+//! graded loss ([`RegionAnswer`]).
 //!
 //! Why: regions that differ only in a relation between landmarks the camera rarely has in
 //! view together look the same frame after frame; a region-level Markov chain cannot tell how
@@ -61,6 +62,25 @@ pub struct ParticleOptions {
     /// bearing and depth noise is far less correlated from frame to frame than which
     /// relations hold.
     pub cue_weight: f64,
+    /// How the weight of the particles becomes one region.
+    pub answer: RegionAnswer,
+}
+
+/// How the tracker turns the weight its particles put on each mapped region into one answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RegionAnswer {
+    /// The region holding the most weight: the Bayes answer when only the exact region
+    /// counts.
+    MostProbable,
+    /// The region of least expected graded loss (0 for the true region, 1 for a neighbour of
+    /// it, 2 beyond): the most `2·P(r) + Σ P(s)` over r's neighbours s. When the particles
+    /// split over two places that look alike, the region holding the most weight is whichever
+    /// place the map happens to cut into fewer regions; this answer takes a region bordering
+    /// both when there is one. Where the weight is spread over a region and its neighbours it
+    /// may answer a neighbour bordering more of it: a little exact accuracy for fewer answers
+    /// beyond a neighbour.
+    #[default]
+    Graded,
 }
 
 /// The cues of a detection the particle tracker checks against a particle's pose, beyond the
@@ -95,6 +115,7 @@ impl Default for ParticleOptions {
             range_sigma: 0.1,
             range_sigma_relative: 0.05,
             cue_weight: 0.3,
+            answer: RegionAnswer::default(),
         }
     }
 }
@@ -221,6 +242,8 @@ pub struct ParticleFilter {
     /// and every signature's evidence would otherwise scan them all.
     observed_pairs: Vec<u32>,
     mass: Vec<f64>,
+    /// Per mapped region, its mapped neighbours (what [`RegionAnswer::Graded`] adds up).
+    neighbours: Vec<Vec<u32>>,
     best: usize,
     /// This frame's metric cues, prepared once for every particle.
     cues: Vec<PreparedView>,
@@ -324,6 +347,11 @@ impl ParticleFilter {
             signature_ll_set: Vec::new(),
             observed_pairs: Vec::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
+            neighbours: crate::RegionGraph::from_map(qmap)
+                .neighbours
+                .into_iter()
+                .map(|n| n.into_iter().map(|(k, _)| k as u32).collect())
+                .collect(),
             best: 0,
             cues: Vec::new(),
             visibility: VisibilityGrid::new(map, RANGE_MARGIN),
@@ -412,7 +440,7 @@ impl ParticleFilter {
     }
 
     /// Weighs the particles by the frame, resamples when the weights degenerate, redraws a
-    /// few uniformly, and returns the mapped region holding the most weight.
+    /// few uniformly, and returns the answer ([`ParticleFilter::best`]).
     pub fn update(&mut self, observation: &Observation) -> usize {
         self.prepare(observation);
         self.seed_from_first_detection();
@@ -864,13 +892,7 @@ impl ParticleFilter {
         }
         if total > 0.0 {
             self.mass.iter_mut().for_each(|m| *m /= total);
-            let mut best = 0;
-            for (i, &m) in self.mass.iter().enumerate() {
-                if m > self.mass[best] {
-                    best = i;
-                }
-            }
-            self.best = best;
+            self.best = answer(&self.mass, &self.neighbours, self.options.answer);
         }
     }
 
@@ -880,10 +902,30 @@ impl ParticleFilter {
         &self.mass
     }
 
-    /// The mapped region holding the most weight (the last one when none holds any).
+    /// The answer: the mapped region chosen by [`ParticleOptions::answer`] from
+    /// [`ParticleFilter::belief`] (the last one when none holds any weight).
     pub fn best(&self) -> usize {
         self.best
     }
+}
+
+/// The region [`RegionAnswer`] `rule` picks from the weight `mass` of each region, whose
+/// neighbours are `neighbours` (the lowest index on ties).
+fn answer(mass: &[f64], neighbours: &[Vec<u32>], rule: RegionAnswer) -> usize {
+    let score = |i: usize| match rule {
+        RegionAnswer::MostProbable => mass[i],
+        RegionAnswer::Graded => {
+            2.0 * mass[i] + neighbours[i].iter().map(|&k| mass[k as usize]).sum::<f64>()
+        }
+    };
+    let (mut best, mut best_score) = (0, f64::NEG_INFINITY);
+    for i in 0..mass.len() {
+        let s = score(i);
+        if s > best_score {
+            (best, best_score) = (i, s);
+        }
+    }
+    best
 }
 
 const NORMAL_TABLE_BITS: u32 = 12;
@@ -912,6 +954,37 @@ mod tests {
     fn room() -> QualitativeMap {
         let map = Map::from_toml(include_str!("../../../maps/room_6.toml")).expect("map");
         QualitativeMap::derive(map).expect("regions")
+    }
+
+    /// A path of five regions 0–1–2–3–4.
+    fn path() -> Vec<Vec<u32>> {
+        vec![vec![1], vec![0, 2], vec![1, 3], vec![2, 4], vec![3]]
+    }
+
+    #[test]
+    fn a_split_over_two_look_alikes_answers_the_region_between_them() {
+        let n = path();
+        // Two places alike either side of region 2, which holds little and borders both:
+        // the most probable is one side (half the time wrong, and then not a neighbour).
+        let mass = [0.0, 0.45, 0.1, 0.45, 0.0];
+        assert_eq!(answer(&mass, &n, RegionAnswer::MostProbable), 1);
+        assert_eq!(answer(&mass, &n, RegionAnswer::Graded), 2);
+    }
+
+    #[test]
+    fn a_graded_answer_keeps_a_clear_favourite() {
+        let n = path();
+        for mass in [
+            [0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.1, 0.6, 0.2, 0.1, 0.0],
+            [0.4, 0.1, 0.05, 0.25, 0.2],
+        ] {
+            assert_eq!(
+                answer(&mass, &n, RegionAnswer::Graded),
+                answer(&mass, &n, RegionAnswer::MostProbable),
+                "{mass:?}"
+            );
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use nalgebra::Point2;
 use pqs_filter::models::ConfusionModel;
-use pqs_filter::{Observation, ParticleFilter, ParticleOptions};
+use pqs_filter::{Observation, ParticleFilter, ParticleOptions, RegionAnswer, RegionGraph};
 use roc_core::{Location, Map, QualitativeMap, THREE_BOXES_TOML, View, observe};
 
 fn qmap() -> QualitativeMap {
@@ -94,14 +94,25 @@ fn same_seed_same_answers() {
     }
 }
 
-#[test]
-fn finds_and_follows_a_robot_on_a_loop() {
-    let q = qmap();
-    let mut f = tracker(&q, 3);
-    // A counter-clockwise loop of radius 3 m about the landmarks' centre, camera inward.
+/// Exact and neighbour accuracy of a tracker answering by `answer` (seed 3) over the last two
+/// thirds of a counter-clockwise loop of radius 3 m about the landmarks' centre, camera
+/// inward, with exact relations and odometry.
+fn follow_a_loop(q: &QualitativeMap, answer: RegionAnswer) -> (f64, f64) {
+    let options = ParticleOptions {
+        seed: 3,
+        answer,
+        ..ParticleOptions::default()
+    };
+    let mut f = ParticleFilter::new(
+        q,
+        options,
+        ConfusionModel::from_neighbourhood(0.85, 0.25),
+        None,
+    );
+    let graph = RegionGraph::from_map(q);
     let centre = Point2::new(1.53, 1.23);
     let (r, step) = (3.0, 0.01);
-    let (mut right, mut scored) = (0, 0);
+    let (mut right, mut right_n, mut scored) = (0, 0, 0);
     let frames = 3000;
     for k in 0..frames {
         let a = k as f64 * step / r;
@@ -110,7 +121,7 @@ fn finds_and_follows_a_robot_on_a_loop() {
         if k > 0 {
             f.predict(Some((step, step / r)));
         }
-        let best = f.update(&frame(&q, p, heading));
+        let best = f.update(&frame(q, p, heading));
         if k >= frames / 3 {
             let truth = match q.locate(p) {
                 Location::Mapped(t) => Some(t),
@@ -119,11 +130,25 @@ fn finds_and_follows_a_robot_on_a_loop() {
             if let Some(t) = truth {
                 scored += 1;
                 right += usize::from(t == best);
+                right_n +=
+                    usize::from(t == best || graph.neighbours[t].iter().any(|n| n.0 == best));
             }
         }
     }
-    let accuracy = right as f64 / scored as f64;
-    assert!(accuracy > 0.85, "accuracy {accuracy} over {scored} frames");
+    (right as f64 / scored as f64, right_n as f64 / scored as f64)
+}
+
+#[test]
+fn finds_and_follows_a_robot_on_a_loop() {
+    let q = qmap();
+    let (exact, _) = follow_a_loop(&q, RegionAnswer::MostProbable);
+    assert!(exact > 0.85, "most probable: exact accuracy {exact}");
+    // The graded answer gives up a little exact accuracy on this relations-only loop
+    // (0.860 to 0.839 on seed 3; from -2.1 to +0.3 points on seeds 3-6) for a neighbour on
+    // every frame.
+    let (exact, neighbour) = follow_a_loop(&q, RegionAnswer::Graded);
+    assert!(exact > 0.8, "graded: exact accuracy {exact}");
+    assert!(neighbour > 0.99, "graded: neighbour accuracy {neighbour}");
 }
 
 /// With observable relations a particle is weighed by its own cell's relations: within one
