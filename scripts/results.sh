@@ -50,8 +50,11 @@ done
   echo "the 95 % interval of the mean is Student's t over seeds (independent simulations). Within"
   echo "one seed, \`pqs replay\` and \`pqs experiment\` give each accuracy a 95 % interval from a"
   echo "bootstrap over 10-s blocks of frames, because frames at 30 Hz are strongly correlated."
+  echo "The paper's mix of landmarks per frame is its route's: the loops give it on every seed"
+  echo "under either relation model (the same simulated frames); the tour, which drives to every"
+  echo "mapped region, sees other mixes."
   echo
-  for name in three_boxes-full-loops three_boxes-observable-tour; do
+  for name in three_boxes-full-loops three_boxes-observable-loops three_boxes-observable-tour; do
     sed -n '/^Reproduce with/,$p' "$tmp/$name.md"
     echo
   done
