@@ -74,6 +74,14 @@ impl RegionGraph {
         self.areas.is_empty()
     }
 
+    /// Per region, the indices of its neighbours, without the boundary lengths.
+    pub fn adjacency(&self) -> Vec<Vec<usize>> {
+        self.neighbours
+            .iter()
+            .map(|n| n.iter().map(|&(r, _)| r).collect())
+            .collect()
+    }
+
     /// Total boundary a region shares with its neighbours, m.
     pub fn perimeter(&self, i: usize) -> f64 {
         self.neighbours[i].iter().map(|(_, l)| l).sum()

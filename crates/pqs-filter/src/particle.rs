@@ -243,7 +243,7 @@ pub struct ParticleFilter {
     observed_pairs: Vec<u32>,
     mass: Vec<f64>,
     /// Per mapped region, its mapped neighbours (what [`RegionAnswer::Graded`] adds up).
-    neighbours: Vec<Vec<u32>>,
+    neighbours: Vec<Vec<usize>>,
     best: usize,
     /// This frame's metric cues, prepared once for every particle.
     cues: Vec<PreparedView>,
@@ -347,11 +347,7 @@ impl ParticleFilter {
             signature_ll_set: Vec::new(),
             observed_pairs: Vec::new(),
             mass: vec![0.0; qmap.mapped_regions().len()],
-            neighbours: crate::RegionGraph::from_map(qmap)
-                .neighbours
-                .into_iter()
-                .map(|n| n.into_iter().map(|(k, _)| k as u32).collect())
-                .collect(),
+            neighbours: crate::RegionGraph::from_map(qmap).adjacency(),
             best: 0,
             cues: Vec::new(),
             visibility: VisibilityGrid::new(map, RANGE_MARGIN),
@@ -911,12 +907,10 @@ impl ParticleFilter {
 
 /// The region [`RegionAnswer`] `rule` picks from the weight `mass` of each region, whose
 /// neighbours are `neighbours` (the lowest index on ties).
-fn answer(mass: &[f64], neighbours: &[Vec<u32>], rule: RegionAnswer) -> usize {
+fn answer(mass: &[f64], neighbours: &[Vec<usize>], rule: RegionAnswer) -> usize {
     let score = |i: usize| match rule {
         RegionAnswer::MostProbable => mass[i],
-        RegionAnswer::Graded => {
-            2.0 * mass[i] + neighbours[i].iter().map(|&k| mass[k as usize]).sum::<f64>()
-        }
+        RegionAnswer::Graded => 2.0 * mass[i] + neighbours[i].iter().map(|&k| mass[k]).sum::<f64>(),
     };
     let (mut best, mut best_score) = (0, f64::NEG_INFINITY);
     for i in 0..mass.len() {
@@ -957,7 +951,7 @@ mod tests {
     }
 
     /// A path of five regions 0–1–2–3–4.
-    fn path() -> Vec<Vec<u32>> {
+    fn path() -> Vec<Vec<usize>> {
         vec![vec![1], vec![0, 2], vec![1, 3], vec![2, 4], vec![3]]
     }
 

@@ -109,7 +109,7 @@ fn follow_a_loop(q: &QualitativeMap, answer: RegionAnswer) -> (f64, f64) {
         ConfusionModel::from_neighbourhood(0.85, 0.25),
         None,
     );
-    let graph = RegionGraph::from_map(q);
+    let adjacency = RegionGraph::from_map(q).adjacency();
     let centre = Point2::new(1.53, 1.23);
     let (r, step) = (3.0, 0.01);
     let (mut right, mut right_n, mut scored) = (0, 0, 0);
@@ -130,8 +130,7 @@ fn follow_a_loop(q: &QualitativeMap, answer: RegionAnswer) -> (f64, f64) {
             if let Some(t) = truth {
                 scored += 1;
                 right += usize::from(t == best);
-                right_n +=
-                    usize::from(t == best || graph.neighbours[t].iter().any(|n| n.0 == best));
+                right_n += usize::from(t == best || adjacency[t].contains(&best));
             }
         }
     }

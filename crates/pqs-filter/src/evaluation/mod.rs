@@ -59,11 +59,7 @@ impl RegionSet {
     pub fn from_map(qmap: &roc_core::QualitativeMap) -> RegionSet {
         RegionSet {
             ids: qmap.mapped_regions().iter().map(|r| r.id.clone()).collect(),
-            neighbours: crate::RegionGraph::from_map(qmap)
-                .neighbours
-                .into_iter()
-                .map(|n| n.into_iter().map(|(r, _)| r).collect())
-                .collect(),
+            neighbours: crate::RegionGraph::from_map(qmap).adjacency(),
         }
     }
 
