@@ -54,7 +54,7 @@ impl Default for FilterOptions {
         FilterOptions {
             evidence: EvidenceModel::Argmax,
             motion: MotionModel::Nominal,
-            sigma: 1.0,
+            sigma: image_sigma(RelationModel::Observable),
             second_ring: 0.1,
             nominal_step: 0.01,
             recovery: 0.0,
@@ -214,18 +214,21 @@ impl Mode {
 ///
 /// The paper: "we assumed a discretised Gaussian model. This is a N × N matrix that shows
 /// high probability values on the main diagonal and a fast decrease in value the further the
-/// matrix entry is from the main diagonal" (§6.1). How fast is not said. Measured over ten
-/// seeds (`pqs experiment --seeds 10`, see docs/results.md): on the paper's map (`full`), PP
-/// with three or more landmarks in view is right 85 % of the time and a wide model throws that
-/// away — at σ = 1 hop PQS answered a neighbour of PP's (right) region in 40 % of those frames
-/// and fell 30 points below PP; at σ = 0.25 (neighbours get e^−8 of the diagonal) it beats PP
-/// in every landmark bucket on every seed. On observable regions PP's argmax is rarely the
-/// true region (6 % with three or more landmarks on the three-box map) but usually near it, and
-/// σ = 1 hop is what keeps PQS above PP there (at 0.25 it falls 8 points below on one seed).
+/// matrix entry is from the main diagonal" (§6.2). How fast is not said. Measured over ten
+/// seeds (`pqs simulate --seed 1..10 --runs 3 --duration 105.4`, `pqs replay --filter pqs`;
+/// the table is in the README): on the paper's map (`full`), PP with three or more landmarks
+/// in view is right 85 % of the time and a wide model throws that away — PQS falls 25 points
+/// below PP there at σ = 1 hop and 3 at 0.5, while at σ = 0.25 (neighbours get e^−8 of the
+/// diagonal) it beats PP in every landmark bucket on every seed. On observable regions PP's
+/// argmax is rarely the true region (7–25 % of the frames with three or more landmarks on
+/// the three-box map) but usually near it: σ = 0.25 falls 10 points below PP with three
+/// landmarks on the tour, 1.5 falls 3–6 points below on the loops, and 0.75 keeps PQS within
+/// a point of PP or above it in every bucket, and above it with 0 and 1 landmark, on seeds
+/// 1–20 of both routes (σ = 1 fails one seed of 11–20).
 pub fn image_sigma(relations: RelationModel) -> f64 {
     match relations {
         RelationModel::Full => 0.25,
-        RelationModel::Observable => 1.0,
+        RelationModel::Observable => 0.75,
     }
 }
 

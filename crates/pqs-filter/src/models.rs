@@ -8,16 +8,31 @@ use roc_core::{Depth, PairRelation, Side};
 use crate::graph::RegionGraph;
 use crate::observation::{Observation, PairObservation};
 
-/// P(E = e | S = i) ∝ exp(−d(i, e)² / 2σ²), d in hops, truncated at `3σ` hops (beyond it the
-/// value of the first hop past the cut), rows normalised over e.
+/// P(E = e | S = i) = g(d(i, e)) / Z, g(d) = exp(−d² / 2σ²) with d in hops, cut at ⌈3σ⌉ hops
+/// (beyond it the value of the first hop past the cut), and one constant Z for the whole
+/// matrix: the largest row sum Σ_e g(d(i, e)). Every region names itself with the same
+/// probability 1 / Z. The model serves only as a likelihood over states for the evidence PP
+/// gives, so Z cancels in the update and the rest of a row's mass is left unmodelled.
+///
+/// The paper asks for "a N × N matrix that shows high probability values on the main diagonal
+/// and a fast decrease in value the further the matrix entry is from the main diagonal", and
+/// says of the transition matrix alone that its "entries … are normalised by rows" (both §6.2).
+/// Normalising each row of the image model to 1 as well divides region i's likelihoods by the
+/// size of its neighbourhood, so "PP says R" becomes likelier in the neighbours of a region
+/// with many than in R itself, and PQS answers a neighbour where PP is right: on the three
+/// boxes under observable relations it put paper-mode PQS 5 points below PP with two landmarks
+/// in view (16.8 against 21.9 %, seeds 1–10 of the paper's loops; the README's "Paper mode's
+/// image model" has the measurement and the options tried).
 #[derive(Debug, Clone)]
 pub struct ImageModel {
-    /// Per evidence region e: `(state i, unnormalised g(d(i, e)) − floor)` for i within the cut.
+    /// Per evidence region e: `(state i, g(d(i, e)) − floor)` for i within the cut.
     balls: Vec<Vec<(u32, f64)>>,
     /// g beyond the cut.
     floor: f64,
-    /// Per state i: 1 / Σ_e g(d(i, e)).
-    inv_row_sum: Vec<f64>,
+    /// 1 / Z.
+    scale: f64,
+    /// Number of regions.
+    len: usize,
     /// For small maps, every evidence's likelihood vector precomputed: `dense[e·N + i]`.
     dense: Option<Vec<f64>>,
 }
@@ -53,10 +68,12 @@ impl ImageModel {
                 row[i as usize] += w;
             }
         }
+        let z = row.into_iter().fold(0.0, f64::max);
         let mut model = ImageModel {
             balls,
             floor,
-            inv_row_sum: row.into_iter().map(|s| 1.0 / s).collect(),
+            scale: if z > 0.0 { 1.0 / z } else { 1.0 },
+            len: n,
             dense: None,
         };
         if n <= DENSE_IMAGE_MODEL_MAX {
@@ -71,7 +88,7 @@ impl ImageModel {
 
     /// The likelihood vector of a single evidence region, when the model is dense.
     pub fn dense_likelihood(&self, evidence: usize) -> Option<&[f64]> {
-        let n = self.inv_row_sum.len();
+        let n = self.len;
         self.dense
             .as_ref()
             .and_then(|d| d.get(evidence * n..(evidence + 1) * n))
@@ -81,13 +98,12 @@ impl ImageModel {
     /// (the mean of the likelihoods of its members).
     pub fn likelihood(&self, evidence: &[usize], out: &mut [f64]) {
         let m = evidence.len().max(1) as f64;
-        for (o, inv) in out.iter_mut().zip(&self.inv_row_sum) {
-            *o = self.floor * inv;
-        }
+        out.fill(self.floor * self.scale);
+        let w_scale = self.scale / m;
         for &e in evidence {
             if let Some(ball) = self.balls.get(e) {
                 for &(i, w) in ball {
-                    out[i as usize] += w / m * self.inv_row_sum[i as usize];
+                    out[i as usize] += w * w_scale;
                 }
             }
         }
@@ -723,13 +739,51 @@ mod tests {
         let m = ImageModel::new(&chain(), 1.0);
         let mut l = [0.0; 3];
         m.likelihood(&[0], &mut l);
-        // Cut at 3 hops covers the chain: P(e=A|S=i) = g(d(i,A)) / Σ_e g(d(i,e)).
+        // Cut at 3 hops covers the chain: P(e=A|S=i) = g(d(i,A)) / Z, Z the largest row sum
+        // (B's, the middle region's).
         let g = |d: f64| (-(d * d) / 2.0).exp();
-        let row_a = g(0.0) + g(1.0) + g(2.0);
-        let row_b = g(1.0) + g(0.0) + g(1.0);
-        assert!((l[0] - 1.0 / row_a).abs() < 1e-12);
-        assert!((l[1] - g(1.0) / row_b).abs() < 1e-12);
-        assert!((l[2] - g(2.0) / row_a).abs() < 1e-12);
+        let z = g(1.0) + g(0.0) + g(1.0);
+        assert!((l[0] - 1.0 / z).abs() < 1e-12);
+        assert!((l[1] - g(1.0) / z).abs() < 1e-12);
+        assert!((l[2] - g(2.0) / z).abs() < 1e-12);
+        // A tie set's likelihood is the mean of its members'.
+        let mut tie = [0.0; 3];
+        m.likelihood(&[0, 2], &mut tie);
+        assert!((tie[1] - g(1.0) / z).abs() < 1e-12);
+        assert!((tie[0] - (1.0 + g(2.0)) / (2.0 * z)).abs() < 1e-12);
+        // Rows sum to at most 1, the largest (B's) to exactly 1.
+        let rows: Vec<f64> = (0..3)
+            .map(|i| (0..3).map(|e| likelihood_of(&m, e, 3)[i]).sum())
+            .collect();
+        assert!(rows.iter().all(|&r| r <= 1.0 + 1e-12), "{rows:?}");
+        assert!((rows[1] - 1.0).abs() < 1e-12, "{rows:?}");
+        // The dense table is the same model.
+        for e in 0..3 {
+            assert_eq!(m.dense_likelihood(e), Some(&likelihood_of(&m, e, 3)[..]));
+        }
+    }
+
+    /// P(E = e | S = i) over the `n` states i.
+    fn likelihood_of(m: &ImageModel, e: usize, n: usize) -> Vec<f64> {
+        let mut l = vec![0.0; n];
+        m.likelihood(&[e], &mut l);
+        l
+    }
+
+    /// The paper-mode regression of the three boxes' R35 (nine neighbours): with rows normalised
+    /// one by one, "PP says the hub" was likelier in each of its leaves than in the hub.
+    #[test]
+    fn pp_naming_a_hub_region_is_likeliest_in_the_hub_itself() {
+        let links: Vec<(usize, usize, f64)> = (1..10).map(|leaf| (0, leaf, 1.0)).collect();
+        let star = graph_of(10, &links);
+        for sigma in [0.25, 0.75, 1.0, 2.0] {
+            let m = ImageModel::new(&star, sigma);
+            let hub = likelihood_of(&m, 0, 10);
+            assert!(
+                hub[1..].iter().all(|&leaf| leaf < hub[0]),
+                "σ {sigma}: {hub:?}"
+            );
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use pqs_filter::evaluation::{Interval, OBJECT_BUCKETS, Report, ScoreInterval};
-use pqs_sim::{SimOptions, SimSummary};
+use pqs_sim::{RouteKind, SimOptions, SimSummary};
 use roc_core::{DeriveOptions, Map, QualitativeMap, THREE_BOXES_TOML};
 use std::fmt::Write as _;
 
@@ -277,10 +277,21 @@ pub(super) fn pqs_below_pp(report: &Report) -> Vec<(usize, f64, f64)> {
         .collect()
 }
 
-fn goals(report: &Report) -> Vec<(String, bool)> {
+/// What the landmark-mix goal adds on a route that is not the paper's: where to find it.
+pub(super) fn mix_goal_route_note(route: RouteKind) -> &'static str {
+    match route {
+        RouteKind::Loops => "",
+        RouteKind::Tour => " (the tour is not the paper's route: --route loops drives it)",
+    }
+}
+
+fn goals(report: &Report, route: RouteKind) -> Vec<(String, bool)> {
     let mut out = Vec::new();
     out.push((
-        format!("landmarks per frame within {SHARE_TOLERANCE} points of the paper's 3/41/45/11 %"),
+        format!(
+            "landmarks per frame within {SHARE_TOLERANCE} points of the paper's 3/41/45/11 %{}",
+            mix_goal_route_note(route)
+        ),
         shares_close(report),
     ));
     if let Some(best) = report.method("best") {
@@ -432,7 +443,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let _ = writeln!(text, "{}", report.intervals_text());
     let _ = writeln!(text, "{}", report.overall_text());
     let cmp = comparison(&report);
-    let goal_lines: Vec<String> = goals(&report)
+    let goal_lines: Vec<String> = goals(&report, args.route)
         .into_iter()
         .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
         .collect();

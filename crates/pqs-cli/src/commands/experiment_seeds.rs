@@ -13,8 +13,8 @@ use roc_core::QualitativeMap;
 use serde_json::json;
 
 use super::experiment::{
-    PAPER_BY_OBJECTS, PAPER_OBJECTS_SHARE, PAPER_OVERALL, SHARE_TOLERANCE, command_line, one_seed,
-    pct, pqs_and_pp, pqs_below_pp, shares_close,
+    PAPER_BY_OBJECTS, PAPER_OBJECTS_SHARE, PAPER_OVERALL, SHARE_TOLERANCE, command_line,
+    mix_goal_route_note, one_seed, pct, pqs_and_pp, pqs_below_pp, shares_close,
 };
 use crate::cli::ExperimentArgs;
 use crate::stdout::out;
@@ -53,7 +53,7 @@ pub fn run(
     let _ = writeln!(text, "{}", report.text());
     let shares = shares_text(&report);
     let _ = writeln!(text, "{shares}");
-    let goal_lines: Vec<String> = goals(&report)
+    let goal_lines: Vec<String> = goals(&report, args.route)
         .into_iter()
         .map(|(g, ok)| format!("- [{}] {g}", if ok { "x" } else { " " }))
         .collect();
@@ -212,13 +212,14 @@ fn shares_text(report: &SeedsReport) -> String {
 }
 
 /// The goals of the experiment over seeds, each with whether it holds.
-fn goals(report: &SeedsReport) -> Vec<(String, bool)> {
+fn goals(report: &SeedsReport, route: pqs_sim::RouteKind) -> Vec<(String, bool)> {
     let n = report.seeds.len();
     let mut out = Vec::new();
     let close = report.reports.iter().filter(|r| shares_close(r)).count();
     out.push((
         format!(
-            "landmarks per frame within {SHARE_TOLERANCE} points of the paper's 3/41/45/11 % on every seed: {close} of {n}"
+            "landmarks per frame within {SHARE_TOLERANCE} points of the paper's 3/41/45/11 % on every seed: {close} of {n}{}",
+            mix_goal_route_note(route)
         ),
         close == n,
     ));
