@@ -31,8 +31,6 @@ pub struct ImageModel {
     floor: f64,
     /// 1 / Z.
     scale: f64,
-    /// Number of regions.
-    len: usize,
     /// For small maps, every evidence's likelihood vector precomputed: `dense[e·N + i]`.
     dense: Option<Vec<f64>>,
 }
@@ -73,7 +71,6 @@ impl ImageModel {
             balls,
             floor,
             scale: if z > 0.0 { 1.0 / z } else { 1.0 },
-            len: n,
             dense: None,
         };
         if n <= DENSE_IMAGE_MODEL_MAX {
@@ -88,7 +85,8 @@ impl ImageModel {
 
     /// The likelihood vector of a single evidence region, when the model is dense.
     pub fn dense_likelihood(&self, evidence: usize) -> Option<&[f64]> {
-        let n = self.len;
+        // One ball per region.
+        let n = self.balls.len();
         self.dense
             .as_ref()
             .and_then(|d| d.get(evidence * n..(evidence + 1) * n))
