@@ -138,6 +138,8 @@ pub struct Localizer {
     run: u32,
     last_frame_ns: Option<u64>,
     truth_id: String,
+    /// Whether `truth_id` names a mapped region (looked up once per id, not per frame).
+    truth_id_mapped: bool,
     truth: Option<usize>,
     /// The true position (in the truth's frame) given since the last frame.
     truth_pose: Option<[f64; 2]>,
@@ -193,6 +195,7 @@ impl Localizer {
             run: 0,
             last_frame_ns: None,
             truth_id: String::new(),
+            truth_id_mapped: false,
             truth: None,
             truth_pose: None,
             reset_pending: false,
@@ -284,12 +287,14 @@ impl Localizer {
         if self.truth_frame.is_some() {
             return;
         }
-        if let Some(&r) = self.region_ids.get(id) {
+        let mapped = self.region_ids.get(id).copied();
+        if let Some(r) = mapped {
             self.truth = Some(r);
         } else if !is_negligible_id(id) {
             // Inside a footprint, outside the bounds: nothing to score.
             self.truth = None;
         }
+        self.truth_id_mapped = mapped.is_some();
         id.clone_into(&mut self.truth_id);
     }
 
@@ -365,7 +370,7 @@ impl Localizer {
         let position = self.truth_pose.take().map(|xy| self.true_position(xy));
         let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
         self.record(&step, pp, pp_view, position, objects, new_run);
-        let truth_exact = self.truth.is_some() && self.region_ids.contains_key(&self.truth_id);
+        let truth_exact = self.truth.is_some() && self.truth_id_mapped;
         if let Some(fitter) = self.fitter.as_mut() {
             fitter.record(
                 self.truth,

@@ -117,10 +117,12 @@ impl Kernels {
             return Fused::PredictionFailed;
         }
         self.arch.dispatch(Step {
-            t,
-            stride,
+            prediction: Prediction::Dense {
+                t,
+                stride,
+                scratch: &mut scratch[..stride],
+            },
             belief,
-            scratch: &mut scratch[..stride],
             likelihood,
             recovery,
         })
@@ -145,6 +147,27 @@ impl Kernels {
             stride,
             belief,
             scratch: &mut scratch[..stride],
+        })
+    }
+
+    /// [`Kernels::step`]'s update half, for a prediction computed elsewhere (the sparse
+    /// two-ring one): `predicted` holds N unnormalised values, `belief` is overwritten.
+    pub fn step_predicted(
+        &self,
+        predicted: &[f64],
+        belief: &mut [f64],
+        likelihood: &[f64],
+        recovery: f64,
+    ) -> Fused {
+        let n = belief.len();
+        if predicted.len() != n || likelihood.len() != n {
+            return Fused::PredictionFailed;
+        }
+        self.arch.dispatch(Step {
+            prediction: Prediction::Given(predicted),
+            belief,
+            likelihood,
+            recovery,
         })
     }
 
@@ -174,6 +197,13 @@ impl Kernels {
     /// The sum of `x` in [`lane_sum`]'s order.
     pub fn sum(&self, x: &[f64]) -> f64 {
         self.arch.dispatch(Sum(x))
+    }
+
+    /// The index of the largest value, the lowest on ties; NaNs are never the largest, and
+    /// the answer is 0 when `x[0]` is NaN or every value is (as a plain scan from `x[0]`
+    /// keeping the first strictly larger value gives).
+    pub fn argmax(&self, x: &[f64]) -> usize {
+        self.arch.dispatch(Argmax(x))
     }
 }
 
@@ -260,11 +290,21 @@ fn product_block<const W: usize>(
     }
 }
 
+/// Where a fused step's prediction comes from.
+enum Prediction<'a> {
+    /// `Tᵀ·belief` through the dense matrix `t` (rows of `stride`), into `scratch`.
+    Dense {
+        t: &'a [f64],
+        stride: usize,
+        scratch: &'a mut [f64],
+    },
+    /// Computed by the caller (the sparse two-ring prediction): N values.
+    Given(&'a [f64]),
+}
+
 struct Step<'a> {
-    t: &'a [f64],
-    stride: usize,
+    prediction: Prediction<'a>,
     belief: &'a mut [f64],
-    scratch: &'a mut [f64],
     likelihood: &'a [f64],
     recovery: f64,
 }
@@ -275,34 +315,51 @@ impl WithSimd for Step<'_> {
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) -> Fused {
         let Step {
-            t,
-            stride,
+            prediction,
             belief,
-            scratch,
             likelihood,
             recovery,
         } = self;
-        let n = belief.len();
-        product::<S>(t, stride, belief, scratch);
-        let predicted = lane_sum(scratch);
-        if !(predicted.is_finite() && predicted > 0.0) {
-            return Fused::PredictionFailed;
-        }
-        let posterior = lane_dot(&scratch[..n], likelihood);
-        // The update's test on the normalised prediction, Σ (p/Σp)·l > 1e-250, without
-        // waiting for a division.
-        if !(posterior.is_finite() && posterior > 1e-250 * predicted) {
-            let inv_predicted = 1.0 / predicted;
-            for (b, &s) in belief.iter_mut().zip(scratch.iter()) {
-                *b = s * inv_predicted;
+        let predicted: &[f64] = match prediction {
+            Prediction::Dense { t, stride, scratch } => {
+                product::<S>(t, stride, belief, scratch);
+                scratch
             }
-            mix(belief, recovery);
-            return Fused::Rejected;
-        }
-        let products = scratch.iter().zip(likelihood).map(|(&s, &l)| s * l);
-        write_posterior(belief, products, posterior, recovery);
-        Fused::Applied
+            Prediction::Given(p) => p,
+        };
+        posterior_from_prediction(predicted, belief, likelihood, recovery)
     }
+}
+
+/// The belief from an unnormalised prediction `predicted` (past N only zeros) and the
+/// likelihood: the normalised prediction times the likelihood, normalised, then mixed; the
+/// prediction's normalisation cancels in the update's, so it is never divided out.
+#[inline(always)]
+fn posterior_from_prediction(
+    predicted: &[f64],
+    belief: &mut [f64],
+    likelihood: &[f64],
+    recovery: f64,
+) -> Fused {
+    let n = belief.len();
+    let total = lane_sum(predicted);
+    if !(total.is_finite() && total > 0.0) {
+        return Fused::PredictionFailed;
+    }
+    let posterior = lane_dot(&predicted[..n], likelihood);
+    // The update's test on the normalised prediction, Σ (p/Σp)·l > 1e-250, without
+    // waiting for a division.
+    if !(posterior.is_finite() && posterior > 1e-250 * total) {
+        let inv_total = 1.0 / total;
+        for (b, &p) in belief.iter_mut().zip(predicted) {
+            *b = p * inv_total;
+        }
+        mix(belief, recovery);
+        return Fused::Rejected;
+    }
+    let products = predicted.iter().zip(likelihood).map(|(&p, &l)| p * l);
+    write_posterior(belief, products, posterior, recovery);
+    Fused::Applied
 }
 
 struct Update<'a> {
@@ -347,6 +404,48 @@ impl WithSimd for Sum<'_> {
     }
 }
 
+struct Argmax<'a>(&'a [f64]);
+
+impl WithSimd for Argmax<'_> {
+    type Output = usize;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> usize {
+        let x = self.0;
+        if x.first().is_none_or(|v| v.is_nan()) {
+            return 0;
+        }
+        // Per lane its largest value and where it first comes; the lanes' first maxima, the
+        // lowest index among equal values, are then the whole slice's.
+        let mut value = [f64::NEG_INFINITY; 8];
+        let mut index = [0usize; 8];
+        let chunks = x.chunks_exact(8);
+        let rest = chunks.remainder();
+        for (c, chunk) in chunks.enumerate() {
+            for k in 0..8 {
+                if chunk[k] > value[k] {
+                    value[k] = chunk[k];
+                    index[k] = 8 * c + k;
+                }
+            }
+        }
+        let (mut best_value, mut best) = (x[0], 0);
+        for k in 0..8 {
+            let better = value[k] > best_value || (value[k] == best_value && index[k] < best);
+            if better {
+                (best_value, best) = (value[k], index[k]);
+            }
+        }
+        let tail = x.len() - rest.len();
+        for (i, &v) in rest.iter().enumerate() {
+            if v > best_value {
+                (best_value, best) = (v, tail + i);
+            }
+        }
+        best
+    }
+}
+
 /// The recovery mix alone: `belief ← (1 − ε)·belief + ε / N` (nothing when ε ≤ 0).
 #[inline(always)]
 pub fn mix(belief: &mut [f64], recovery: f64) {
@@ -361,6 +460,34 @@ pub fn mix(belief: &mut [f64], recovery: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn argmax_is_the_first_largest_as_a_plain_scan_finds_it() {
+        let scan = |x: &[f64]| {
+            let mut best = 0;
+            for (i, &v) in x.iter().enumerate() {
+                if v > x[best] {
+                    best = i;
+                }
+            }
+            best
+        };
+        let kernels = Kernels::default();
+        for n in 1..40 {
+            for seed in 0..20u64 {
+                // Few distinct values, so ties are common; some NaNs.
+                let x: Vec<f64> = (0..n as u64)
+                    .map(|i| match (i * 7 + seed * 13) % 11 {
+                        10 if seed % 3 == 0 => f64::NAN,
+                        v => (v % 5) as f64,
+                    })
+                    .collect();
+                assert_eq!(kernels.argmax(&x), scan(&x), "{x:?}");
+            }
+        }
+        assert_eq!(kernels.argmax(&[]), 0);
+        assert_eq!(kernels.argmax(&[f64::NAN, 1.0]), 0);
+    }
 
     #[test]
     fn lane_sum_adds_every_element() {

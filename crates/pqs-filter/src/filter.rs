@@ -452,13 +452,7 @@ impl Filter {
 
     /// The most probable region (lowest index on ties).
     pub fn best(&self) -> usize {
-        let mut best = 0;
-        for (i, &b) in self.belief.iter().enumerate() {
-            if b > self.belief[best] {
-                best = i;
-            }
-        }
-        best
+        self.kernels.argmax(&self.belief)
     }
 
     /// Back to the uniform belief.
@@ -567,26 +561,39 @@ impl Filter {
         self.update_evidence(evidence)
     }
 
-    /// The fused step when it applies (dense transitions, one evidence region, a dense image
-    /// model): whether the evidence was used. `None`: take the two-pass path.
+    /// The fused step when it applies (one evidence region, a dense image model, the map's
+    /// own transitions): whether the evidence was used. `None`: take the two-pass path.
     fn fused_step(&mut self, distance: Option<f64>, evidence: &[usize]) -> Option<bool> {
         let [e] = evidence else { return None };
         if self.learned_transitions.is_some() {
             return None;
         }
         self.prepare_transitions(distance);
-        if self.dense_transitions.is_empty() {
-            return None;
-        }
         let likelihood = self.image.dense_likelihood(*e)?;
-        match self.kernels.step(
-            &self.dense_transitions,
-            self.dense_stride,
-            &mut self.belief,
-            &mut self.scratch,
-            likelihood,
-            self.options.recovery,
-        ) {
+        let fused = if self.dense_transitions.is_empty() {
+            // The sparse prediction into scratch, then the update from it: the belief is
+            // written once, never normalised in between.
+            let n = self.belief.len();
+            let predicted = &mut self.scratch[..n];
+            self.transitions
+                .predict_with(&self.belief, &self.leave, &mut self.masses, predicted);
+            self.kernels.step_predicted(
+                predicted,
+                &mut self.belief,
+                likelihood,
+                self.options.recovery,
+            )
+        } else {
+            self.kernels.step(
+                &self.dense_transitions,
+                self.dense_stride,
+                &mut self.belief,
+                &mut self.scratch,
+                likelihood,
+                self.options.recovery,
+            )
+        };
+        match fused {
             Fused::Applied => Some(true),
             Fused::Rejected => Some(false),
             Fused::PredictionFailed => {

@@ -225,31 +225,7 @@ impl TransitionModel {
         masses: &mut Vec<f64>,
         out: &mut [f64],
     ) {
-        let n = self.rate.len();
-        let r = &self.rings;
-        // [moving m | 0 | staying | C, filled below | 0]: see [`TwoRings`].
-        masses.clear();
-        masses.extend(factors[..n].iter().zip(belief).map(|(l, b)| l * b));
-        masses.push(0.0);
-        // Staying, less what the second ring would bring straight back.
-        let staying = factors[n..2 * n].iter().zip(&factors[..n]).zip(&r.back);
-        masses.extend(staying.zip(belief).map(|(((s, l), c), b)| (s - c * l) * b));
-        masses.resize((3 * n + 2).next_power_of_two(), 0.0);
-        let (moving_staying, rest) = masses.split_at_mut(2 * n + 1);
-        let onward = &mut rest[..n];
-        // A_k: the second-ring mass region k passes on, from every neighbour. Its indices are
-        // at most N, and the next power of two above N is at most 2N + 1.
-        let moving = &moving_staying[..(n + 1).next_power_of_two()];
-        r.forward.gather_into(moving, onward);
-        // C_k: k's own first-ring mass and A_k, per metre of boundary.
-        for ((o, &m), &d) in onward.iter_mut().zip(&moving[..n]).zip(&r.direct) {
-            *o += m * d;
-        }
-        r.spread.gather_into(masses, out);
-        // The back-flow j → k → j the second ring never takes was added, then taken off the
-        // staying mass: never below 0, whatever the rounding (a NaN stays one, for the
-        // filter's reset).
-        out.iter_mut().filter(|o| **o < 0.0).for_each(|o| *o = 0.0);
+        self.rings.predict(belief, factors, masses, out);
     }
 
     /// Row `i` of the transition matrix for the factors of [`TransitionModel::step_factors`],
@@ -377,6 +353,43 @@ impl TwoRings {
             spread: Gather::new(&spread, n as u32),
         }
     }
+
+    /// [`TransitionModel::predict_with`] (`factors` as [`TransitionModel::step_factors`]
+    /// writes them).
+    fn predict(&self, belief: &[f64], factors: &[f64], masses: &mut Vec<f64>, out: &mut [f64]) {
+        let n = self.direct.len();
+        // [moving m | 0 | staying | C, filled by the forward gather | unused]: see
+        // [`TwoRings`]. Every index the gathers take is at most 3N, so what lies past it is
+        // never read and the buffer is only grown, never cleared.
+        let size = (3 * n + 2).next_power_of_two();
+        if masses.len() < size {
+            masses.resize(size, 0.0);
+        }
+        let masses = &mut masses[..size];
+        let (moving_staying, rest) = masses.split_at_mut(2 * n + 1);
+        let (moving, staying) = moving_staying.split_at_mut(n);
+        for ((m, l), b) in moving.iter_mut().zip(&factors[..n]).zip(belief) {
+            *m = l * b;
+        }
+        staying[0] = 0.0;
+        // Staying, less what the second ring would bring straight back.
+        let stay = factors[n..2 * n].iter().zip(&factors[..n]).zip(&self.back);
+        for (o, (((s, l), c), b)) in staying[1..].iter_mut().zip(stay.zip(belief)) {
+            *o = (s - c * l) * b;
+        }
+        let onward = &mut rest[..n];
+        // A_k: the second-ring mass region k passes on, from every neighbour, then C_k adds
+        // k's own first-ring mass per metre of boundary. The indices are at most N, and the
+        // next power of two above N is at most 2N + 1.
+        let moving = &moving_staying[..(n + 1).next_power_of_two()];
+        self.forward
+            .gather_into(moving, onward, |k, a| a + moving[k] * self.direct[k]);
+        // The back-flow j → k → j the second ring never takes was added, then taken off the
+        // staying mass: never below 0, whatever the rounding (a NaN stays one, for the
+        // filter's reset).
+        self.spread
+            .gather_into(masses, out, |_, a| if a < 0.0 { 0.0 } else { a });
+    }
 }
 
 /// Regions summed together by [`Gather::gather_into`].
@@ -389,6 +402,9 @@ const LANES: usize = 4;
 struct Gather {
     /// Per group, the destination of each lane (`u32::MAX` for an empty lane).
     destinations: Vec<[u32; LANES]>,
+    /// Per group, per lane, a mass the sum starts from: a first entry of weight 1 (a staying
+    /// mass), taken without its multiplication, or the padding.
+    firsts: Vec<[u32; LANES]>,
     /// Group g's entries are `starts[g]..starts[g + 1]`.
     starts: Vec<u32>,
     sources: Vec<[u32; LANES]>,
@@ -399,23 +415,30 @@ impl Gather {
     /// From per-destination `(mass index, weight)` lists, summed in their order; `padding` is
     /// the index of a mass that is always 0.
     fn new(inflow: &[Vec<(u32, f64)>], padding: u32) -> Gather {
+        // 0 + m·1 is 0 + m, bit for bit: a leading weight of 1 starts the sum instead.
+        let split = |e: &[(u32, f64)]| match e {
+            [(m, w), rest @ ..] if *w == 1.0 => (*m, rest.to_vec()),
+            _ => (padding, e.to_vec()),
+        };
+        let inflow: Vec<(u32, Vec<(u32, f64)>)> = inflow.iter().map(|e| split(e)).collect();
         let mut order: Vec<usize> = (0..inflow.len()).collect();
-        order.sort_by_key(|&j| std::cmp::Reverse(inflow[j].len()));
+        order.sort_by_key(|&j| std::cmp::Reverse(inflow[j].1.len()));
         let mut g = Gather {
             starts: vec![0],
             ..Gather::default()
         };
         for chunk in order.chunks(LANES) {
-            let mut lanes = [u32::MAX; LANES];
-            for (l, &j) in chunk.iter().enumerate() {
-                lanes[l] = j as u32;
-            }
-            let longest = chunk.iter().map(|&j| inflow[j].len()).max().unwrap_or(0);
+            let lane = |l: usize| chunk.get(l).map(|&j| &inflow[j]);
+            g.destinations.push(std::array::from_fn(|l| {
+                chunk.get(l).map_or(u32::MAX, |&j| j as u32)
+            }));
+            g.firsts
+                .push(std::array::from_fn(|l| lane(l).map_or(padding, |e| e.0)));
+            let longest = chunk.iter().map(|&j| inflow[j].1.len()).max().unwrap_or(0);
             for k in 0..longest {
                 let entry = |l: usize| {
-                    chunk
-                        .get(l)
-                        .and_then(|&j| inflow[j].get(k))
+                    lane(l)
+                        .and_then(|e| e.1.get(k))
                         .copied()
                         .unwrap_or((padding, 0.0))
                 };
@@ -423,22 +446,23 @@ impl Gather {
                 g.sources.push(e.map(|x| x.0));
                 g.weights.push(e.map(|x| x.1));
             }
-            g.destinations.push(lanes);
             g.starts.push(g.sources.len() as u32);
         }
         g
     }
 
-    /// `out[j] = Σ masses[index] · weight` over destination j's entries; four destinations
-    /// at once, so their additions overlap. `masses.len()` is a power of two above every
-    /// index: an index masked to it needs no bounds check, which is a sixth of the loop's
-    /// instructions (5 % off the prediction, measured).
-    fn gather_into(&self, masses: &[f64], out: &mut [f64]) {
+    /// `out[j] = finish(j, Σ masses[index] · weight)` over destination j's entries; four
+    /// destinations at once, so their additions overlap. `masses.len()` is a power of two
+    /// above every index: an index masked to it needs no bounds check, which is a sixth of
+    /// the loop's instructions (5 % off the prediction, measured).
+    #[inline(always)]
+    fn gather_into(&self, masses: &[f64], out: &mut [f64], finish: impl Fn(usize, f64) -> f64) {
         debug_assert!(masses.len().is_power_of_two());
         let mask = masses.len() - 1;
         let masses = &masses[..=mask];
-        for (lanes, range) in self.destinations.iter().zip(self.starts.windows(2)) {
-            let mut acc = [0.0f64; LANES];
+        let groups = self.destinations.iter().zip(&self.firsts);
+        for ((lanes, firsts), range) in groups.zip(self.starts.windows(2)) {
+            let mut acc = firsts.map(|f| 0.0 + masses[f as usize & mask]);
             let (s, e) = (range[0] as usize, range[1] as usize);
             for (from, w) in self.sources[s..e].iter().zip(&self.weights[s..e]) {
                 for l in 0..LANES {
@@ -447,7 +471,7 @@ impl Gather {
             }
             for (&j, a) in lanes.iter().zip(acc) {
                 if let Some(o) = out.get_mut(j as usize) {
-                    *o = a;
+                    *o = finish(j as usize, a);
                 }
             }
         }

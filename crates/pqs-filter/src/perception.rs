@@ -60,6 +60,11 @@ struct Seen {
 pub struct Perceiver {
     ids: Vec<String>,
     pairs: Vec<(usize, usize)>,
+    /// Per landmark, the indices of the pairs it is in.
+    pairs_of: Vec<Vec<usize>>,
+    /// Scratch: the pairs a frame looks at, and per pair whether it is listed already.
+    touched: Vec<usize>,
+    listed: Vec<bool>,
     /// Per landmark: (narrowest, widest) horizontal extent of its footprint, m.
     widths: Vec<(f64, f64)>,
     intrinsics: Intrinsics,
@@ -78,9 +83,17 @@ impl Perceiver {
     /// A perceiver for `map` seen through `intrinsics`.
     pub fn new(map: &Map, intrinsics: Intrinsics) -> Perceiver {
         let n = map.landmarks().len();
+        let mut pairs_of = vec![Vec::new(); n];
+        for (k, &(x, y)) in map.pairs().iter().enumerate() {
+            pairs_of[x].push(k);
+            pairs_of[y].push(k);
+        }
         Perceiver {
             ids: map.landmarks().iter().map(|l| l.id.clone()).collect(),
             pairs: map.pairs().to_vec(),
+            pairs_of,
+            touched: Vec::new(),
+            listed: vec![false; map.pairs().len()],
             widths: map
                 .landmarks()
                 .iter()
@@ -117,7 +130,21 @@ impl Perceiver {
     pub fn perceive(&mut self, detections: &[Detection]) -> Observation {
         let seen = self.visible(detections);
         let mut pairs = vec![None; self.pairs.len()];
-        for (k, &(x, y)) in self.pairs.iter().enumerate() {
+        // A pair's memory is set only in a frame that sees one of its landmarks, so the pairs
+        // of landmarks seen now or last frame are the only ones with anything to do.
+        let mut touched = std::mem::take(&mut self.touched);
+        touched.clear();
+        let recent = seen.iter().zip(&self.last_seen).enumerate();
+        for (l, _) in recent.filter(|(_, (now, last))| now.is_some() || last.is_some()) {
+            for &k in &self.pairs_of[l] {
+                if !std::mem::replace(&mut self.listed[k], true) {
+                    touched.push(k);
+                }
+            }
+        }
+        for &k in &touched {
+            self.listed[k] = false;
+            let (x, y) = self.pairs[k];
             match (seen[x], seen[y]) {
                 (Some(a), Some(b)) => {
                     let obs = self.relate(x, &a, y, &b);
@@ -162,6 +189,7 @@ impl Perceiver {
                 }
             }
         }
+        self.touched = touched;
         let landmarks_seen = seen.iter().filter(|s| s.is_some()).count();
         let seen_mask = seen
             .iter()

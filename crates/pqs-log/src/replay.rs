@@ -21,8 +21,8 @@ use roc_core::{DeriveOptions, Map, QualitativeMap};
 
 use crate::error::{LogError, WantedTopic};
 use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT, SIMULATION_METADATA};
-use pqs_ros::convert::{same_type, to_detections, to_detections_v3};
-use pqs_ros::msgs::{self, CameraInfo, Detection2DArray, IMAGE_TYPE, Image, Odometry, StringMsg};
+use pqs_ros::convert::{same_type, to_detections_v3};
+use pqs_ros::msgs::{self, CameraInfo, IMAGE_TYPE, Image, StringMsg};
 use pqs_ros::schema::{self, DetectionLayout};
 use pqs_ros::topics::*;
 use pqs_ros::{CdrError, decode, decode_borrowed};
@@ -726,8 +726,8 @@ impl Replay {
                 self.truth_pose_bytes.clear();
                 self.truth_pose_bytes.extend_from_slice(data);
             }
-            Role::Input(Slot::Odometry) => match decode::<Odometry>(data) {
-                Ok(m) => self.odometry(time_ns, &m),
+            Role::Input(Slot::Odometry) => match pqs_ros::lean::decode_odometry_pose(data) {
+                Ok(pose) => self.odometry(time_ns, &pose),
                 Err(e) => self.undecodable(&channel.topic, e),
             },
             Role::Input(Slot::CameraInfo) => match decode::<CameraInfo>(data) {
@@ -741,9 +741,9 @@ impl Replay {
             Role::Input(Slot::Detections) => {
                 self.source = Some(Source::Detections);
                 let decoded = match self.detection_layout {
-                    DetectionLayout::V4 => decode::<Detection2DArray>(data).map(|m| {
-                        to_detections(m, &mut self.detections);
-                    }),
+                    DetectionLayout::V4 => {
+                        pqs_ros::lean::decode_detections(data, &mut self.detections)
+                    }
                     DetectionLayout::V3 => decode::<msgs::v3::Detection2DArray>(data).map(|m| {
                         to_detections_v3(m, &mut self.detections);
                     }),
@@ -943,9 +943,9 @@ impl Replay {
         }
     }
 
-    fn odometry(&mut self, time_ns: u64, m: &Odometry) {
-        let p = m.pose.pose.position;
-        let yaw = m.pose.pose.orientation.yaw();
+    fn odometry(&mut self, time_ns: u64, pose: &msgs::Pose) {
+        let p = pose.position;
+        let yaw = pose.orientation.yaw();
         match &mut self.localizer {
             Some(l) => {
                 if !l.on_odometry(time_ns, p.x, p.y, yaw) {

@@ -45,6 +45,22 @@ fn detection(
     best: &msgs::ObjectHypothesisWithPose,
     landmark: String,
 ) -> Detection {
+    detection_of(
+        bbox,
+        &best.pose.pose.position,
+        best.hypothesis.score,
+        landmark,
+    )
+}
+
+/// One 4.x detection of `landmark` from its box, its best hypothesis's centre estimate (camera
+/// optical frame, m) and score.
+pub(crate) fn detection_of(
+    bbox: &msgs::BoundingBox2D,
+    centre: &msgs::Point,
+    score: f64,
+    landmark: String,
+) -> Detection {
     Detection {
         landmark,
         bbox: PixelBox::from_center_size(
@@ -53,8 +69,8 @@ fn detection(
             bbox.size_x,
             bbox.size_y,
         ),
-        center_optical: center_of(&best.pose.pose.position),
-        score: best.hypothesis.score,
+        center_optical: center_of(centre),
+        score,
     }
 }
 
