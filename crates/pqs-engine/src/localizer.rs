@@ -138,7 +138,7 @@ pub struct Localizer {
     run: u32,
     last_frame_ns: Option<u64>,
     truth_id: String,
-    /// Whether `truth_id` names a mapped region (looked up once per id, not per frame).
+    /// Whether `truth_id` names a mapped region (looked up when it arrives, not per frame).
     truth_id_mapped: bool,
     truth: Option<usize>,
     /// The true position (in the truth's frame) given since the last frame.

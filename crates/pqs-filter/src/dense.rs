@@ -1,4 +1,5 @@
-//! The small-map filter step as dense kernels, compiled for the best SIMD the CPU has.
+//! The filter's per-region kernels (the small maps' dense prediction, the update from any
+//! prediction, sums and the argmax), compiled for the best SIMD the CPU has.
 //!
 //! [`pulp::Arch::dispatch`] runs each kernel in a function built with AVX-512, AVX2+FMA or
 //! SSE2 (chosen once at run time), so the plain loops below vectorise at the widest width
@@ -88,7 +89,7 @@ fn lane_dot(x: &[f64], y: &[f64]) -> f64 {
     combine(&acc) + tail
 }
 
-/// What a fused [`Kernels::step`] did.
+/// What a fused [`Kernels::step`] or [`Kernels::step_predicted`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fused {
     /// Predicted and updated.
@@ -151,7 +152,9 @@ impl Kernels {
     }
 
     /// [`Kernels::step`]'s update half, for a prediction computed elsewhere (the sparse
-    /// two-ring one): `predicted` holds N unnormalised values, `belief` is overwritten.
+    /// two-ring one): `predicted` and `likelihood` hold N values (the prediction
+    /// unnormalised), `belief` is overwritten; lengths that differ count as a failed
+    /// prediction (the caller's fused step resets then).
     pub fn step_predicted(
         &self,
         predicted: &[f64],
@@ -160,6 +163,7 @@ impl Kernels {
         recovery: f64,
     ) -> Fused {
         let n = belief.len();
+        debug_assert!(predicted.len() == n && likelihood.len() == n);
         if predicted.len() != n || likelihood.len() != n {
             return Fused::PredictionFailed;
         }

@@ -529,8 +529,9 @@ impl Filter {
         }
     }
 
-    /// One whole step: [`Filter::predict`] then [`Filter::update_with_evidence`], fused into
-    /// one pass over the belief on small maps in paper mode (the same result up to rounding).
+    /// One whole step: [`Filter::predict`] then [`Filter::update_with_evidence`], fused (the
+    /// prediction never normalised on its own) when PP names one region and the image model
+    /// is a table: the same result up to rounding.
     pub fn step(
         &mut self,
         distance: Option<f64>,
@@ -552,7 +553,8 @@ impl Filter {
     }
 
     /// One whole step with PP's evidence (a tie set): [`Filter::predict`] then
-    /// [`Filter::update_evidence`], fused on small maps. False when the evidence was unusable.
+    /// [`Filter::update_evidence`], fused as [`Filter::step`] is. False when the evidence was
+    /// unusable.
     pub fn step_evidence(&mut self, distance: Option<f64>, evidence: &[usize]) -> bool {
         if let Some(applied) = self.fused_step(distance, evidence) {
             return applied;

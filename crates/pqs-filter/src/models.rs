@@ -293,8 +293,9 @@ fn onward_boundary(graph: &RegionGraph, k: usize, from: usize) -> f64 {
 ///   straight back; where k has no neighbour but i, the second-ring share stays in k, an entry
 ///   of its own.
 ///
-/// About 2·E + N entries (E directed edges) instead of the E + ring-two entries of the
-/// transition matrix: 4,600 instead of 7,300 on `warehouse_24`.
+/// About 2·E gathered entries (E directed edges; each region's staying mass starts its sum
+/// instead) where the transition matrix has E + N + ring-two entries: 4,240 instead of 7,300
+/// on `warehouse_24`.
 #[derive(Debug, Clone, Default)]
 struct TwoRings {
     /// `(1 − σ) / L_k` per region (0 for isolated regions).
@@ -303,8 +304,8 @@ struct TwoRings {
     back: Vec<f64>,
     /// By destination k: `(i, q_ik)` over moving masses.
     forward: Gather,
-    /// By destination j, over `[moving | 0 | staying | C | 0]`: any second ring staying in j,
-    /// its staying mass `N + 1 + j` and `(2N + 1 + k, l_kj)`.
+    /// By destination j, over `[moving | 0 | staying | C | unused]`: any second ring staying
+    /// in j, its staying mass `N + 1 + j` and `(2N + 1 + k, l_kj)`.
     spread: Gather,
 }
 

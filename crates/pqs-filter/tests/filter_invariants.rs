@@ -135,6 +135,36 @@ proptest! {
     }
 }
 
+/// Over 256 regions the prediction is the sparse two-ring one, fused with the update as the
+/// dense one is on small maps: the same beliefs as predict then update, up to rounding.
+#[test]
+fn the_sparse_fused_step_equals_predict_then_update() {
+    let g = RegionGraph::lattice(20, 1.0, 7);
+    let mut fused = Filter::with_graph(&g, Vec::new(), Mode::Paper.options());
+    let mut two_pass = Filter::with_graph(&g, Vec::new(), Mode::Paper.options());
+    let n = fused.belief().len();
+    assert!(n > 256, "{n} regions take the sparse prediction");
+    for k in 0..300 {
+        // One region mostly (the fused path), sometimes a tie or none (the two-pass path).
+        let e: Vec<usize> = match k % 7 {
+            0 => Vec::new(),
+            1 => vec![(k * 13) % n, (k * 29) % n],
+            _ => vec![(k * 37 + k / 5) % n],
+        };
+        let a = fused.step_evidence(None, &e);
+        two_pass.predict(None);
+        let b = two_pass.update_evidence(&e);
+        assert_eq!(a, b, "step {k}");
+        for (x, y) in fused.belief().iter().zip(two_pass.belief()) {
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(1e-300),
+                "step {k}: {x} vs {y}"
+            );
+        }
+        assert_eq!(fused.best(), two_pass.best(), "step {k}");
+    }
+}
+
 #[test]
 fn a_step_on_a_large_graph_stays_normalised() {
     let g = RegionGraph::lattice(100, 1.0, 7);

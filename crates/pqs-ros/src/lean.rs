@@ -111,7 +111,7 @@ struct Detection2DArray {
     detections: Vec<Detection2D>,
 }
 
-/// `geometry_msgs/msg/Twist`, read and dropped.
+/// `geometry_msgs/msg/TwistWithCovariance`, read and dropped.
 #[derive(Deserialize)]
 struct TwistWithCovariance {
     #[serde(rename = "twist")]
@@ -209,6 +209,15 @@ mod tests {
     #[test]
     fn lean_detections_are_the_full_decoders() {
         let bytes = encode(&detections_message());
+        // A skipped string that is not UTF-8 (the array's frame id) is refused by both.
+        let mut bad_utf8 = bytes.clone();
+        let at = bytes
+            .windows(14)
+            .position(|w| w == b"camera_optical")
+            .expect("the frame id");
+        bad_utf8[at] = 0xff;
+        assert!(decode::<msgs::Detection2DArray>(&bad_utf8).is_err());
+        assert!(decode_detections(&bad_utf8, &mut Vec::new()).is_err());
         let mut lean = Vec::new();
         decode_detections(&bytes, &mut lean).expect("lean");
         let mut full = Vec::new();

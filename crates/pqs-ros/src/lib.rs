@@ -3,8 +3,8 @@
 //! The messages PQS reads and writes as serde mirrors ([`msgs`]), CDR with the encapsulation
 //! header ([`encode`], [`decode`]), their `ros2msg` schema texts ([`schema`]), the topic and
 //! frame names PQS uses ([`topics`]), what a localiser publishes ([`published`]) and its
-//! Foxglove/RViz markers ([`markers`]), messages to PQS's own types ([`convert`]), and lean decoders of the busiest inputs
-//! ([`lean`]).
+//! Foxglove/RViz markers ([`markers`]), messages to PQS's own types ([`convert`]), and lean
+//! decoders of the busiest inputs ([`lean`]).
 
 pub mod convert;
 pub mod lean;
