@@ -138,8 +138,8 @@ pub struct Localizer {
     run: u32,
     last_frame_ns: Option<u64>,
     truth_id: String,
-    /// Whether `truth_id` names a mapped region (looked up when it arrives, not per frame).
-    truth_id_mapped: bool,
+    /// The mapped region `truth_id` names (looked up when another id arrives, not per frame).
+    truth_id_region: Option<usize>,
     truth: Option<usize>,
     /// The true position (in the truth's frame) given since the last frame.
     truth_pose: Option<[f64; 2]>,
@@ -195,7 +195,7 @@ impl Localizer {
             run: 0,
             last_frame_ns: None,
             truth_id: String::new(),
-            truth_id_mapped: false,
+            truth_id_region: None,
             truth: None,
             truth_pose: None,
             reset_pending: false,
@@ -287,15 +287,17 @@ impl Localizer {
         if self.truth_frame.is_some() {
             return;
         }
-        let mapped = self.region_ids.get(id).copied();
-        if let Some(r) = mapped {
+        // The id repeats while the robot stays in a region: no string search then.
+        if id != self.truth_id {
+            self.truth_id_region = self.region_ids.get(id).copied();
+            id.clone_into(&mut self.truth_id);
+        }
+        if let Some(r) = self.truth_id_region {
             self.truth = Some(r);
         } else if !is_negligible_id(id) {
             // Inside a footprint, outside the bounds: nothing to score.
             self.truth = None;
         }
-        self.truth_id_mapped = mapped.is_some();
-        id.clone_into(&mut self.truth_id);
     }
 
     /// The true position `(x, y)`, m, for the next frame (in the frame of
@@ -370,7 +372,7 @@ impl Localizer {
         let position = self.truth_pose.take().map(|xy| self.true_position(xy));
         let objects = u8::try_from(observation.landmarks_seen).unwrap_or(u8::MAX);
         self.record(&step, pp, pp_view, position, objects, new_run);
-        let truth_exact = self.truth.is_some() && self.truth_id_mapped;
+        let truth_exact = self.truth.is_some() && self.truth_id_region.is_some();
         if let Some(fitter) = self.fitter.as_mut() {
             fitter.record(
                 self.truth,

@@ -538,15 +538,21 @@ impl Filter {
         observation: &Observation,
         evidence: Option<&Evidence>,
     ) -> StepResult {
-        if self.options.evidence == EvidenceModel::Argmax
-            && let Some(e) = evidence
-            && let Some(applied) = self.fused_step(distance, &e.regions)
-        {
-            return StepResult {
-                evidence: None,
-                best: self.best(),
-                likelihood_ignored: !applied,
+        if self.options.evidence == EvidenceModel::Argmax {
+            let fused = match evidence {
+                Some(e) => self
+                    .fused_step(distance, &e.regions)
+                    .map(|applied| !applied),
+                // No pair observed: the prediction, normalised and mixed in one pass.
+                None => self.predict_and_mix(distance).then_some(false),
             };
+            if let Some(ignored) = fused {
+                return StepResult {
+                    evidence: None,
+                    best: self.best(),
+                    likelihood_ignored: ignored,
+                };
+            }
         }
         self.predict(distance);
         self.update_with_evidence(observation, evidence)
@@ -603,6 +609,32 @@ impl Filter {
                 Some(self.apply_evidence_and_mix(evidence))
             }
         }
+    }
+
+    /// [`Filter::predict`] then the recovery mix (a step without evidence) when the prediction
+    /// is the sparse one: normalised and mixed in one pass, bit for bit the two passes' result.
+    /// False, nothing done: take the two-pass path.
+    fn predict_and_mix(&mut self, distance: Option<f64>) -> bool {
+        if self.learned_transitions.is_some() {
+            return false;
+        }
+        self.prepare_transitions(distance);
+        if !self.dense_transitions.is_empty() {
+            return false;
+        }
+        let n = self.belief.len();
+        let predicted = &mut self.scratch[..n];
+        self.transitions
+            .predict_with(&self.belief, &self.leave, &mut self.masses, predicted);
+        if !self
+            .kernels
+            .normalise_mixed(predicted, &mut self.belief, self.options.recovery)
+        {
+            // What the two passes do with a prediction that sums to nothing.
+            self.reset();
+            self.mix_recovery();
+        }
+        true
     }
 
     /// Measurement update (Algorithm 1, lines 3–5) with one frame's observation. No observed

@@ -59,6 +59,8 @@ struct Seen {
 #[derive(Debug, Clone)]
 pub struct Perceiver {
     ids: Vec<String>,
+    /// Landmark indices in the order of their ids (unique in a map), for a binary search.
+    by_id: Vec<usize>,
     pairs: Vec<(usize, usize)>,
     /// Per landmark, the indices of the pairs it is in.
     pairs_of: Vec<Vec<usize>>,
@@ -72,6 +74,10 @@ pub struct Perceiver {
     delta: f64,
     /// Last frame's view of each landmark.
     last_seen: Vec<Option<Seen>>,
+    /// Scratch, kept between frames: this frame's view of each landmark and the score of the
+    /// detection it comes from.
+    seen: Vec<Option<Seen>>,
+    scores: Vec<f64>,
     /// Per pair: the occluder of a pair seen partially occluded last frame.
     last_occluder: Vec<Option<Member>>,
     /// Per pair: a total occlusion inferred and not yet cleared.
@@ -88,8 +94,12 @@ impl Perceiver {
             pairs_of[x].push(k);
             pairs_of[y].push(k);
         }
+        let ids: Vec<String> = map.landmarks().iter().map(|l| l.id.clone()).collect();
+        let mut by_id: Vec<usize> = (0..n).collect();
+        by_id.sort_by(|&a, &b| ids[a].cmp(&ids[b]));
         Perceiver {
-            ids: map.landmarks().iter().map(|l| l.id.clone()).collect(),
+            ids,
+            by_id,
             pairs: map.pairs().to_vec(),
             pairs_of,
             touched: Vec::new(),
@@ -103,6 +113,8 @@ impl Perceiver {
             tau: map.tolerances.angular,
             delta: map.tolerances.depth,
             last_seen: vec![None; n],
+            seen: vec![None; n],
+            scores: vec![0.0; n],
             last_occluder: vec![None; map.pairs().len()],
             total: vec![None; map.pairs().len()],
             warnings: PerceptionWarnings::default(),
@@ -128,7 +140,8 @@ impl Perceiver {
 
     /// One frame.
     pub fn perceive(&mut self, detections: &[Detection]) -> Observation {
-        let seen = self.visible(detections);
+        self.visible(detections);
+        let seen = std::mem::take(&mut self.seen);
         let mut pairs = vec![None; self.pairs.len()];
         // A pair's memory is set only in a frame that sees one of its landmarks, so the pairs
         // of landmarks seen now or last frame are the only ones with anything to do.
@@ -209,7 +222,8 @@ impl Perceiver {
                 })
             })
             .collect();
-        self.last_seen = seen;
+        // This frame's view is the next one's memory; the old memory, the next scratch.
+        self.seen = std::mem::replace(&mut self.last_seen, seen);
         Observation {
             pairs,
             landmarks_seen,
@@ -218,13 +232,16 @@ impl Perceiver {
         }
     }
 
-    /// Valid detections as angular intervals, one per landmark.
-    fn visible(&mut self, detections: &[Detection]) -> Vec<Option<Seen>> {
+    /// Valid detections as angular intervals, one per landmark, into `self.seen`.
+    fn visible(&mut self, detections: &[Detection]) {
         let k = self.intrinsics;
         let (w, h) = (k.width as f64, k.height as f64);
-        let mut best: Vec<Option<(f64, Seen)>> = vec![None; self.ids.len()];
+        self.seen.iter_mut().for_each(|s| *s = None);
         for d in detections {
-            let Some(i) = self.ids.iter().position(|id| *id == d.landmark) else {
+            let found = self
+                .by_id
+                .binary_search_by(|&i| self.ids[i].as_str().cmp(&d.landmark));
+            let Ok(i) = found.map(|at| self.by_id[at]) else {
                 self.warnings.unknown_landmark += 1;
                 continue;
             };
@@ -259,17 +276,15 @@ impl Perceiver {
                 cut_right: u1 >= w - 1.0,
             };
             let score = if d.score.is_finite() { d.score } else { 0.0 };
-            match &best[i] {
-                Some((s, _)) => {
-                    self.warnings.duplicate += 1;
-                    if score > *s {
-                        best[i] = Some((score, seen));
-                    }
+            if self.seen[i].is_some() {
+                self.warnings.duplicate += 1;
+                if score <= self.scores[i] {
+                    continue;
                 }
-                None => best[i] = Some((score, seen)),
             }
+            self.seen[i] = Some(seen);
+            self.scores[i] = score;
         }
-        best.into_iter().map(|b| b.map(|(_, s)| s)).collect()
     }
 
     /// The relations of the pair (x, y), both visible.

@@ -165,6 +165,45 @@ fn the_sparse_fused_step_equals_predict_then_update() {
     }
 }
 
+/// A step without evidence on the sparse prediction normalises and mixes in one pass: bit
+/// for bit what predict, then the update with nothing observed, give.
+#[test]
+fn a_step_without_evidence_equals_predict_then_the_mix_bit_for_bit() {
+    let g = RegionGraph::lattice(20, 1.0, 7);
+    for mode in Mode::ALL {
+        let mut one_pass = Filter::with_graph(&g, Vec::new(), mode.options());
+        let mut two_pass = Filter::with_graph(&g, Vec::new(), mode.options());
+        let n = one_pass.belief().len();
+        let nothing = Observation::default();
+        for k in 0..120 {
+            // Evidence now and then, so the belief is far from uniform; odometry steps of
+            // changing length, and a few the prediction cannot use.
+            let distance = match k % 9 {
+                0 => None,
+                1 => Some(f64::NAN),
+                _ => Some(0.05 * (k % 11) as f64),
+            };
+            if k % 5 == 0 {
+                let e = vec![(k * 37 + k / 3) % n];
+                assert_eq!(
+                    one_pass.step_evidence(distance, &e),
+                    two_pass.step_evidence(distance, &e)
+                );
+                continue;
+            }
+            let a = one_pass.step(distance, &nothing, None);
+            two_pass.predict(distance);
+            let b = two_pass.update_with_evidence(&nothing, None);
+            assert_eq!(a, b, "{mode:?} step {k}");
+            let (x, y) = (one_pass.belief(), two_pass.belief());
+            assert!(
+                x.iter().zip(y).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{mode:?} step {k}"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_step_on_a_large_graph_stays_normalised() {
     let g = RegionGraph::lattice(100, 1.0, 7);

@@ -8,6 +8,7 @@
 
 pub mod annotate;
 pub mod background;
+mod chunk;
 pub mod error;
 pub mod files;
 #[cfg(feature = "learn")]

@@ -1,4 +1,5 @@
-//! Streaming MCAP reading: one record at a time, memory bounded by the largest chunk.
+//! Streaming MCAP reading: one record at a time, memory bounded by the largest chunk (read
+//! whole, then decompressed whole).
 
 use std::collections::HashMap;
 use std::io::Read;
@@ -7,6 +8,7 @@ use std::sync::Arc;
 use mcap::records::{Record, op};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
+use crate::chunk::ChunkRecords;
 use crate::error::{Corruption, LogError};
 
 /// A channel of the log with its schema.
@@ -184,12 +186,26 @@ impl Books {
 
 /// Reads an MCAP stream record by record.
 pub struct LogReader<R> {
-    source: R,
-    reader: LinearReader,
+    raw: RawRecords<R>,
     books: Books,
     /// [`LogReader::next_record`]'s copy of the current record, and its opcode.
     record: Vec<u8>,
     opcode: u8,
+}
+
+/// The file's records in order, those of chunks included, as opcodes and bodies.
+struct RawRecords<R> {
+    source: R,
+    /// The file's framing, magic to magic, and its CRCs; chunks are handed over whole.
+    reader: LinearReader,
+    chunk: ChunkRecords,
+    /// The bytes of the file record being read, while it may be a chunk: if the file ends in
+    /// it, the whole records before the cut are still read.
+    current: Vec<u8>,
+    /// Whether the record being read is kept in `current`.
+    keep_current: bool,
+    /// The fault to report once the records salvaged from a cut chunk are read.
+    fault_after_chunk: Option<LogError>,
     bytes_read: u64,
     /// The file's first bytes (up to 8), shown when they are not the MCAP magic.
     first_bytes: Vec<u8>,
@@ -204,38 +220,36 @@ const RECORD_LIMIT: usize = 1 << 30;
 /// channel id, sequence, log time, publish time.
 const MESSAGE_HEADER_LEN: usize = 2 + 4 + 8 + 8;
 
-/// What the reader must do next.
-enum Next {
-    /// A record is in the reader's buffer.
-    Record,
-    /// The end of the file.
-    End,
-}
-
 impl<R: Read> LogReader<R> {
-    /// A reader over `source` (a file, ideally behind no extra buffer: reads are chunk-sized).
+    /// A reader over `source` (a file, ideally behind no extra buffer: reads are record-sized).
     pub fn new(source: R) -> Self {
         let options = LinearReaderOptions::default()
-            .with_validate_chunk_crcs(true)
+            .with_emit_chunks(true)
             .with_validate_data_section_crc(true)
             .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LIMIT);
         LogReader {
-            source,
-            reader: LinearReader::new_with_options(options),
+            raw: RawRecords {
+                source,
+                reader: LinearReader::new_with_options(options),
+                chunk: ChunkRecords::default(),
+                current: Vec::new(),
+                keep_current: false,
+                fault_after_chunk: None,
+                bytes_read: 0,
+                first_bytes: Vec::new(),
+                started: false,
+                done: false,
+            },
             books: Books::default(),
             record: Vec::new(),
             opcode: 0,
-            bytes_read: 0,
-            first_bytes: Vec::new(),
-            started: false,
-            done: false,
         }
     }
 
     /// Bytes read from the source so far (the offset errors are reported at).
     pub fn bytes_read(&self) -> u64 {
-        self.bytes_read
+        self.raw.bytes_read
     }
 
     /// The channels seen so far.
@@ -243,6 +257,70 @@ impl<R: Read> LogReader<R> {
         self.books.channels.values()
     }
 
+    /// Calls `f` with every record in file order, with the bytes read so far, straight from
+    /// the reader's buffer (no copy); `f` returns `false` to stop. A fault in the file ends
+    /// the walk with its error.
+    pub fn visit(&mut self, mut f: impl FnMut(LogRecord<'_>, u64) -> bool) -> Result<(), LogError> {
+        let books = &mut self.books;
+        self.raw.walk(
+            |opcode, data, at| match books.interpret(opcode, data, at)? {
+                Some(record) => Ok(f(record, at)),
+                None => Ok(true),
+            },
+        )
+    }
+
+    /// The next record, `None` at the end of the file; after an error it yields nothing more.
+    /// Copies each record out of the reader's buffer (so the caller may hold it while reading
+    /// on); [`LogReader::visit`] does not.
+    pub fn next_record(&mut self) -> Option<Result<LogRecord<'_>, LogError>> {
+        let (books, record, kept) = (&mut self.books, &mut self.record, &mut self.opcode);
+        let mut found = false;
+        let walked = self.raw.walk(|opcode, data, at| {
+            let known_channel = || {
+                data.len() >= 2
+                    && books
+                        .channels
+                        .contains_key(&u16::from_le_bytes([data[0], data[1]]))
+            };
+            // Schemas and repeated channels are only booked: read on.
+            if opcode == op::SCHEMA || (opcode == op::CHANNEL && known_channel()) {
+                books.interpret(opcode, data, at)?;
+                return Ok(true);
+            }
+            if matches!(
+                opcode,
+                op::MESSAGE | op::CHANNEL | op::ATTACHMENT | op::METADATA
+            ) {
+                record.clear();
+                record.extend_from_slice(data);
+                *kept = opcode;
+                found = true;
+                return Ok(false);
+            }
+            Ok(true)
+        });
+        if let Err(e) = walked {
+            return Some(Err(e));
+        }
+        if !found {
+            return None;
+        }
+        match self
+            .books
+            .interpret(self.opcode, &self.record, self.raw.bytes_read)
+        {
+            Ok(Some(record)) => Some(Ok(record)),
+            Ok(None) => None,
+            Err(e) => {
+                self.raw.done = true;
+                Some(Err(e))
+            }
+        }
+    }
+}
+
+impl<R: Read> RawRecords<R> {
     /// The error of a reader fault: a bad magic before the first 8 bytes were taken means the
     /// file is of another kind, not a damaged log.
     fn fault(&self, e: mcap::McapError) -> LogError {
@@ -267,9 +345,19 @@ impl<R: Read> LogReader<R> {
         let buf = self.reader.insert(n);
         match read_some(&mut self.source, buf) {
             Ok(read) => {
+                let got = &buf[..read];
                 if self.first_bytes.len() < 8 {
                     let take = read.min(8 - self.first_bytes.len());
-                    self.first_bytes.extend_from_slice(&buf[..take]);
+                    self.first_bytes.extend_from_slice(&got[..take]);
+                }
+                // The reader asks for no byte past the record it reads, so `current` holds
+                // that record from its opcode on; only a chunk is worth keeping.
+                if self.keep_current {
+                    self.current.extend_from_slice(got);
+                    if self.current.first().is_some_and(|&o| o != op::CHUNK) {
+                        self.keep_current = false;
+                        self.current.clear();
+                    }
                 }
                 self.bytes_read += read as u64;
                 self.reader.notify_read(read);
@@ -282,11 +370,36 @@ impl<R: Read> LogReader<R> {
         }
     }
 
-    /// Calls `f` with every record in file order, with the bytes read so far, straight from
-    /// the reader's buffer (no copy); `f` returns `false` to stop. A fault in the file ends
-    /// the walk with its error.
-    pub fn visit(&mut self, mut f: impl FnMut(LogRecord<'_>, u64) -> bool) -> Result<(), LogError> {
+    /// Calls `f` with each record's opcode and body, chunks' records in their place, and the
+    /// bytes read so far, until `f` returns `Ok(false)` (the walk can go on later), the file
+    /// ends, or a fault (in the file or from `f`) ends the walk for good.
+    fn walk(
+        &mut self,
+        mut f: impl FnMut(u8, &[u8], u64) -> Result<bool, LogError>,
+    ) -> Result<(), LogError> {
         loop {
+            // The records of the chunk read last come first.
+            loop {
+                match self.chunk.next_record(RECORD_LIMIT) {
+                    Ok(Some((opcode, data))) => match f(opcode, data, self.bytes_read) {
+                        Ok(true) => {}
+                        Ok(false) => return Ok(()),
+                        Err(e) => {
+                            self.done = true;
+                            return Err(e);
+                        }
+                    },
+                    Ok(None) => break,
+                    Err(e) => {
+                        self.done = true;
+                        return Err(corrupt(e, self.bytes_read));
+                    }
+                }
+            }
+            if let Some(e) = self.fault_after_chunk.take() {
+                self.done = true;
+                return Err(e);
+            }
             if self.done {
                 return Ok(());
             }
@@ -296,8 +409,15 @@ impl<R: Read> LogReader<R> {
                     return Ok(());
                 }
                 Some(Err(e)) => {
+                    let fault = self.fault(e);
+                    if matches!(fault, LogError::Truncated { .. })
+                        && self.chunk.salvage(&self.current, RECORD_LIMIT)
+                    {
+                        self.fault_after_chunk = Some(fault);
+                        continue;
+                    }
                     self.done = true;
-                    return Err(self.fault(e));
+                    return Err(fault);
                 }
                 Some(Ok(LinearReadEvent::ReadRequest(n))) => {
                     if let Err(e) = self.fill(n) {
@@ -307,13 +427,18 @@ impl<R: Read> LogReader<R> {
                 }
                 Some(Ok(LinearReadEvent::Record { data, opcode })) => {
                     self.started = true;
-                    match self.books.interpret(opcode, data, self.bytes_read) {
-                        Ok(Some(record)) => {
-                            if !f(record, self.bytes_read) {
-                                return Ok(());
-                            }
+                    self.current.clear();
+                    self.keep_current = true;
+                    if opcode == op::CHUNK {
+                        if let Err(e) = self.chunk.load(data, RECORD_LIMIT) {
+                            self.done = true;
+                            return Err(corrupt(e, self.bytes_read));
                         }
-                        Ok(None) => {}
+                        continue;
+                    }
+                    match f(opcode, data, self.bytes_read) {
+                        Ok(true) => {}
+                        Ok(false) => return Ok(()),
                         Err(e) => {
                             self.done = true;
                             return Err(e);
@@ -322,91 +447,6 @@ impl<R: Read> LogReader<R> {
                 }
             }
         }
-    }
-
-    /// Reads until the next record of interest is copied into `self.record`.
-    fn advance(&mut self) -> Result<Next, LogError> {
-        loop {
-            if self.done {
-                return Ok(Next::End);
-            }
-            let event = match self.reader.next_event() {
-                None => {
-                    self.done = true;
-                    return Ok(Next::End);
-                }
-                Some(Err(e)) => {
-                    self.done = true;
-                    return Err(self.fault(e));
-                }
-                Some(Ok(event)) => event,
-            };
-            match event {
-                LinearReadEvent::ReadRequest(n) => self.fill(n)?,
-                LinearReadEvent::Record { data, opcode } => {
-                    self.started = true;
-                    if matches!(
-                        opcode,
-                        op::MESSAGE | op::SCHEMA | op::CHANNEL | op::ATTACHMENT | op::METADATA
-                    ) {
-                        self.record.clear();
-                        self.record.extend_from_slice(data);
-                        self.opcode = opcode;
-                        return Ok(Next::Record);
-                    }
-                }
-            }
-        }
-    }
-
-    /// The next record, `None` at the end of the file; after an error it yields nothing more.
-    /// Copies each record out of the reader's buffer (so the caller may hold it while reading
-    /// on); [`LogReader::visit`] does not.
-    pub fn next_record(&mut self) -> Option<Result<LogRecord<'_>, LogError>> {
-        loop {
-            match self.advance() {
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(e));
-                }
-                Ok(Next::End) => return None,
-                Ok(Next::Record) => {
-                    // Schemas and repeated channels are only booked: read on.
-                    if self.opcode == op::SCHEMA
-                        || (self.opcode == op::CHANNEL && self.books_channel_known())
-                    {
-                        if let Err(e) =
-                            self.books
-                                .interpret(self.opcode, &self.record, self.bytes_read)
-                        {
-                            self.done = true;
-                            return Some(Err(e));
-                        }
-                        continue;
-                    }
-                    break;
-                }
-            }
-        }
-        let result = self
-            .books
-            .interpret(self.opcode, &self.record, self.bytes_read);
-        match result {
-            Ok(Some(record)) => Some(Ok(record)),
-            Ok(None) => None,
-            Err(e) => {
-                self.done = true;
-                Some(Err(e))
-            }
-        }
-    }
-
-    fn books_channel_known(&self) -> bool {
-        self.record.len() >= 2
-            && self
-                .books
-                .channels
-                .contains_key(&u16::from_le_bytes([self.record[0], self.record[1]]))
     }
 }
 
