@@ -302,15 +302,47 @@ struct TwoRings {
     direct: Vec<f64>,
     /// `Σ_k l_kj·q_jk` per region j: the share of its moving mass that would come back.
     back: Vec<f64>,
-    /// By destination k: `(i, q_ik)` over moving masses.
-    forward: Gather,
-    /// By destination j, over `[moving | 0 | staying | C | unused]`: any second ring staying
-    /// in j, its staying mass `N + 1 + j` and `(2N + 1 + k, l_kj)`.
-    spread: Gather,
+    /// The two gathers, with the narrowest indices that hold every mass index.
+    gathers: Gathers,
 }
+
+/// The prediction's gathers: `forward`, by destination k, `(i, q_ik)` over moving masses;
+/// `spread`, by destination j, over `[moving | 0 | staying | C | unused]`: any second ring
+/// staying in j, its staying mass `N + 1 + j` and `(2N + 1 + k, l_kj)`.
+#[derive(Debug, Clone)]
+enum Gathers {
+    /// Every index below 2¹⁶ (N ≤ 21,845): 16-bit indices into a 2¹⁶-entry buffer, where
+    /// no index needs a bounds check or a mask (a fifth of the gathers' instructions).
+    Narrow {
+        forward: Gather<u16>,
+        spread: Gather<u16>,
+    },
+    /// Larger maps: 32-bit indices masked to a power of two.
+    Wide {
+        forward: Gather<u32>,
+        spread: Gather<u32>,
+    },
+}
+
+impl Default for Gathers {
+    fn default() -> Gathers {
+        Gathers::Wide {
+            forward: Gather::default(),
+            spread: Gather::default(),
+        }
+    }
+}
+
+/// Entries of the narrow gathers' mass buffer: every `u16` indexes it.
+const NARROW_MASSES: usize = 1 << 16;
 
 impl TwoRings {
     fn new(graph: &RegionGraph, second_ring: f64) -> TwoRings {
+        TwoRings::with_indices(graph, second_ring, 3 * graph.len() < NARROW_MASSES)
+    }
+
+    /// With 16-bit indices when `narrow` (every mass index must fit), else 32-bit.
+    fn with_indices(graph: &RegionGraph, second_ring: f64, narrow: bool) -> TwoRings {
         let n = graph.len();
         let boundary: Vec<f64> = (0..n).map(|i| graph.perimeter(i)).collect();
         let mut forward: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
@@ -347,28 +379,35 @@ impl TwoRings {
                 }
             })
             .collect();
+        let gathers = if narrow {
+            let narrow = |inflow: &[Vec<(u32, f64)>]| {
+                let inflow: Vec<Vec<(u16, f64)>> = inflow
+                    .iter()
+                    .map(|e| e.iter().map(|&(m, w)| (m as u16, w)).collect())
+                    .collect();
+                Gather::new(&inflow, n as u16)
+            };
+            Gathers::Narrow {
+                forward: narrow(&forward),
+                spread: narrow(&spread),
+            }
+        } else {
+            Gathers::Wide {
+                forward: Gather::new(&forward, n as u32),
+                spread: Gather::new(&spread, n as u32),
+            }
+        };
         TwoRings {
             direct,
             back,
-            forward: Gather::new(&forward, n as u32),
-            spread: Gather::new(&spread, n as u32),
+            gathers,
         }
     }
 
-    /// [`TransitionModel::predict_with`] (`factors` as [`TransitionModel::step_factors`]
-    /// writes them).
-    fn predict(&self, belief: &[f64], factors: &[f64], masses: &mut Vec<f64>, out: &mut [f64]) {
+    /// The masses the gathers read, `[moving | 0 | staying]`, into `masses[..2N + 1]`.
+    fn moving_and_staying(&self, belief: &[f64], factors: &[f64], masses: &mut [f64]) {
         let n = self.direct.len();
-        // [moving m | 0 | staying | C, filled by the forward gather | unused]: see
-        // [`TwoRings`]. Every index the gathers take is at most 3N, so what lies past it is
-        // never read and the buffer is only grown, never cleared.
-        let size = (3 * n + 2).next_power_of_two();
-        if masses.len() < size {
-            masses.resize(size, 0.0);
-        }
-        let masses = &mut masses[..size];
-        let (moving_staying, rest) = masses.split_at_mut(2 * n + 1);
-        let (moving, staying) = moving_staying.split_at_mut(n);
+        let (moving, staying) = masses[..2 * n + 1].split_at_mut(n);
         for ((m, l), b) in moving.iter_mut().zip(&factors[..n]).zip(belief) {
             *m = l * b;
         }
@@ -378,18 +417,67 @@ impl TwoRings {
         for (o, (((s, l), c), b)) in staying[1..].iter_mut().zip(stay.zip(belief)) {
             *o = (s - c * l) * b;
         }
-        let onward = &mut rest[..n];
-        // A_k: the second-ring mass region k passes on, from every neighbour, then C_k adds
-        // k's own first-ring mass per metre of boundary. The indices are at most N, and the
-        // next power of two above N is at most 2N + 1.
-        let moving = &moving_staying[..(n + 1).next_power_of_two()];
-        self.forward
-            .gather_into(moving, onward, |k, a| a + moving[k] * self.direct[k]);
+    }
+
+    /// [`TransitionModel::predict_with`] (`factors` as [`TransitionModel::step_factors`]
+    /// writes them).
+    ///
+    /// Compiled for the baseline instruction set: built for AVX2 or AVX-512 (through `pulp`),
+    /// the gathers became the CPU's gather instructions, and a replay of `warehouse_24` took
+    /// 47-50 ms instead of 43-44 (2026-12-25).
+    fn predict(&self, belief: &[f64], factors: &[f64], masses: &mut Vec<f64>, out: &mut [f64]) {
+        let n = self.direct.len();
         // The back-flow j → k → j the second ring never takes was added, then taken off the
         // staying mass: never below 0, whatever the rounding (a NaN stays one, for the
         // filter's reset).
-        self.spread
-            .gather_into(masses, out, |_, a| if a < 0.0 { 0.0 } else { a });
+        let clamp = |_, a: f64| if a < 0.0 { 0.0 } else { a };
+        match &self.gathers {
+            Gathers::Narrow { forward, spread } => {
+                // [moving | 0 | staying | C | unused] then C's scratch. What lies past 3N is
+                // never read and the buffer is only grown, never cleared.
+                if masses.len() < NARROW_MASSES + n {
+                    masses.resize(NARROW_MASSES + n, 0.0);
+                }
+                let (buffer, onward) = masses.split_at_mut(NARROW_MASSES);
+                let onward = &mut onward[..n];
+                self.moving_and_staying(belief, factors, buffer);
+                let all: &[f64; NARROW_MASSES] = (&*buffer).try_into().expect("2^16 masses");
+                // A_k, the second-ring mass region k passes on, then C_k adds k's own
+                // first-ring mass per metre of boundary.
+                forward.gather_into(
+                    |i| all[usize::from(i)],
+                    onward,
+                    |k, a| a + all[k] * self.direct[k],
+                );
+                buffer[2 * n + 1..3 * n + 1].copy_from_slice(onward);
+                let all: &[f64; NARROW_MASSES] = (&*buffer).try_into().expect("2^16 masses");
+                spread.gather_into(|i| all[usize::from(i)], out, clamp);
+            }
+            Gathers::Wide { forward, spread } => {
+                // [moving m | 0 | staying | C, filled by the forward gather | unused]. Every
+                // index the gathers take is at most 3N, so what lies past it is never read
+                // and the buffer is only grown, never cleared.
+                let size = (3 * n + 2).next_power_of_two();
+                if masses.len() < size {
+                    masses.resize(size, 0.0);
+                }
+                let masses = &mut masses[..size];
+                self.moving_and_staying(belief, factors, masses);
+                let (moving_staying, rest) = masses.split_at_mut(2 * n + 1);
+                let onward = &mut rest[..n];
+                // The forward gather's indices are at most N, and the next power of two above
+                // N is at most 2N + 1.
+                let moving = &moving_staying[..(n + 1).next_power_of_two()];
+                let mask = moving.len() - 1;
+                forward.gather_into(
+                    |i| moving[i as usize & mask],
+                    onward,
+                    |k, a| a + moving[k] * self.direct[k],
+                );
+                let mask = masses.len() - 1;
+                spread.gather_into(|i| masses[i as usize & mask], out, clamp);
+            }
+        }
     }
 }
 
@@ -400,28 +488,28 @@ const LANES: usize = 4;
 /// padded to the longest: entry k of a group holds, per lane, the index of the mass it takes
 /// (padding: an index holding 0) and its weight.
 #[derive(Debug, Clone, Default)]
-struct Gather {
+struct Gather<I> {
     /// Per group, the destination of each lane (`u32::MAX` for an empty lane).
     destinations: Vec<[u32; LANES]>,
     /// Per group, per lane, a mass the sum starts from: a first entry of weight 1 (a staying
     /// mass), taken without its multiplication, or the padding.
-    firsts: Vec<[u32; LANES]>,
+    firsts: Vec<[I; LANES]>,
     /// Group g's entries are `starts[g]..starts[g + 1]`.
     starts: Vec<u32>,
-    sources: Vec<[u32; LANES]>,
+    sources: Vec<[I; LANES]>,
     weights: Vec<[f64; LANES]>,
 }
 
-impl Gather {
+impl<I: Copy + Default> Gather<I> {
     /// From per-destination `(mass index, weight)` lists, summed in their order; `padding` is
     /// the index of a mass that is always 0.
-    fn new(inflow: &[Vec<(u32, f64)>], padding: u32) -> Gather {
+    fn new(inflow: &[Vec<(I, f64)>], padding: I) -> Gather<I> {
         // 0 + m·1 is 0 + m, bit for bit: a leading weight of 1 starts the sum instead.
-        let split = |e: &[(u32, f64)]| match e {
+        let split = |e: &[(I, f64)]| match e {
             [(m, w), rest @ ..] if *w == 1.0 => (*m, rest.to_vec()),
             _ => (padding, e.to_vec()),
         };
-        let inflow: Vec<(u32, Vec<(u32, f64)>)> = inflow.iter().map(|e| split(e)).collect();
+        let inflow: Vec<(I, Vec<(I, f64)>)> = inflow.iter().map(|e| split(e)).collect();
         let mut order: Vec<usize> = (0..inflow.len()).collect();
         order.sort_by_key(|&j| std::cmp::Reverse(inflow[j].1.len()));
         let mut g = Gather {
@@ -443,7 +531,7 @@ impl Gather {
                         .copied()
                         .unwrap_or((padding, 0.0))
                 };
-                let e: [(u32, f64); LANES] = std::array::from_fn(entry);
+                let e: [(I, f64); LANES] = std::array::from_fn(entry);
                 g.sources.push(e.map(|x| x.0));
                 g.weights.push(e.map(|x| x.1));
             }
@@ -452,22 +540,24 @@ impl Gather {
         g
     }
 
-    /// `out[j] = finish(j, Σ masses[index] · weight)` over destination j's entries; four
-    /// destinations at once, so their additions overlap. `masses.len()` is a power of two
-    /// above every index: an index masked to it needs no bounds check, which is a sixth of
-    /// the loop's instructions (5 % off the prediction, measured).
+    /// `out[j] = finish(j, Σ mass(index) · weight)` over destination j's entries; four
+    /// destinations at once, so their additions overlap. `mass` should need no bounds check
+    /// (an index masked to a power of two, or a `u16` into 2¹⁶ entries): a check is a sixth
+    /// of the loop's instructions.
     #[inline(always)]
-    fn gather_into(&self, masses: &[f64], out: &mut [f64], finish: impl Fn(usize, f64) -> f64) {
-        debug_assert!(masses.len().is_power_of_two());
-        let mask = masses.len() - 1;
-        let masses = &masses[..=mask];
+    fn gather_into(
+        &self,
+        mass: impl Fn(I) -> f64,
+        out: &mut [f64],
+        finish: impl Fn(usize, f64) -> f64,
+    ) {
         let groups = self.destinations.iter().zip(&self.firsts);
         for ((lanes, firsts), range) in groups.zip(self.starts.windows(2)) {
-            let mut acc = firsts.map(|f| 0.0 + masses[f as usize & mask]);
+            let mut acc = firsts.map(|f| 0.0 + mass(f));
             let (s, e) = (range[0] as usize, range[1] as usize);
             for (from, w) in self.sources[s..e].iter().zip(&self.weights[s..e]) {
                 for l in 0..LANES {
-                    acc[l] += masses[from[l] as usize & mask] * w[l];
+                    acc[l] += mass(from[l]) * w[l];
                 }
             }
             for (&j, a) in lanes.iter().zip(acc) {
@@ -700,6 +790,36 @@ mod tests {
                 proptest::prop_assert!(*o >= 0.0 && (o - w).abs() <= 1e-10 * mass.max(1e-300));
             }
             proptest::prop_assert!((out.iter().sum::<f64>() - mass).abs() <= 1e-10 * mass);
+        }
+    }
+
+    #[test]
+    fn narrow_and_wide_gathers_give_the_same_bits() {
+        for (graph, second_ring) in [
+            (RegionGraph::lattice(12, 0.7, 3), 0.1),
+            (
+                graph_of(9, &[(0, 1, 2.0), (1, 2, 1e-3), (2, 3, 40.0), (5, 6, 1.0)]),
+                0.6,
+            ),
+            (chain(), 0.0),
+        ] {
+            let narrow = TwoRings::with_indices(&graph, second_ring, true);
+            let wide = TwoRings::with_indices(&graph, second_ring, false);
+            assert!(matches!(narrow.gathers, Gathers::Narrow { .. }));
+            assert!(matches!(wide.gathers, Gathers::Wide { .. }));
+            let t = TransitionModel::new(&graph, second_ring);
+            let n = t.len();
+            let belief = uneven(n);
+            let (mut scratch_narrow, mut scratch_wide) = (Vec::new(), Vec::new());
+            for step in [0.0, 0.37, 4.0] {
+                let mut factors = Vec::new();
+                t.step_factors(step, &mut factors);
+                let (mut a, mut b) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+                narrow.predict(&belief, &factors, &mut scratch_narrow, &mut a);
+                wide.predict(&belief, &factors, &mut scratch_wide, &mut b);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "step {step}");
+            }
         }
     }
 

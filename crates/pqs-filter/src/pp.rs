@@ -223,14 +223,20 @@ impl RuleSet {
         if !observation.has_pairs() {
             return None;
         }
-        // Counts on the stack for maps of up to 1,024 regions (no allocation per frame).
-        let mut on_stack = [0u32; 1024];
-        let mut on_heap = Vec::new();
-        let hits: &mut [u32] = if self.lengths.len() <= on_stack.len() {
-            &mut on_stack[..self.lengths.len()]
+        // Counts, and which rules have any, on the stack for maps of up to 1,024 regions (no
+        // allocation per frame).
+        let n = self.lengths.len();
+        let (mut counts_on_stack, mut hit_on_stack) = ([0u32; 1024], [0u64; 16]);
+        let (mut counts_on_heap, mut hit_on_heap) = (Vec::new(), Vec::new());
+        let (counts, hit): (&mut [u32], &mut [u64]) = if n <= counts_on_stack.len() {
+            (
+                &mut counts_on_stack[..n],
+                &mut hit_on_stack[..n.div_ceil(64)],
+            )
         } else {
-            on_heap.resize(self.lengths.len(), 0);
-            &mut on_heap
+            counts_on_heap.resize(n, 0);
+            hit_on_heap.resize(n.div_ceil(64), 0);
+            (&mut counts_on_heap, &mut hit_on_heap)
         };
         for (pair, o) in observation.pairs.iter().enumerate().take(self.pairs) {
             let Some(o) = o else { continue };
@@ -244,7 +250,9 @@ impl RuleSet {
                 let a = base + offset;
                 let (s, e) = (self.atom_start[a] as usize, self.atom_start[a + 1] as usize);
                 for &rule in &self.postings[s..e] {
-                    hits[rule as usize] += 1;
+                    let rule = rule as usize;
+                    counts[rule] += 1;
+                    hit[rule / 64] |= 1 << (rule % 64);
                 }
             }
         }
@@ -252,18 +260,21 @@ impl RuleSet {
             regions: Vec::new(),
             phi: 0.0,
         };
-        // A rule without hits scores 0, which never enters the tie set.
-        for (i, (&h, &len)) in hits.iter().zip(&self.lengths).enumerate() {
-            if h == 0 {
-                continue;
-            }
-            let v = f64::from(h) / f64::from(len);
-            if v > best.phi + 1e-12 {
-                best.regions.clear();
-                best.regions.push(i);
-                best.phi = v;
-            } else if (v - best.phi).abs() <= 1e-12 {
-                best.regions.push(i);
+        // Only rules with hits, in region order (a rule without hits scores 0, which never
+        // enters the tie set): on a large map most rules have none.
+        for (w, &word) in hit.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let i = 64 * w + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let v = f64::from(counts[i]) / f64::from(self.lengths[i]);
+                if v > best.phi + 1e-12 {
+                    best.regions.clear();
+                    best.regions.push(i);
+                    best.phi = v;
+                } else if (v - best.phi).abs() <= 1e-12 {
+                    best.regions.push(i);
+                }
             }
         }
         (!best.regions.is_empty()).then_some(best)

@@ -55,8 +55,8 @@ proptest! {
     #[test]
     fn compiled_rules_give_the_same_evidence(
         // Up to 10 pairs (5 landmarks): masks of several words; rules with repeated
-        // predicates and empty rules included.
-        rules in prop::collection::vec(prop::collection::vec(predicate(10), 0..12), 0..40),
+        // predicates and empty rules included; over 64 rules, several words of hit rules.
+        rules in prop::collection::vec(prop::collection::vec(predicate(10), 0..12), 0..150),
         obs in observation(10),
     ) {
         let set = RuleSet::new(rules.iter().map(Vec::as_slice));

@@ -22,7 +22,7 @@ use roc_core::{DeriveOptions, Map, QualitativeMap};
 use crate::error::{LogError, WantedTopic};
 use crate::{ChannelInfo, LogReader, LogRecord, MAP_ATTACHMENT, SIMULATION_METADATA};
 use pqs_ros::convert::{same_type, to_detections_v3};
-use pqs_ros::msgs::{self, CameraInfo, IMAGE_TYPE, Image, StringMsg};
+use pqs_ros::msgs::{self, CameraInfo, IMAGE_TYPE, Image};
 use pqs_ros::schema::{self, DetectionLayout};
 use pqs_ros::topics::*;
 use pqs_ros::{CdrError, decode, decode_borrowed};
@@ -226,6 +226,8 @@ pub struct Replay {
     problems: Problems,
     /// The last ground-truth pose message, decoded once, by the next frame.
     truth_pose_bytes: Vec<u8>,
+    /// The last true region id read (its allocation reused message after message).
+    truth_id: String,
     seen_topics: Vec<(String, String)>,
     /// The first topic the user named whose type is not its flag's: (topic, type, wanted).
     named_wrong_type: Option<(String, String, &'static str)>,
@@ -348,6 +350,7 @@ impl Replay {
             early: VecDeque::new(),
             problems: Problems::default(),
             truth_pose_bytes: Vec::new(),
+            truth_id: String::new(),
             seen_topics: Vec::new(),
             named_wrong_type: None,
             frames_seeing: 0,
@@ -713,13 +716,18 @@ impl Replay {
             Role::WrongEncoding => self.problems.wrong_encoding += 1,
             // Region ids of another map: the truth comes from the pose instead.
             Role::Input(Slot::GroundTruth) if self.options.localizer.truth_frame.is_some() => {}
-            Role::Input(Slot::GroundTruth) => match decode::<StringMsg>(data) {
-                Ok(m) => match &mut self.localizer {
-                    Some(l) => l.on_ground_truth_region(&m.data),
-                    None => self.early(EarlyInput::GroundTruthRegion(m.data)),
-                },
-                Err(e) => self.undecodable(&channel.topic, e),
-            },
+            Role::Input(Slot::GroundTruth) => {
+                match pqs_ros::lean::decode_string_into(data, &mut self.truth_id) {
+                    Ok(()) => match &mut self.localizer {
+                        Some(l) => l.on_ground_truth_region(&self.truth_id),
+                        None => {
+                            let id = self.truth_id.clone();
+                            self.early(EarlyInput::GroundTruthRegion(id));
+                        }
+                    },
+                    Err(e) => self.undecodable(&channel.topic, e),
+                }
+            }
             Role::Input(Slot::GroundTruthPose) => {
                 // Decoded once, by the next frame: its true position and, in a negligible
                 // region, the mapped region it is scored against.
@@ -1044,10 +1052,10 @@ fn take_truth_pose(bytes: &mut Vec<u8>, problems: &mut Problems) -> Option<[f64;
     if bytes.is_empty() {
         return None;
     }
-    let decoded = decode::<msgs::PoseStamped>(bytes);
+    let decoded = pqs_ros::lean::decode_pose_stamped(bytes);
     bytes.clear();
     match decoded {
-        Ok(m) => Some([m.pose.position.x, m.pose.position.y]),
+        Ok(pose) => Some([pose.position.x, pose.position.y]),
         Err(e) => {
             problems.undecodable += 1;
             problems.note(format!("{GROUND_TRUTH_POSE}: {e}"));

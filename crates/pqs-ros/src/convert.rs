@@ -74,6 +74,17 @@ pub(crate) fn detection_of(
     }
 }
 
+/// `d`'s box, centre estimate and score from a 4.x detection's box and best hypothesis, its
+/// landmark kept.
+pub(crate) fn set_measurement(
+    d: &mut Detection,
+    bbox: &msgs::BoundingBox2D,
+    centre: &msgs::Point,
+    score: f64,
+) {
+    *d = detection_of(bbox, centre, score, std::mem::take(&mut d.landmark));
+}
+
 /// The detections of a vision_msgs 3.x message (its best hypothesis each), into `out`.
 pub fn to_detections_v3(m: msgs::v3::Detection2DArray, out: &mut Vec<Detection>) {
     out.clear();

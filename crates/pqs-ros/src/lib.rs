@@ -15,9 +15,10 @@ pub mod schema;
 pub mod topics;
 
 use byteorder::{BigEndian, LittleEndian};
+use cdr_encoding::CdrDeserializer;
 use serde::Deserialize;
 use serde::Serialize;
-use serde::de::DeserializeOwned;
+use serde::de::{DeserializeOwned, DeserializeSeed};
 use thiserror::Error;
 
 /// The 4-byte encapsulation header of little-endian plain CDR (`CDR_LE`).
@@ -63,19 +64,25 @@ pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, CdrError> {
 
 /// Decodes a CDR message that may borrow from `data` (an [`msgs::Image`]'s pixels).
 pub fn decode_borrowed<'de, T: Deserialize<'de>>(data: &'de [u8]) -> Result<T, CdrError> {
+    decode_seed(data, std::marker::PhantomData::<T>)
+}
+
+/// Decodes a CDR message through `seed` (a decoder that writes into buffers it holds).
+pub fn decode_seed<'de, S: DeserializeSeed<'de>>(
+    data: &'de [u8],
+    seed: S,
+) -> Result<S::Value, CdrError> {
     if data.len() < 4 {
         return Err(CdrError::Short(data.len()));
     }
     let kind = u16::from_be_bytes([data[0], data[1]]);
     let body = &data[4..];
     let result = match kind {
-        0x0001 => cdr_encoding::from_bytes::<T, LittleEndian>(body),
-        0x0000 => cdr_encoding::from_bytes::<T, BigEndian>(body),
+        0x0001 => seed.deserialize(&mut CdrDeserializer::<LittleEndian>::new(body)),
+        0x0000 => seed.deserialize(&mut CdrDeserializer::<BigEndian>::new(body)),
         other => return Err(CdrError::Encapsulation(other)),
     };
-    result
-        .map(|(value, _)| value)
-        .map_err(|e| CdrError::Body(e.to_string()))
+    result.map_err(|e| CdrError::Body(e.to_string()))
 }
 
 #[cfg(test)]
