@@ -223,20 +223,15 @@ impl RuleSet {
         if !observation.has_pairs() {
             return None;
         }
-        // Counts, and which rules have any, on the stack for maps of up to 1,024 regions (no
-        // allocation per frame).
+        // Counts on the stack for maps of up to 1,024 regions (no allocation per frame).
         let n = self.lengths.len();
-        let (mut counts_on_stack, mut hit_on_stack) = ([0u32; 1024], [0u64; 16]);
-        let (mut counts_on_heap, mut hit_on_heap) = (Vec::new(), Vec::new());
-        let (counts, hit): (&mut [u32], &mut [u64]) = if n <= counts_on_stack.len() {
-            (
-                &mut counts_on_stack[..n],
-                &mut hit_on_stack[..n.div_ceil(64)],
-            )
+        let mut on_stack = [0u32; 1024];
+        let mut on_heap = Vec::new();
+        let counts: &mut [u32] = if n <= on_stack.len() {
+            &mut on_stack[..n]
         } else {
-            counts_on_heap.resize(n, 0);
-            hit_on_heap.resize(n.div_ceil(64), 0);
-            (&mut counts_on_heap, &mut hit_on_heap)
+            on_heap.resize(n, 0);
+            &mut on_heap
         };
         for (pair, o) in observation.pairs.iter().enumerate().take(self.pairs) {
             let Some(o) = o else { continue };
@@ -250,9 +245,7 @@ impl RuleSet {
                 let a = base + offset;
                 let (s, e) = (self.atom_start[a] as usize, self.atom_start[a + 1] as usize);
                 for &rule in &self.postings[s..e] {
-                    let rule = rule as usize;
-                    counts[rule] += 1;
-                    hit[rule / 64] |= 1 << (rule % 64);
+                    counts[rule as usize] += 1;
                 }
             }
         }
@@ -261,9 +254,13 @@ impl RuleSet {
             phi: 0.0,
         };
         // Only rules with hits, in region order (a rule without hits scores 0, which never
-        // enters the tie set): on a large map most rules have none.
-        for (w, &word) in hit.iter().enumerate() {
-            let mut bits = word;
+        // enters the tie set): on a large map most rules have none, and a branch per rule
+        // cost more than this mask of 64 at a time.
+        for (w, chunk) in counts.chunks(64).enumerate() {
+            let mut bits = chunk
+                .iter()
+                .enumerate()
+                .fold(0u64, |m, (k, &c)| m | (u64::from(c != 0) << k));
             while bits != 0 {
                 let i = 64 * w + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
