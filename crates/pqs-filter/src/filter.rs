@@ -531,7 +531,8 @@ impl Filter {
 
     /// One whole step: [`Filter::predict`] then [`Filter::update_with_evidence`], fused (the
     /// prediction never normalised on its own) when PP names one region and the image model
-    /// is a table: the same result up to rounding.
+    /// is a table: the same result up to rounding. Without evidence, the sparse prediction is
+    /// normalised and mixed in one pass, bit for bit the two passes' result.
     pub fn step(
         &mut self,
         distance: Option<f64>,

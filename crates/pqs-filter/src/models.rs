@@ -207,7 +207,9 @@ impl TransitionModel {
         out.push(0.0);
     }
 
-    /// Prediction: `out = Tᵀ · belief` for a step of `distance` metres.
+    /// Prediction: `out = Tᵀ · belief` for a step of `distance` metres (tests and one-off
+    /// use: it allocates its scratch, 2¹⁶ values on maps that take 16-bit indices; a filter
+    /// keeps its own through [`TransitionModel::predict_with`]).
     pub fn predict(&self, belief: &[f64], distance: f64, out: &mut [f64]) {
         let mut factors = Vec::new();
         self.step_factors(distance, &mut factors);
@@ -312,7 +314,7 @@ struct TwoRings {
 #[derive(Debug, Clone)]
 enum Gathers {
     /// Every index below 2¹⁶ (N ≤ 21,845): 16-bit indices into a 2¹⁶-entry buffer, where
-    /// no index needs a bounds check or a mask (a fifth of the gathers' instructions).
+    /// no index needs a bounds check or a mask (4 of the 21 instructions per four entries).
     Narrow {
         forward: Gather<u16>,
         spread: Gather<u16>,
@@ -344,6 +346,10 @@ impl TwoRings {
     /// With 16-bit indices when `narrow` (every mass index must fit), else 32-bit.
     fn with_indices(graph: &RegionGraph, second_ring: f64, narrow: bool) -> TwoRings {
         let n = graph.len();
+        debug_assert!(
+            !narrow || 3 * n < NARROW_MASSES,
+            "{n} regions need 32-bit indices"
+        );
         let boundary: Vec<f64> = (0..n).map(|i| graph.perimeter(i)).collect();
         let mut forward: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
         let mut spread: Vec<Vec<(u32, f64)>> =
@@ -542,7 +548,7 @@ impl<I: Copy + Default> Gather<I> {
 
     /// `out[j] = finish(j, Σ mass(index) · weight)` over destination j's entries; four
     /// destinations at once, so their additions overlap. `mass` should need no bounds check
-    /// (an index masked to a power of two, or a `u16` into 2¹⁶ entries): a check is a sixth
+    /// (an index masked to a power of two, or a `u16` into 2¹⁶ entries): a check is a fifth
     /// of the loop's instructions.
     #[inline(always)]
     fn gather_into(

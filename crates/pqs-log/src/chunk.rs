@@ -4,9 +4,10 @@
 //! The `mcap` crate's linear reader decompresses a chunk as the records are asked for, two
 //! calls per record (its opcode and length, then its body), each checked into the CRC apart:
 //! on a 10,000-frame log of `warehouse_24` that was 7-11 ms of reading where one call per chunk
-//! takes 4-5 ms (2026-12-25). Compressions without a fast path here (lz4, unknown names) go
-//! through that reader all the same, one chunk at a time, and so does a chunk the file ends
-//! in, whose whole records before the cut are still read.
+//! takes 4-5 ms (2026-12-25). Chunks without a fast path here (lz4, unknown names, padding
+//! after the frames, damage, implausible sizes) go through that reader all the same, one chunk
+//! at a time, so a damaged chunk's records before the fault are read as before; so does a
+//! chunk the file ends in, whose whole records before the cut are still read.
 
 use mcap::McapError;
 use mcap::records::{Record, op};
@@ -14,6 +15,10 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 /// An MCAP record's opcode (1 byte) and length (8 bytes).
 const FRAMING: usize = 1 + 8;
+
+/// The largest uncompressed size the one-call path reserves per compressed byte; a chunk
+/// declaring more is streamed (the logs PQS writes compress about 5:1).
+const MAX_RATIO: usize = 256;
 
 /// The records of the chunk read last, framed as in the file (opcode, length, body), and
 /// where the next one starts.
@@ -50,73 +55,72 @@ impl ChunkRecords {
         Ok(Some((opcode, body)))
     }
 
-    /// Decompresses the chunk record `body` (what follows its opcode and length) and checks
-    /// its CRC (when the writer set one) before any record is read; an uncompressed size over
-    /// `limit` bytes is refused before anything is allocated.
+    /// The records of the chunk record `body` (what follows its opcode and length): in one
+    /// call, its CRC checked before any record is read, when the chunk is whole and zstd or
+    /// uncompressed; otherwise (other compressions, padding after the frames, damage) as
+    /// `mcap`'s streaming reader reads it, so a damaged chunk's records before the fault are
+    /// still read, then its error returned.
     pub(crate) fn load(&mut self, body: &[u8], limit: usize) -> Result<(), McapError> {
+        self.clear();
+        if self.load_whole(body, limit).is_some() {
+            return Ok(());
+        }
+        self.clear();
+        let mut framed = Vec::with_capacity(FRAMING + body.len());
+        framed.push(op::CHUNK);
+        framed.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        framed.extend_from_slice(body);
+        stream_records(&framed, &mut self.records, limit)
+    }
+
+    /// No records left (after a fault that ends the reading).
+    pub(crate) fn clear(&mut self) {
         self.records.clear();
         self.next = 0;
-        let Record::Chunk { header, data } = mcap::parse_record(op::CHUNK, body)? else {
-            unreachable!("a chunk record parses as a chunk");
+    }
+
+    /// The fast path of [`ChunkRecords::load`]; `None` when it does not apply or the chunk
+    /// does not check out, for the streaming reader to read it and name the fault.
+    fn load_whole(&mut self, body: &[u8], limit: usize) -> Option<()> {
+        // start and end time, uncompressed size and CRC, then the compression name's length:
+        // checked against the record before parsing, which would reserve it.
+        let name_len = u32::from_le_bytes(body.get(28..32)?.try_into().ok()?) as usize;
+        if 32 + name_len + 8 > body.len() {
+            return None;
+        }
+        let Ok(Record::Chunk { header, data }) = mcap::parse_record(op::CHUNK, body) else {
+            return None;
         };
-        let size = usize::try_from(header.uncompressed_size)
-            .ok()
-            .filter(|&s| s <= limit)
-            .ok_or(McapError::ChunkTooLarge(header.uncompressed_size))?;
+        // Reserved whole before decompressing: only what the compressed bytes could hold.
+        let size = usize::try_from(header.uncompressed_size).ok()?;
+        if size > limit || size / MAX_RATIO > data.len() {
+            return None;
+        }
         match header.compression.as_str() {
             "" => self.records.extend_from_slice(&data),
             "zstd" => {
                 let decoder = match &mut self.zstd {
                     Some(d) => d,
-                    None => self
-                        .zstd
-                        .insert(zstd::bulk::Decompressor::new().map_err(decode_error)?),
+                    None => self.zstd.insert(zstd::bulk::Decompressor::new().ok()?),
                 };
                 self.records.reserve_exact(size);
                 // Into the buffer's capacity, at least `size`: any other length is refused
                 // below.
                 decoder
                     .decompress_to_buffer(&data, &mut self.records)
-                    .map_err(decode_error)?;
+                    .ok()?;
             }
-            _ => {
-                let mut framed = Vec::with_capacity(FRAMING + body.len());
-                framed.push(op::CHUNK);
-                framed.extend_from_slice(&(body.len() as u64).to_le_bytes());
-                framed.extend_from_slice(body);
-                let result = stream_records(&framed, &mut self.records, limit);
-                if result.is_err() {
-                    self.records.clear();
-                }
-                return result;
-            }
+            _ => return None,
         }
-        if self.records.len() != size {
-            let wrote = self.records.len();
-            self.records.clear();
-            return Err(McapError::DecompressionError(format!(
-                "the chunk decompressed to {wrote} bytes, its header says {size}"
-            )));
-        }
-        if header.uncompressed_crc != 0 {
-            let calculated = crc32fast::hash(&self.records);
-            if calculated != header.uncompressed_crc {
-                self.records.clear();
-                return Err(McapError::BadChunkCrc {
-                    saved: header.uncompressed_crc,
-                    calculated,
-                });
-            }
-        }
-        Ok(())
+        let crc_fits = header.uncompressed_crc == 0
+            || crc32fast::hash(&self.records) == header.uncompressed_crc;
+        (self.records.len() == size && crc_fits).then_some(())
     }
-
     /// The whole records of `cut`, a chunk record (opcode, length, body) the file ends in:
     /// what the streaming reader decompresses before the bytes run out. Unchecked, as the CRC
     /// covers the whole chunk. False when `cut` is not a chunk or yields no record.
     pub(crate) fn salvage(&mut self, cut: &[u8], limit: usize) -> bool {
-        self.records.clear();
-        self.next = 0;
+        self.clear();
         if cut.first() != Some(&op::CHUNK) {
             return false;
         }
@@ -124,10 +128,6 @@ impl ChunkRecords {
         let _ = stream_records(cut, &mut self.records, limit);
         !self.records.is_empty()
     }
-}
-
-fn decode_error(e: std::io::Error) -> McapError {
-    McapError::DecompressionError(e.to_string())
 }
 
 /// The records of `framed` (file records without the magic, here one chunk) through `mcap`'s
@@ -286,31 +286,67 @@ mod tests {
     }
 
     #[test]
-    fn a_chunk_with_a_bad_crc_yields_none_of_its_records() {
-        let mut bytes = log(Some(mcap::Compression::Zstd));
-        let (start, _) = chunk_starts(&bytes)[2];
-        let before_chunk = messages(&bytes[..start as usize]).0.len();
-        // opcode, length, start time, end time, uncompressed size, then the CRC.
-        bytes[start as usize + 9 + 24] ^= 0xff;
-        let (read, fault) = messages(&bytes);
-        assert_eq!(read.len(), before_chunk);
+    fn a_damaged_chunk_yields_its_records_before_the_fault_then_corrupt() {
+        let good = log(Some(mcap::Compression::Zstd));
+        let (whole, _) = messages(&good);
+        let (start, _) = chunk_starts(&good)[2];
+        let before_chunk = messages(&good[..start as usize]).0.len();
+        // A bad CRC (opcode, length, start and end time, uncompressed size, then the CRC):
+        // as mcap's streaming reader, every record of the chunk, then the fault.
+        let mut bad_crc = good.clone();
+        bad_crc[start as usize + 9 + 24] ^= 0xff;
+        let (read, fault) = messages(&bad_crc);
+        assert!(read.len() > before_chunk);
+        assert_eq!(read[..], whole[..read.len()]);
         let Some(LogError::Corrupt { source, .. }) = fault else {
             panic!("{fault:?}");
         };
         assert!(source.to_string().contains("CRC"), "{source}");
+        // A size larger than the frames hold: the records, then the fault.
+        let mut too_large = good.clone();
+        let at = start as usize + 9 + 16;
+        let size = u64::from_le_bytes(too_large[at..at + 8].try_into().expect("8 bytes"));
+        too_large[at..at + 8].copy_from_slice(&(size + 1).to_le_bytes());
+        let (read, fault) = messages(&too_large);
+        assert!(read.len() > before_chunk);
+        assert!(matches!(fault, Some(LogError::Corrupt { .. })), "{fault:?}");
+        // A compression name longer than the record: refused before anything is reserved.
+        let mut long_name = good;
+        let at = start as usize + 9 + 28;
+        long_name[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        let (read, fault) = messages(&long_name);
+        assert_eq!(read.len(), before_chunk);
+        assert!(matches!(fault, Some(LogError::Corrupt { .. })), "{fault:?}");
     }
 
     #[test]
-    fn a_chunk_smaller_than_its_header_says_is_corrupt() {
+    fn after_a_fault_the_reader_yields_nothing_more() {
         let mut bytes = log(Some(mcap::Compression::Zstd));
-        let (start, _) = chunk_starts(&bytes)[1];
-        let size_at = start as usize + 9 + 16;
-        let size = u64::from_le_bytes(bytes[size_at..size_at + 8].try_into().expect("8 bytes"));
-        bytes[size_at..size_at + 8].copy_from_slice(&(size + 1).to_le_bytes());
-        let (_, fault) = messages(&bytes);
-        let Some(LogError::Corrupt { source, .. }) = fault else {
-            panic!("{fault:?}");
-        };
-        assert!(source.to_string().contains("decompressed to"), "{source}");
+        let (start, _) = chunk_starts(&bytes)[2];
+        bytes[start as usize + 9 + 24] ^= 0xff;
+        let mut reader = LogReader::new(&bytes[..]);
+        let mut first = 0;
+        assert!(
+            reader
+                .visit(|_, _| {
+                    first += 1;
+                    true
+                })
+                .is_err()
+        );
+        let mut more = 0;
+        assert!(
+            reader
+                .visit(|_, _| {
+                    more += 1;
+                    true
+                })
+                .is_ok()
+        );
+        assert!(first > 0);
+        assert_eq!(more, 0);
+        let mut reader = LogReader::new(&bytes[..]);
+        while let Some(Ok(_)) = reader.next_record() {}
+        assert!(reader.next_record().is_none());
     }
 }

@@ -312,10 +312,7 @@ impl<R: Read> LogReader<R> {
         {
             Ok(Some(record)) => Some(Ok(record)),
             Ok(None) => None,
-            Err(e) => {
-                self.raw.done = true;
-                Some(Err(e))
-            }
+            Err(e) => Some(Err(self.raw.end_with(e))),
         }
     }
 }
@@ -370,6 +367,14 @@ impl<R: Read> RawRecords<R> {
         }
     }
 
+    /// Ends the reading for good with `fault`: nothing more is yielded.
+    fn end_with(&mut self, fault: LogError) -> LogError {
+        self.done = true;
+        self.chunk.clear();
+        self.fault_after_chunk = None;
+        fault
+    }
+
     /// Calls `f` with each record's opcode and body, chunks' records in their place, and the
     /// bytes read so far, until `f` returns `Ok(false)` (the walk can go on later), the file
     /// ends, or a fault (in the file or from `f`) ends the walk for good.
@@ -378,30 +383,26 @@ impl<R: Read> RawRecords<R> {
         mut f: impl FnMut(u8, &[u8], u64) -> Result<bool, LogError>,
     ) -> Result<(), LogError> {
         loop {
+            if self.done {
+                return Ok(());
+            }
             // The records of the chunk read last come first.
             loop {
                 match self.chunk.next_record(RECORD_LIMIT) {
                     Ok(Some((opcode, data))) => match f(opcode, data, self.bytes_read) {
                         Ok(true) => {}
                         Ok(false) => return Ok(()),
-                        Err(e) => {
-                            self.done = true;
-                            return Err(e);
-                        }
+                        Err(e) => return Err(self.end_with(e)),
                     },
                     Ok(None) => break,
                     Err(e) => {
-                        self.done = true;
-                        return Err(corrupt(e, self.bytes_read));
+                        let fault = corrupt(e, self.bytes_read);
+                        return Err(self.end_with(fault));
                     }
                 }
             }
             if let Some(e) = self.fault_after_chunk.take() {
-                self.done = true;
-                return Err(e);
-            }
-            if self.done {
-                return Ok(());
+                return Err(self.end_with(e));
             }
             match self.reader.next_event() {
                 None => {
@@ -416,13 +417,11 @@ impl<R: Read> RawRecords<R> {
                         self.fault_after_chunk = Some(fault);
                         continue;
                     }
-                    self.done = true;
-                    return Err(fault);
+                    return Err(self.end_with(fault));
                 }
                 Some(Ok(LinearReadEvent::ReadRequest(n))) => {
                     if let Err(e) = self.fill(n) {
-                        self.done = true;
-                        return Err(e);
+                        return Err(self.end_with(e));
                     }
                 }
                 Some(Ok(LinearReadEvent::Record { data, opcode })) => {
@@ -430,19 +429,17 @@ impl<R: Read> RawRecords<R> {
                     self.current.clear();
                     self.keep_current = true;
                     if opcode == op::CHUNK {
+                        // A damaged chunk's records before the fault are read first (reported
+                        // at the chunk's end, where the reader stands).
                         if let Err(e) = self.chunk.load(data, RECORD_LIMIT) {
-                            self.done = true;
-                            return Err(corrupt(e, self.bytes_read));
+                            self.fault_after_chunk = Some(corrupt(e, self.bytes_read));
                         }
                         continue;
                     }
                     match f(opcode, data, self.bytes_read) {
                         Ok(true) => {}
                         Ok(false) => return Ok(()),
-                        Err(e) => {
-                            self.done = true;
-                            return Err(e);
-                        }
+                        Err(e) => return Err(self.end_with(e)),
                     }
                 }
             }
