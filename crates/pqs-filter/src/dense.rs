@@ -198,21 +198,6 @@ impl Kernels {
         })
     }
 
-    /// A prediction without an update: `belief ← (1 − ε)·predicted / Σ + ε / N`, in one pass
-    /// after the sum, bit for bit what normalising `predicted` into `belief` and then
-    /// [`mix`] give. False, the belief untouched, when the sum is not finite and positive or
-    /// the lengths differ.
-    pub fn normalise_mixed(&self, predicted: &[f64], belief: &mut [f64], recovery: f64) -> bool {
-        if predicted.len() != belief.len() {
-            return false;
-        }
-        self.arch.dispatch(NormaliseMixed {
-            predicted,
-            belief,
-            recovery,
-        })
-    }
-
     /// The sum of `x` in [`lane_sum`]'s order.
     pub fn sum(&self, x: &[f64]) -> f64 {
         self.arch.dispatch(Sum(x))
@@ -408,42 +393,6 @@ impl WithSimd for Update<'_> {
             return false;
         }
         write_posterior(belief, scratch.iter().copied(), total, recovery);
-        true
-    }
-}
-
-struct NormaliseMixed<'a> {
-    predicted: &'a [f64],
-    belief: &'a mut [f64],
-    recovery: f64,
-}
-
-impl WithSimd for NormaliseMixed<'_> {
-    type Output = bool;
-
-    #[inline(always)]
-    fn with_simd<S: Simd>(self, _simd: S) -> bool {
-        let NormaliseMixed {
-            predicted,
-            belief,
-            recovery,
-        } = self;
-        let total = lane_sum(predicted);
-        if !(total.is_finite() && total > 0.0) {
-            return false;
-        }
-        let inv = 1.0 / total;
-        // Rounded as the two passes round: the normalised value first, then the mix.
-        if recovery > 0.0 {
-            let floor = recovery / belief.len().max(1) as f64;
-            for (b, &p) in belief.iter_mut().zip(predicted) {
-                *b = (1.0 - recovery) * (p * inv) + floor;
-            }
-        } else {
-            for (b, &p) in belief.iter_mut().zip(predicted) {
-                *b = p * inv;
-            }
-        }
         true
     }
 }

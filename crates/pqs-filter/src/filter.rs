@@ -483,8 +483,7 @@ impl Filter {
                     out[j] += b * p;
                 }
             }
-            self.belief.copy_from_slice(out);
-            self.normalise_or_reset();
+            self.normalise_scratch_into_belief();
             return;
         }
         self.prepare_transitions(distance);
@@ -493,8 +492,7 @@ impl Filter {
             let out = &mut self.scratch[..n];
             self.transitions
                 .predict_with(&self.belief, &self.leave, &mut self.masses, out);
-            self.belief.copy_from_slice(out);
-            self.normalise_or_reset();
+            self.normalise_scratch_into_belief();
         } else if !self.kernels.predict(
             &self.dense_transitions,
             self.dense_stride,
@@ -531,29 +529,22 @@ impl Filter {
 
     /// One whole step: [`Filter::predict`] then [`Filter::update_with_evidence`], fused (the
     /// prediction never normalised on its own) when PP names one region and the image model
-    /// is a table: the same result up to rounding. Without evidence, the sparse prediction is
-    /// normalised and mixed in one pass, bit for bit the two passes' result.
+    /// is a table: the same result up to rounding.
     pub fn step(
         &mut self,
         distance: Option<f64>,
         observation: &Observation,
         evidence: Option<&Evidence>,
     ) -> StepResult {
-        if self.options.evidence == EvidenceModel::Argmax {
-            let fused = match evidence {
-                Some(e) => self
-                    .fused_step(distance, &e.regions)
-                    .map(|applied| !applied),
-                // No pair observed: the prediction, normalised and mixed in one pass.
-                None => self.predict_and_mix(distance).then_some(false),
+        if self.options.evidence == EvidenceModel::Argmax
+            && let Some(e) = evidence
+            && let Some(applied) = self.fused_step(distance, &e.regions)
+        {
+            return StepResult {
+                evidence: None,
+                best: self.best(),
+                likelihood_ignored: !applied,
             };
-            if let Some(ignored) = fused {
-                return StepResult {
-                    evidence: None,
-                    best: self.best(),
-                    likelihood_ignored: ignored,
-                };
-            }
         }
         self.predict(distance);
         self.update_with_evidence(observation, evidence)
@@ -610,32 +601,6 @@ impl Filter {
                 Some(self.apply_evidence_and_mix(evidence))
             }
         }
-    }
-
-    /// [`Filter::predict`] then the recovery mix (a step without evidence) when the prediction
-    /// is the sparse one: normalised and mixed in one pass, bit for bit the two passes' result.
-    /// False, nothing done: take the two-pass path.
-    fn predict_and_mix(&mut self, distance: Option<f64>) -> bool {
-        if self.learned_transitions.is_some() {
-            return false;
-        }
-        self.prepare_transitions(distance);
-        if !self.dense_transitions.is_empty() {
-            return false;
-        }
-        let n = self.belief.len();
-        let predicted = &mut self.scratch[..n];
-        self.transitions
-            .predict_with(&self.belief, &self.leave, &mut self.masses, predicted);
-        if !self
-            .kernels
-            .normalise_mixed(predicted, &mut self.belief, self.options.recovery)
-        {
-            // What the two passes do with a prediction that sums to nothing.
-            self.reset();
-            self.mix_recovery();
-        }
-        true
     }
 
     /// Measurement update (Algorithm 1, lines 3–5) with one frame's observation. No observed
@@ -775,11 +740,16 @@ impl Filter {
         crate::dense::mix(&mut self.belief, self.options.recovery);
     }
 
-    fn normalise_or_reset(&mut self) {
-        let total = self.kernels.sum(&self.belief);
+    /// The prediction left in `scratch` normalised into the belief (no copy first), or the
+    /// uniform belief when it sums to nothing.
+    fn normalise_scratch_into_belief(&mut self) {
+        let predicted = &self.scratch[..self.belief.len()];
+        let total = self.kernels.sum(predicted);
         if total.is_finite() && total > 0.0 {
             let inv = 1.0 / total;
-            self.belief.iter_mut().for_each(|b| *b *= inv);
+            for (b, &p) in self.belief.iter_mut().zip(predicted) {
+                *b = p * inv;
+            }
         } else {
             self.reset();
         }

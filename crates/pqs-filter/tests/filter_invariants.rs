@@ -165,8 +165,8 @@ fn the_sparse_fused_step_equals_predict_then_update() {
     }
 }
 
-/// A step without evidence on the sparse prediction normalises and mixes in one pass: bit
-/// for bit what predict, then the update with nothing observed, give.
+/// A step without evidence on the sparse prediction is bit for bit what predict, then the
+/// update with nothing observed, give (the prediction normalised straight from its scratch).
 #[test]
 fn a_step_without_evidence_equals_predict_then_the_mix_bit_for_bit() {
     let g = RegionGraph::lattice(20, 1.0, 7);
